@@ -84,6 +84,11 @@ impl FaultSet {
         self.0 == 0
     }
 
+    /// The faults in either set.
+    pub const fn union(self, other: FaultSet) -> FaultSet {
+        FaultSet(self.0 | other.0)
+    }
+
     /// The faults in `self` that are not in `older`.
     pub const fn since(self, older: FaultSet) -> FaultSet {
         FaultSet(self.0 & !older.0)
@@ -134,6 +139,11 @@ impl LimitSet {
     /// Whether `limit` is set.
     pub const fn contains(self, limit: Limit) -> bool {
         self.0 & (1 << limit as u8) != 0
+    }
+
+    /// The limiters in either set.
+    pub const fn union(self, other: LimitSet) -> LimitSet {
+        LimitSet(self.0 | other.0)
     }
 }
 

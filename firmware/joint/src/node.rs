@@ -1,0 +1,425 @@
+//! The module node: both joints of one module behind the robot bus and the plant link.
+//!
+//! Sans-IO, in the style of quinn-proto: the port hands in frames ([`Node::on_frame`]) and sensor
+//! frames ([`Node::on_sensor`], one control tick each), and drains what to send with
+//! [`Node::poll_transmit`]. The node handles frames addressed to it or to all, validates every field,
+//! and counts what it refuses. It publishes both joint states after each sync, a heartbeat on a
+//! timer, and a fault frame whenever a joint's latched faults change.
+
+use heapless::Deque;
+use snake_protocol::plant::{ActuatorFrame, JointSensor, SensorFrame};
+use snake_protocol::transfer::{self, ParamSet, Reassembler, TransferKind};
+use snake_protocol::units::{Fixed16, Fixed32, NewtonMeter};
+use snake_protocol::{
+    Axis, CanId, ClassicFrame, Command as BusCommand, Destination, EStop, Fault, FaultReport, FaultSet,
+    Function, GroupIndex, GroupTorque, Heartbeat, JointState, Message, Mode, ModuleId, NodeCommand,
+    NodeState, ParamOp, ParamRequest, ParamResponse, ParamStatus, Setpoint, Source,
+};
+
+use crate::config::{JointConfig, ParamError};
+use crate::joint::{Command, Joint, Sensor};
+
+/// Frames the node can hold for sending.
+pub const TX_QUEUE: usize = 32;
+/// Largest parameter-set transfer, bytes.
+pub const PARAM_SET_BYTES: usize = 512;
+
+/// How a node runs.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct NodeConfig {
+    /// The module's id.
+    pub id: ModuleId,
+    /// Control period, s: one tick per sensor frame.
+    pub dt: f32,
+    /// Heartbeat period, s.
+    pub heartbeat_s: f32,
+}
+
+/// What the node has refused or lost.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Counters {
+    /// Frames for this node that failed to decode or carried values it cannot take.
+    pub rejected: u16,
+    /// Frames it could not queue for sending.
+    pub tx_dropped: u16,
+    /// Sensor frames addressed to another module.
+    pub misrouted: u16,
+}
+
+/// One joint and the node's bookkeeping for it.
+#[derive(Debug)]
+struct Channel {
+    joint: Joint,
+    /// Ticks since the last valid command.
+    since_command: u32,
+    /// Faults last reported on the bus.
+    reported: FaultSet,
+}
+
+/// A module node.
+#[derive(Debug)]
+pub struct Node {
+    config: NodeConfig,
+    yaw: Channel,
+    pitch: Channel,
+    gait: Axis,
+    state_due: bool,
+    ticks: u32,
+    heartbeat_elapsed: f32,
+    counters: Counters,
+    tx: Deque<ClassicFrame, TX_QUEUE>,
+    transfer: Reassembler<PARAM_SET_BYTES>,
+}
+
+impl Node {
+    /// A node whose two joints start Off with `joint` as their configuration.
+    pub fn new(config: NodeConfig, joint: JointConfig) -> Self {
+        Self {
+            config,
+            yaw: Channel { joint: Joint::new(joint, config.dt), since_command: 0, reported: FaultSet::EMPTY },
+            pitch: Channel {
+                joint: Joint::new(joint, config.dt),
+                since_command: 0,
+                reported: FaultSet::EMPTY,
+            },
+            gait: Axis::Yaw,
+            state_due: false,
+            ticks: 0,
+            heartbeat_elapsed: 0.0,
+            counters: Counters::default(),
+            tx: Deque::new(),
+            transfer: Reassembler::new(Source::Module(config.id), &[TransferKind::ParamSet]),
+        }
+    }
+
+    /// The module's id.
+    pub fn id(&self) -> ModuleId {
+        self.config.id
+    }
+
+    /// One joint.
+    pub fn joint(&self, axis: Axis) -> &Joint {
+        &self.channel(axis).joint
+    }
+
+    fn joint_mut(&mut self, axis: Axis) -> &mut Joint {
+        &mut self.channel_mut(axis).joint
+    }
+
+    fn channel(&self, axis: Axis) -> &Channel {
+        match axis {
+            Axis::Yaw => &self.yaw,
+            Axis::Pitch => &self.pitch,
+        }
+    }
+
+    fn channel_mut(&mut self, axis: Axis) -> &mut Channel {
+        match axis {
+            Axis::Yaw => &mut self.yaw,
+            Axis::Pitch => &mut self.pitch,
+        }
+    }
+
+    fn channels_mut(&mut self) -> [&mut Channel; 2] {
+        [&mut self.yaw, &mut self.pitch]
+    }
+
+    /// The joint the group torque commands drive.
+    pub fn gait_axis(&self) -> Axis {
+        self.gait
+    }
+
+    /// What the node refused or lost.
+    pub fn counters(&self) -> Counters {
+        self.counters
+    }
+
+    /// The next frame to send, oldest first.
+    #[must_use]
+    pub fn poll_transmit(&mut self) -> Option<ClassicFrame> {
+        self.tx.pop_front()
+    }
+
+    /// Handles one frame from the robot bus.
+    pub fn on_frame(&mut self, frame: &ClassicFrame) {
+        match Message::decode(frame.id().raw(), frame.data()) {
+            Ok(msg) => self.on_message(msg),
+            Err(_) if self.addressed_to_me(frame.id()) => self.reject(),
+            Err(_) => {}
+        }
+    }
+
+    /// Whether a frame with this id is one this node would act on.
+    fn addressed_to_me(&self, id: CanId) -> bool {
+        let node = id.node();
+        match Function::from_code(id.function_code()) {
+            Ok(Function::EStop | Function::Sync) => true,
+            Ok(Function::GroupTorque) => node == GroupIndex::of(self.config.id).get(),
+            Ok(
+                Function::NodeCommand
+                | Function::Setpoint
+                | Function::ParamRequest
+                | Function::TransferControl
+                | Function::TransferData,
+            ) => node == 0 || node == self.config.id.get(),
+            _ => false,
+        }
+    }
+
+    fn reject(&mut self) {
+        self.counters.rejected = self.counters.rejected.saturating_add(1);
+    }
+
+    fn for_me(&self, dest: Destination) -> bool {
+        dest.includes(self.config.id)
+    }
+
+    fn on_message(&mut self, msg: Message) {
+        match msg {
+            Message::EStop(EStop { .. }) => {
+                self.channels_mut().into_iter().for_each(|c| c.joint.latch(Fault::EmergencyStop));
+            }
+            Message::Sync(_) => {
+                self.state_due = true;
+                // The brain is alive: a held position or speed setpoint stays valid.
+                for c in self.channels_mut() {
+                    if matches!(c.joint.mode(), Mode::Position | Mode::Speed) {
+                        c.since_command = 0;
+                    }
+                }
+            }
+            Message::GroupTorque(g) => self.on_group_torque(&g),
+            Message::NodeCommand(NodeCommand { dest, command }) if self.for_me(dest) => {
+                self.on_command(command)
+            }
+            Message::Setpoint(s) if self.for_me(s.dest) => self.on_setpoint(&s),
+            Message::ParamRequest(r) if self.for_me(r.dest) => self.on_param(&r),
+            Message::TransferControl(c) if self.for_me(c.dest()) => {
+                let ack = self.transfer.on_control(&c);
+                if let Some(ack) = ack {
+                    self.send(Message::TransferAck(ack));
+                }
+                self.apply_transfer();
+            }
+            Message::TransferData(d) if self.for_me(d.dest) => {
+                if let Some(ack) = self.transfer.on_data(&d) {
+                    self.send(Message::TransferAck(ack));
+                }
+            }
+            // Other nodes' traffic, and frames for other modules.
+            _ => {}
+        }
+    }
+
+    fn on_group_torque(&mut self, g: &GroupTorque) {
+        let Some(torque) = g.torque_for(self.config.id) else { return };
+        let gait = self.gait;
+        // Group torques drive a joint already in Torque mode; enabling takes an explicit setpoint.
+        if self.joint(gait).mode() != Mode::Torque {
+            return;
+        }
+        self.command(gait, Command::Torque(torque.to_si()));
+    }
+
+    fn on_command(&mut self, command: BusCommand) {
+        match command {
+            BusCommand::Stop(axes) => {
+                for axis in Axis::ALL.iter().filter(|a| axes.contains(**a)) {
+                    // Off is always accepted.
+                    let _ = self.joint_mut(*axis).command(Command::Off);
+                }
+            }
+            BusCommand::ClearFaults(axes) => {
+                for axis in Axis::ALL.iter().filter(|a| axes.contains(**a)) {
+                    self.joint_mut(*axis).clear_faults();
+                }
+            }
+            BusCommand::SetGaitAxis(axis) => self.gait = axis,
+        }
+    }
+
+    fn on_setpoint(&mut self, s: &Setpoint) {
+        let speed = s.speed.to_si();
+        let feedforward = s.torque.to_si();
+        let command = match s.mode {
+            Mode::Off => Command::Off,
+            Mode::Torque => Command::Torque(feedforward),
+            Mode::Speed => Command::Speed { speed, feedforward },
+            Mode::Position => Command::Position {
+                target: s.position.to_si(),
+                speed: (speed > 0.0).then_some(speed),
+                feedforward,
+            },
+        };
+        self.command(s.axis, command);
+    }
+
+    /// Commands one joint; a valid command feeds its watchdog, a refused one is counted.
+    fn command(&mut self, axis: Axis, command: Command) {
+        let channel = self.channel_mut(axis);
+        match channel.joint.command(command) {
+            Ok(()) => channel.since_command = 0,
+            Err(_) => self.reject(),
+        }
+    }
+
+    fn on_param(&mut self, r: &ParamRequest) {
+        let joint = self.joint_mut(r.axis);
+        let mut config = *joint.config();
+        let (write, result) = match r.op {
+            ParamOp::Read => (false, config.get(r.param).map(|_| ())),
+            ParamOp::Write(v) => (true, config.set(r.param, v)),
+        };
+        if write && result.is_ok() && !config.notch_fits(1.0 / joint.dt()) {
+            return self.answer(r, true, Err(ParamError::Inconsistent));
+        }
+        if write && result.is_ok() {
+            joint.reconfigure(config);
+        }
+        self.answer(r, write, result);
+    }
+
+    fn answer(&mut self, r: &ParamRequest, write: bool, result: Result<(), ParamError>) {
+        let status = match result {
+            Ok(()) => ParamStatus::Ok,
+            Err(ParamError::Unknown) => ParamStatus::UnknownParam,
+            Err(ParamError::OutOfRange) => ParamStatus::OutOfRange,
+            Err(ParamError::Inconsistent) => ParamStatus::Inconsistent,
+        };
+        if status != ParamStatus::Ok {
+            self.reject();
+        }
+        let value = self.joint(r.axis).config().get(r.param).unwrap_or(0.0);
+        let source = self.config.id;
+        self.send(Message::ParamResponse(ParamResponse {
+            source,
+            axis: r.axis,
+            param: r.param,
+            write,
+            status,
+            value,
+        }));
+    }
+
+    /// Applies a completed parameter-set transfer all at once, or not at all.
+    fn apply_transfer(&mut self) {
+        let Some((TransferKind::ParamSet, bytes)) = self.transfer.completed() else { return };
+        let Ok(set) = transfer::decode_payload::<ParamSet>(bytes) else {
+            return self.reject();
+        };
+        let mut configs = [*self.yaw.joint.config(), *self.pitch.joint.config()];
+        for e in &set.entries {
+            let ok = Axis::from_code(e.axis)
+                .ok()
+                .and_then(|axis| configs.get_mut(axis.index()))
+                .is_some_and(|c| c.set(snake_protocol::ParamId(e.param), e.value).is_ok());
+            if !ok {
+                return self.reject();
+            }
+        }
+        let sample_hz = 1.0 / self.config.dt;
+        if !configs.iter().all(|c| c.notch_fits(sample_hz)) {
+            return self.reject();
+        }
+        for (channel, config) in self.channels_mut().into_iter().zip(configs) {
+            channel.joint.reconfigure(config);
+        }
+    }
+
+    /// One control tick on a sensor frame; returns the actuator frame that answers it.
+    pub fn on_sensor(&mut self, sensor: &SensorFrame) -> Option<ActuatorFrame> {
+        if sensor.module != self.config.id {
+            self.counters.misrouted = self.counters.misrouted.saturating_add(1);
+            return None;
+        }
+        let [yaw, pitch] = sensor.joints;
+        let torques = [self.tick_joint(Axis::Yaw, yaw), self.tick_joint(Axis::Pitch, pitch)];
+        self.ticks = self.ticks.wrapping_add(1);
+        self.publish();
+        Some(ActuatorFrame { module: self.config.id, seq: sensor.seq, torques })
+    }
+
+    /// The watchdog, then one control tick of one joint.
+    fn tick_joint(&mut self, axis: Axis, reading: Option<JointSensor>) -> Fixed32<NewtonMeter> {
+        let c = self.channel_mut(axis);
+        c.since_command = c.since_command.saturating_add(1);
+        let limit = c.joint.config().watchdog_s;
+        let timeout_ticks = ((limit / c.joint.dt() + 0.5) as u32).max(1);
+        if limit > 0.0 && c.joint.mode() != Mode::Off && c.since_command >= timeout_ticks {
+            c.joint.latch(Fault::CommandTimeout);
+        }
+        let out = c.joint.tick(reading.map(to_sensor));
+        // The torque limit is at most 10 N m (its parameter range), far inside the field.
+        Fixed32::saturating_from_si(out.torque).value
+    }
+
+    fn publish(&mut self) {
+        for axis in Axis::ALL {
+            let c = self.channel_mut(*axis);
+            let faults = c.joint.faults();
+            if faults != c.reported {
+                c.reported = faults;
+                let source = self.config.id;
+                self.send(Message::Fault(FaultReport { source, axis: *axis, faults }));
+                self.state_due = true;
+            }
+        }
+        if core::mem::take(&mut self.state_due) {
+            for axis in Axis::ALL {
+                let state = self.state(*axis);
+                self.send(Message::JointState(state));
+            }
+        }
+        self.heartbeat_elapsed += self.config.dt;
+        if self.heartbeat_elapsed >= self.config.heartbeat_s {
+            self.heartbeat_elapsed = 0.0;
+            let hb = self.heartbeat();
+            self.send(Message::Heartbeat(hb));
+        }
+    }
+
+    /// The state frame of one joint.
+    pub fn state(&self, axis: Axis) -> JointState {
+        let j = self.joint(axis);
+        let s = j.sensor();
+        JointState {
+            source: self.config.id,
+            axis,
+            angle: Fixed16::saturating_from_si(s.angle).value,
+            speed: Fixed16::saturating_from_si(s.speed).value,
+            torque: Fixed16::saturating_from_si(j.applied()).value,
+            faults: j.faults(),
+            limits: j.limits(),
+        }
+    }
+
+    fn heartbeat(&self) -> Heartbeat {
+        let faults = self.yaw.joint.faults().union(self.pitch.joint.faults());
+        let stop_only = [Fault::EmergencyStop, Fault::CommandTimeout];
+        let state = if faults.is_empty() {
+            NodeState::Operational
+        } else if faults.iter().all(|f| stop_only.contains(&f)) {
+            NodeState::Stopped
+        } else {
+            NodeState::Faulted
+        };
+        Heartbeat {
+            source: Source::Module(self.config.id),
+            state,
+            modes: [self.yaw.joint.mode(), self.pitch.joint.mode()],
+            uptime_s: (self.ticks as f32 * self.config.dt) as u32 as u16,
+            rejected: self.counters.rejected,
+            bus_errors: self.counters.tx_dropped,
+        }
+    }
+
+    fn send(&mut self, msg: Message) {
+        if self.tx.push_back(msg.encode()).is_err() {
+            self.counters.tx_dropped = self.counters.tx_dropped.saturating_add(1);
+        }
+    }
+}
+
+fn to_sensor(j: JointSensor) -> Sensor {
+    Sensor { angle: j.angle.to_si(), speed: j.speed.to_si(), current: j.current.to_si() }
+}

@@ -1,0 +1,66 @@
+//! Exponential gain scheduling, thesis eq. 5.1: `G = Gmin + (Gmax - Gmin) / e^p`,
+//! `p = clamp(K |e|, 0, c)`. The gain is `Gmax` at zero error and falls towards
+//! `Gmin + (Gmax - Gmin) e^-c` as the error grows, so large steps are driven softly and the last
+//! stretch stiffly.
+
+use crate::math::{abs, clamp, exp};
+
+/// One scheduled gain.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GainSchedule {
+    /// Gain at large error.
+    pub min: f32,
+    /// Gain at zero error.
+    pub max: f32,
+    /// Error sensitivity `K`, per unit of error.
+    pub k: f32,
+    /// Saturation of the exponent, `c`.
+    pub c: f32,
+}
+
+impl GainSchedule {
+    /// A constant gain.
+    pub const fn fixed(gain: f32) -> Self {
+        Self { min: gain, max: gain, k: 0.0, c: 0.0 }
+    }
+
+    /// The gain for `error`. A NaN error gives `min`, the cautious end.
+    pub fn gain(&self, error: f32) -> f32 {
+        let p = self.k * abs(error);
+        if !p.is_finite() {
+            return self.min;
+        }
+        let p = clamp(p, 0.0, self.c);
+        self.min + (self.max - self.min) / exp(p)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        #[test]
+        fn matches_eq_5_1_and_stays_within_bounds(
+            min in 0.0f32..10.0, span in 0.0f32..10.0, k in 0.0f32..50.0, c in 0.0f32..8.0, e in -2.0f32..2.0
+        ) {
+            let s = GainSchedule { min, max: min + span, k, c };
+            let g = s.gain(e);
+            let p = (k * e.abs()).clamp(0.0, c);
+            let expected = min + span / p.exp();
+            prop_assert!((g - expected).abs() <= 1e-3 * (1.0 + expected.abs()), "g {} expected {}", g, expected);
+            prop_assert!(g >= min - 1e-4 && g <= min + span + 1e-4);
+        }
+    }
+
+    #[test]
+    fn endpoints() {
+        let s = GainSchedule { min: 2.0, max: 10.0, k: 4.0, c: 3.0 };
+        assert_eq!(s.gain(0.0), 10.0);
+        let far = s.gain(100.0);
+        assert!((far - (2.0 + 8.0 * (-3.0f32).exp())).abs() < 1e-3);
+        assert_eq!(s.gain(f32::NAN), 2.0);
+        assert_eq!(GainSchedule::fixed(3.0).gain(1.0), 3.0);
+    }
+}
