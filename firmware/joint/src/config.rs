@@ -5,7 +5,7 @@
 use snake_protocol::ParamId;
 
 use crate::limiter::Limits;
-use crate::schedule::GainSchedule;
+use crate::schedule::{lerp, weight};
 use crate::shaper::ShaperLimits;
 
 /// Why a parameter write was refused; the old value is kept.
@@ -207,16 +207,16 @@ impl JointConfig {
         ShaperLimits { speed, accel: self.accel_limit }
     }
 
-    /// Schedules of the position loop's P and I gains.
-    pub fn pos_schedules(&self) -> (GainSchedule, GainSchedule) {
-        let s = |min, max| GainSchedule { min, max, k: self.pos_sched_k, c: self.pos_sched_c };
-        (s(self.pos_kp_min, self.pos_kp_max), s(self.pos_ki_min, self.pos_ki_max))
+    /// Position loop P and I gains for `error` (eq. 5.1).
+    pub fn pos_gains(&self, error: f32) -> (f32, f32) {
+        let w = weight(self.pos_sched_k, self.pos_sched_c, error);
+        (lerp(self.pos_kp_min, self.pos_kp_max, w), lerp(self.pos_ki_min, self.pos_ki_max, w))
     }
 
-    /// Schedules of the speed loop's P and I gains.
-    pub fn spd_schedules(&self) -> (GainSchedule, GainSchedule) {
-        let s = |min, max| GainSchedule { min, max, k: self.spd_sched_k, c: self.spd_sched_c };
-        (s(self.spd_kp_min, self.spd_kp_max), s(self.spd_ki_min, self.spd_ki_max))
+    /// Speed loop P and I gains for `error` (eq. 5.1).
+    pub fn spd_gains(&self, error: f32) -> (f32, f32) {
+        let w = weight(self.spd_sched_k, self.spd_sched_c, error);
+        (lerp(self.spd_kp_min, self.spd_kp_max, w), lerp(self.spd_ki_min, self.spd_ki_max, w))
     }
 }
 
@@ -236,6 +236,15 @@ mod tests {
         let mut ids: Vec<u8> = PARAMS.iter().map(|p| p.id.0).collect();
         ids.dedup();
         assert_eq!(ids.len(), PARAMS.len());
+    }
+
+    #[test]
+    fn docs_list_every_parameter() {
+        let doc = include_str!("../../../docs/joint.md");
+        for p in PARAMS {
+            let row = format!("| {} | `{}` | {} |", p.id.0, p.name, p.unit);
+            assert!(doc.contains(&row), "docs/joint.md lacks the row of {}", p.name);
+        }
     }
 
     #[test]

@@ -306,8 +306,8 @@ impl Joint {
     /// Position loop: the shaped speed plus the scheduled PI correction, within the speed limit.
     fn position_loop(&mut self, r: Reference, s: Sensor) -> f32 {
         let error = r.position - s.angle;
-        let (kp, ki) = self.config.pos_schedules();
-        let gains = Gains { kp: kp.gain(error), ki: ki.gain(error), kd: self.config.pos_kd };
+        let (kp, ki) = self.config.pos_gains(error);
+        let gains = Gains { kp, ki, kd: self.config.pos_kd };
         let correction = self.pos_pid.update(error, s.speed, gains, self.dt, self.config.speed_limit);
         r.speed + correction.value
     }
@@ -320,8 +320,8 @@ impl Joint {
             limits.insert(snake_protocol::Limit::Speed);
         }
         let error = cmd - s.speed;
-        let (kp, ki) = self.config.spd_schedules();
-        let gains = Gains { kp: kp.gain(error), ki: ki.gain(error), kd: self.config.spd_kd };
+        let (kp, ki) = self.config.spd_gains(error);
+        let gains = Gains { kp, ki, kd: self.config.spd_kd };
         self.spd_pid.update(error, accel, gains, self.dt, self.config.torque_limit).value
     }
 }

@@ -49,5 +49,5 @@ pub use joint::{Command, CommandError, Joint, Output, Sensor};
 pub use limiter::{Limited, Limits};
 pub use node::{Counters, Node, NodeConfig, PARAM_SET_BYTES, TX_QUEUE};
 pub use pid::{Gains, Pid, PidOutput};
-pub use schedule::GainSchedule;
+pub use schedule::{GainSchedule, weight};
 pub use shaper::{Reference, Shaper, ShaperLimits};

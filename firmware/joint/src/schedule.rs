@@ -26,13 +26,28 @@ impl GainSchedule {
 
     /// The gain for `error`. A NaN error gives `min`, the cautious end.
     pub fn gain(&self, error: f32) -> f32 {
-        let p = self.k * abs(error);
-        if !p.is_finite() {
-            return self.min;
-        }
-        let p = clamp(p, 0.0, self.c);
-        self.min + (self.max - self.min) / exp(p)
+        self.at_weight(weight(self.k, self.c, error))
     }
+
+    /// The gain at a weight from [`weight`]: P and I of one loop share `K` and `c`, so the
+    /// exponential is computed once for both.
+    pub fn at_weight(&self, w: f32) -> f32 {
+        lerp(self.min, self.max, w)
+    }
+}
+
+/// `min + (max - min) w`.
+pub(crate) fn lerp(min: f32, max: f32, w: f32) -> f32 {
+    min + (max - min) * w
+}
+
+/// `1 / e^p` with `p = clamp(K |error|, 0, c)`: 1 at zero error, `e^-c` at large error, 0 for NaN.
+pub fn weight(k: f32, c: f32, error: f32) -> f32 {
+    let p = k * abs(error);
+    if !p.is_finite() {
+        return 0.0;
+    }
+    1.0 / exp(clamp(p, 0.0, c))
 }
 
 #[cfg(test)]

@@ -1,67 +1,13 @@
-//! The controller against a simple joint plant: inertia, viscous damping 1.1 N m s/rad (thesis
-//! table 3.2), a motor that applies last period's torque, and faults of the plant.
+//! One joint against the simple plant: step response, shaper, modes, limits and fault detection.
 
 use snake_protocol::{Fault, Limit, Mode};
 
-use crate::{Command, Joint, JointConfig, Sensor};
+use super::plant::{Plant, PlantFault};
+use crate::{Command, Joint, JointConfig};
 
 const DEG: f32 = core::f32::consts::PI / 180.0;
 /// Control period: 200 Hz, one tick per 5 ms physics step.
 const DT: f32 = 0.005;
-
-/// What is wrong with the plant.
-#[derive(Clone, Copy, Debug, PartialEq)]
-enum PlantFault {
-    None,
-    /// Locked at its angle.
-    Stuck,
-    /// No torque, no current.
-    Unpowered,
-}
-
-/// A rigid joint: `J dω/dt = τ - b ω`, integrated with 20 substeps per control period.
-struct Plant {
-    inertia: f32,
-    damping: f32,
-    torque_constant: f32,
-    angle: f32,
-    speed: f32,
-    current: f32,
-    fault: PlantFault,
-}
-
-impl Plant {
-    fn new(inertia: f32) -> Self {
-        Self {
-            inertia,
-            damping: 1.1,
-            torque_constant: 0.5,
-            angle: 0.0,
-            speed: 0.0,
-            current: 0.0,
-            fault: PlantFault::None,
-        }
-    }
-
-    fn sensor(&self) -> Sensor {
-        Sensor { angle: self.angle, speed: self.speed, current: self.current }
-    }
-
-    fn apply(&mut self, torque: f32, dt: f32) {
-        let torque = if self.fault == PlantFault::Unpowered { 0.0 } else { torque };
-        self.current = torque / self.torque_constant;
-        if self.fault == PlantFault::Stuck {
-            self.speed = 0.0;
-            return;
-        }
-        let n = 20;
-        let h = dt / n as f32;
-        for _ in 0..n {
-            self.speed += h * (torque - self.damping * self.speed) / self.inertia;
-            self.angle += h * self.speed;
-        }
-    }
-}
 
 /// A joint and its plant, stepped together.
 struct Rig {

@@ -1,0 +1,5 @@
+//! Tests of the controller and the node against a simulated joint.
+
+mod joint;
+mod node;
+mod plant;

@@ -1,0 +1,310 @@
+//! The module node over its frames: addressing, validation, watchdog, parameters, publication.
+
+use snake_protocol::plant::{JointSensor, SensorFrame};
+use snake_protocol::transfer::{self, ParamEntry, ParamSet, TransferKind};
+use snake_protocol::units::{Fixed16, Fixed32};
+use snake_protocol::{
+    Axis, AxisMask, Command as BusCommand, Destination, EStop, Fault, GroupIndex, GroupTorque, Message, Mode,
+    ModuleId, NodeCommand, NodeState, ParamId, ParamOp, ParamRequest, ParamStatus, Setpoint, Source,
+    StopCause, Sync,
+};
+
+use super::plant::Plant;
+use crate::{JointConfig, Node, NodeConfig};
+
+const DT: f32 = 0.005;
+/// The brain's period: two joint ticks.
+const BRAIN_TICKS: usize = 2;
+const ME: u8 = 3;
+
+struct Rig {
+    node: Node,
+    plants: [Plant; 2],
+    seq: u32,
+    time: f32,
+    torques: [f32; 2],
+    sent: Vec<Message>,
+}
+
+impl Rig {
+    fn new() -> Self {
+        let id = ModuleId::new(ME).unwrap();
+        let node = Node::new(NodeConfig { id, dt: DT, heartbeat_s: 0.1 }, JointConfig::default());
+        Self {
+            node,
+            plants: [Plant::new(0.05), Plant::new(0.05)],
+            seq: 0,
+            time: 0.0,
+            torques: [0.0; 2],
+            sent: vec![],
+        }
+    }
+
+    fn send(&mut self, msg: Message) {
+        self.node.on_frame(&msg.encode());
+    }
+
+    fn tick(&mut self) {
+        let joints = self.plants.each_ref().map(|p| {
+            let s = p.sensor();
+            Some(JointSensor {
+                angle: Fixed32::from_si(s.angle).unwrap(),
+                speed: Fixed32::from_si(s.speed).unwrap(),
+                current: Fixed32::from_si(s.current).unwrap(),
+            })
+        });
+        let frame = SensorFrame { module: self.node.id(), seq: self.seq, joints };
+        let out = self.node.on_sensor(&frame).unwrap();
+        assert_eq!(out.seq, self.seq);
+        self.seq += 1;
+        self.torques = out.torques.map(|t| t.to_si());
+        for (plant, torque) in self.plants.iter_mut().zip(self.torques) {
+            plant.apply(torque, DT);
+        }
+        self.time += DT;
+        while let Some(f) = self.node.poll_transmit() {
+            self.sent.push(Message::decode(f.id().raw(), f.data()).unwrap());
+        }
+    }
+
+    /// One brain period: a sync, then what `command` sends, then the joint ticks.
+    fn period(&mut self, command: impl FnOnce(&mut Self)) {
+        self.send(Message::Sync(Sync { counter: self.seq as u8 }));
+        command(self);
+        for _ in 0..BRAIN_TICKS {
+            self.tick();
+        }
+    }
+
+    fn setpoint(&mut self, axis: Axis, mode: Mode, position: f32, torque: f32) {
+        self.send(Message::Setpoint(Setpoint {
+            dest: Destination::Module(self.node.id()),
+            axis,
+            mode,
+            position: Fixed16::from_si(position).unwrap(),
+            speed: Fixed16::ZERO,
+            torque: Fixed16::from_si(torque).unwrap(),
+        }));
+    }
+
+    fn group_torque(&mut self, torque: f32) {
+        let mut torques = [None; 4];
+        torques[usize::from(ME - 1)] = Some(Fixed16::from_si(torque).unwrap());
+        self.send(Message::GroupTorque(GroupTorque { group: GroupIndex::FIRST, torques }));
+    }
+
+    fn param(&mut self, axis: Axis, id: u8, op: ParamOp) -> (ParamStatus, f32) {
+        self.sent.clear();
+        self.send(Message::ParamRequest(ParamRequest {
+            dest: Destination::All,
+            axis,
+            param: ParamId(id),
+            op,
+        }));
+        let f = self.node.poll_transmit().expect("a parameter response");
+        match Message::decode(f.id().raw(), f.data()).unwrap() {
+            Message::ParamResponse(r) => {
+                assert_eq!((r.param, r.axis, r.source.get()), (ParamId(id), axis, ME));
+                (r.status, r.value)
+            }
+            other => panic!("unexpected {other:?}"),
+        }
+    }
+}
+
+#[test]
+fn watchdog_turns_torque_off_within_three_brain_periods_and_stays_off() {
+    let mut rig = Rig::new();
+    rig.period(|r| r.setpoint(Axis::Yaw, Mode::Torque, 0.0, 1.0));
+    for _ in 0..20 {
+        rig.period(|r| r.group_torque(1.0));
+        assert!(rig.torques[0] > 0.5);
+    }
+    let last_command = rig.time - BRAIN_TICKS as f32 * DT;
+    while rig.torques[0] != 0.0 {
+        rig.period(|_| {});
+        assert!(rig.time - last_command < 1.0);
+    }
+    // The tick that applied zero torque ended at `rig.time`, or one tick earlier.
+    let off_after = rig.time - DT - last_command;
+    assert!(
+        off_after <= 3.0 * BRAIN_TICKS as f32 * DT + 1e-6,
+        "torque off {off_after} s after the last command"
+    );
+    assert!(rig.node.joint(Axis::Yaw).faults().contains(Fault::CommandTimeout));
+    // Stays off: group torques alone do not re-enable it.
+    for _ in 0..10 {
+        rig.period(|r| r.group_torque(1.0));
+        assert_eq!(rig.torques[0], 0.0);
+    }
+    let heartbeat = rig.sent.iter().rev().find_map(|m| match m {
+        Message::Heartbeat(h) => Some(*h),
+        _ => None,
+    });
+    assert_eq!(heartbeat.unwrap().state, NodeState::Stopped);
+    // Re-enabled explicitly: clear, then a torque setpoint.
+    rig.send(Message::NodeCommand(NodeCommand {
+        dest: Destination::All,
+        command: BusCommand::ClearFaults(AxisMask::YAW),
+    }));
+    rig.period(|r| r.setpoint(Axis::Yaw, Mode::Torque, 0.0, 1.0));
+    assert!(rig.torques[0] > 0.5);
+}
+
+#[test]
+fn a_held_position_lives_on_the_brains_sync() {
+    let mut rig = Rig::new();
+    rig.period(|r| r.setpoint(Axis::Pitch, Mode::Position, 0.2, 0.0));
+    for _ in 0..100 {
+        rig.period(|_| {});
+    }
+    assert!(rig.node.joint(Axis::Pitch).faults().is_empty());
+    assert!((rig.plants[1].angle - 0.2).abs() < 0.005, "angle {}", rig.plants[1].angle);
+    // Without syncs the brain is presumed dead.
+    for _ in 0..10 {
+        rig.tick();
+    }
+    assert!(rig.node.joint(Axis::Pitch).faults().contains(Fault::CommandTimeout));
+    assert_eq!(rig.torques[1], 0.0);
+}
+
+#[test]
+fn only_frames_for_this_node_are_handled_and_bad_ones_are_counted() {
+    let mut rig = Rig::new();
+    rig.tick();
+    // Another module's setpoint: ignored, not an error.
+    rig.send(Message::Setpoint(Setpoint {
+        dest: Destination::Module(ModuleId::new(4).unwrap()),
+        axis: Axis::Yaw,
+        mode: Mode::Torque,
+        position: Fixed16::ZERO,
+        speed: Fixed16::ZERO,
+        torque: Fixed16::from_si(2.0).unwrap(),
+    }));
+    rig.tick();
+    assert_eq!(rig.node.joint(Axis::Yaw).mode(), Mode::Off);
+    assert_eq!(rig.node.counters().rejected, 0);
+    // A malformed setpoint for this node (axis 7), and one for another node.
+    let id = (5u16 << 6) | u16::from(ME);
+    rig.node.on_frame(
+        &snake_protocol::ClassicFrame::new(
+            snake_protocol::CanId::from_raw(id).unwrap(),
+            &[7, 1, 0, 0, 0, 0, 0, 0],
+        )
+        .unwrap(),
+    );
+    rig.node.on_frame(
+        &snake_protocol::ClassicFrame::new(snake_protocol::CanId::from_raw(id + 1).unwrap(), &[7; 8])
+            .unwrap(),
+    );
+    assert_eq!(rig.node.counters().rejected, 1);
+    // A position target beyond the range is refused, not clamped.
+    rig.setpoint(Axis::Yaw, Mode::Position, 1.0, 0.0);
+    assert_eq!(rig.node.counters().rejected, 2);
+    assert_eq!(rig.node.joint(Axis::Yaw).mode(), Mode::Off);
+    // A sensor frame for another module is not ticked.
+    let frame = SensorFrame { module: ModuleId::new(9).unwrap(), seq: 0, joints: [None, None] };
+    assert!(rig.node.on_sensor(&frame).is_none());
+    assert_eq!(rig.node.counters().misrouted, 1);
+}
+
+#[test]
+fn parameters_are_range_checked_and_refusals_keep_the_old_value() {
+    let mut rig = Rig::new();
+    assert_eq!(rig.param(Axis::Yaw, 0, ParamOp::Read), (ParamStatus::Ok, 6.5));
+    assert_eq!(rig.param(Axis::Yaw, 0, ParamOp::Write(11.0)), (ParamStatus::OutOfRange, 6.5));
+    assert_eq!(rig.param(Axis::Yaw, 0, ParamOp::Write(3.0)), (ParamStatus::Ok, 3.0));
+    assert_eq!(rig.param(Axis::Pitch, 0, ParamOp::Read), (ParamStatus::Ok, 6.5));
+    assert_eq!(rig.param(Axis::Yaw, 200, ParamOp::Read).0, ParamStatus::UnknownParam);
+    // Gmin above Gmax is refused.
+    assert_eq!(rig.param(Axis::Yaw, 5, ParamOp::Write(100.0)).0, ParamStatus::Inconsistent);
+    // A notch above Nyquist of the 200 Hz loop is refused.
+    assert_eq!(rig.param(Axis::Yaw, 20, ParamOp::Write(150.0)), (ParamStatus::Inconsistent, 0.0));
+    assert_eq!(rig.param(Axis::Yaw, 20, ParamOp::Write(40.0)), (ParamStatus::Ok, 40.0));
+    assert_eq!(rig.node.counters().rejected, 4);
+    // The new torque limit is in force.
+    rig.period(|r| r.setpoint(Axis::Yaw, Mode::Torque, 0.0, 5.0));
+    assert!(rig.torques[0] <= 3.0);
+}
+
+#[test]
+fn a_parameter_set_applies_all_or_nothing() {
+    let mut rig = Rig::new();
+    let mut buf = [0u8; 256];
+    let send_set = |rig: &mut Rig, entries: &[ParamEntry], buf: &mut [u8]| {
+        let set = ParamSet { entries: entries.iter().copied().collect() };
+        let bytes = transfer::encode_payload(&set, buf).unwrap().to_vec();
+        for m in transfer::segments(Destination::Module(rig.node.id()), 1, TransferKind::ParamSet, &bytes) {
+            rig.send(m);
+        }
+    };
+    let good = [ParamEntry::new(Axis::Yaw, ParamId(0), 4.0), ParamEntry::new(Axis::Pitch, ParamId(1), 0.5)];
+    send_set(&mut rig, &good, &mut buf);
+    assert_eq!(rig.node.joint(Axis::Yaw).config().torque_limit, 4.0);
+    assert_eq!(rig.node.joint(Axis::Pitch).config().speed_limit, 0.5);
+    let bad = [ParamEntry::new(Axis::Yaw, ParamId(0), 5.0), ParamEntry::new(Axis::Pitch, ParamId(1), 50.0)];
+    send_set(&mut rig, &bad, &mut buf);
+    assert_eq!(rig.node.joint(Axis::Yaw).config().torque_limit, 4.0);
+    assert_eq!(rig.node.counters().rejected, 1);
+    let acks: Vec<_> = std::iter::from_fn(|| rig.node.poll_transmit())
+        .filter_map(|f| match Message::decode(f.id().raw(), f.data()).unwrap() {
+            Message::TransferAck(a) => Some(a.status),
+            _ => None,
+        })
+        .collect();
+    use snake_protocol::transfer::AckStatus::{Complete, Ready};
+    assert_eq!(acks, [Ready, Complete, Ready, Complete]);
+}
+
+#[test]
+fn states_follow_each_sync_and_faults_are_reported_when_they_change() {
+    let mut rig = Rig::new();
+    rig.plants[0].angle = 0.1;
+    rig.period(|_| {});
+    let states: Vec<_> = rig
+        .sent
+        .iter()
+        .filter_map(|m| match m {
+            Message::JointState(s) => Some(*s),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(states.len(), 2, "one state per joint per sync");
+    assert_eq!((states[0].axis, states[1].axis), (Axis::Yaw, Axis::Pitch));
+    assert_eq!(states[0].angle.raw(), 1000);
+    assert_eq!(states[0].source.get(), ME);
+    rig.sent.clear();
+    rig.send(Message::EStop(EStop { source: Source::Brain, cause: StopCause::Commanded }));
+    rig.tick();
+    let reports: Vec<_> = rig
+        .sent
+        .iter()
+        .filter_map(|m| match m {
+            Message::Fault(f) => Some(*f),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(reports.len(), 2);
+    assert!(reports.iter().all(|r| r.faults.contains(Fault::EmergencyStop)));
+    rig.sent.clear();
+    rig.tick();
+    assert!(!rig.sent.iter().any(|m| matches!(m, Message::Fault(_))), "reported once, not every tick");
+    // After an emergency stop no setpoint moves the joint.
+    rig.period(|r| r.setpoint(Axis::Yaw, Mode::Torque, 0.0, 2.0));
+    assert_eq!(rig.torques, [0.0, 0.0]);
+}
+
+#[test]
+fn the_gait_axis_can_be_swapped_at_run_time() {
+    let mut rig = Rig::new();
+    rig.period(|r| {
+        r.setpoint(Axis::Pitch, Mode::Torque, 0.0, 0.0);
+        r.send(Message::NodeCommand(NodeCommand {
+            dest: Destination::Module(r.node.id()),
+            command: BusCommand::SetGaitAxis(Axis::Pitch),
+        }));
+    });
+    rig.period(|r| r.group_torque(1.5));
+    assert_eq!(rig.torques[0], 0.0);
+    assert!(rig.torques[1] > 1.0, "{:?}", rig.torques);
+}
