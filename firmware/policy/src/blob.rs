@@ -1,0 +1,104 @@
+//! The policy blob: what the quantizer writes, the bus carries (`TransferKind::PolicyBlob`) and the
+//! brain loads.
+//!
+//! Layout: the postcard encoding of `(magic, version, N, [layer; 3])`, each layer as
+//! [`Layer`] (widths, weight bytes, biases, requantisation scales), followed by the CRC-32 of those
+//! bytes, little-endian (the protocol's CRC, the one the segmented transfer also checks). Loading
+//! checks, in order: the magic, the version, the CRC, the encoding (no trailing bytes), every shape
+//! and range ([`Policy::new`]) and N. Anything else is refused; the brain then stays in its safe mode.
+
+use serde::{Deserialize, Serialize};
+use snake_protocol::transfer::crc32;
+
+use crate::layer::Layer;
+use crate::policy::{LAYERS, Policy};
+
+/// First bytes of every blob.
+pub const MAGIC: [u8; 4] = *b"SNKP";
+/// Format version this firmware reads; bumped whenever the layout, the arithmetic or the observation
+/// normalisation changes meaning.
+pub const VERSION: u16 = 1;
+
+const CRC_BYTES: usize = 4;
+
+/// Why a blob was refused. Numbers are stable (they go in logs and on the bus).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(u8)]
+pub enum BlobError {
+    /// Shorter than its header and CRC, or than the lengths it announces.
+    Truncated = 1,
+    /// Does not start with [`MAGIC`].
+    BadMagic = 2,
+    /// A format version other than [`VERSION`].
+    UnsupportedVersion = 3,
+    /// The CRC-32 does not match the bytes.
+    BadCrc = 4,
+    /// Not a postcard encoding of a policy, or bytes after it.
+    Malformed = 5,
+    /// N outside `MIN_MODULES..=MAX_MODULES`.
+    ModulesOutOfRange = 6,
+    /// A valid policy, but for a snake with another number of modules.
+    WrongModules = 7,
+    /// Layer widths that do not chain from 6N-3 to N-1, exceed `MAX_HIDDEN`, or disagree with the
+    /// lengths of their weights, biases or scales.
+    BadShape = 8,
+    /// A requantisation mantissa not normalised or a shift out of range.
+    BadScale = 9,
+    /// A bias beyond `BIAS_LIMIT`.
+    BadBias = 10,
+}
+
+/// The buffer cannot hold the blob.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct BufferTooSmall;
+
+#[derive(Serialize, Deserialize)]
+struct Header {
+    magic: [u8; 4],
+    version: u16,
+}
+
+impl<'a> Policy<'a> {
+    /// Checks `blob` and returns the policy it holds, if it is for a snake of `modules` modules.
+    pub fn load(blob: &'a [u8], modules: u8) -> Result<Self, BlobError> {
+        let body_len = blob.len().checked_sub(CRC_BYTES).ok_or(BlobError::Truncated)?;
+        let (body, crc) = blob.split_at(body_len);
+        let (header, _) = postcard::take_from_bytes::<Header>(body).map_err(decode_error)?;
+        if header.magic != MAGIC {
+            return Err(BlobError::BadMagic);
+        }
+        if header.version != VERSION {
+            return Err(BlobError::UnsupportedVersion);
+        }
+        if crc32(body).to_le_bytes() != crc {
+            return Err(BlobError::BadCrc);
+        }
+        let ((_, n, layers), rest): ((Header, u8, [Layer<'a>; LAYERS]), _) =
+            postcard::take_from_bytes(body).map_err(decode_error)?;
+        if !rest.is_empty() {
+            return Err(BlobError::Malformed);
+        }
+        let policy = Policy::new(n, layers)?;
+        if n != modules {
+            return Err(BlobError::WrongModules);
+        }
+        Ok(policy)
+    }
+
+    /// Writes the blob into `buf`, returning its length.
+    pub fn encode(&self, buf: &mut [u8]) -> Result<usize, BufferTooSmall> {
+        let header = Header { magic: MAGIC, version: VERSION };
+        let body = (&header, self.layout().modules(), self.layers());
+        let len = postcard::to_slice(&body, buf).map_err(|_| BufferTooSmall)?.len();
+        let crc = crc32(buf.get(..len).ok_or(BufferTooSmall)?).to_le_bytes();
+        buf.get_mut(len..len + CRC_BYTES).ok_or(BufferTooSmall)?.copy_from_slice(&crc);
+        Ok(len + CRC_BYTES)
+    }
+}
+
+fn decode_error(e: postcard::Error) -> BlobError {
+    match e {
+        postcard::Error::DeserializeUnexpectedEnd => BlobError::Truncated,
+        _ => BlobError::Malformed,
+    }
+}

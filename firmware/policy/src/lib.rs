@@ -1,0 +1,37 @@
+//! The snake robot's policy on the brain's MCU: integer-only inference of the actor network, the
+//! blob it arrives in, and the observation it reads.
+//!
+//! # Arithmetic
+//!
+//! The actor is `6N-3 -> H1 (ReLU) -> H2 (ReLU) -> N-1 (tanh)`, `H1, H2 <= MAX_HIDDEN`. Weights are
+//! int8 with a scale per output channel, activations int16 with zero point 0, accumulators int32,
+//! and each output is requantised as TensorFlow Lite Micro and CMSIS-NN do (a Q31 mantissa and a
+//! shift, [`requant`]). The observation enters in Q15 ([`obs`]); the output layer's pre-activation is
+//! Q3.12 and goes through an integer tanh ([`tanh`]) to a Q15 action ([`action`]). No float, no
+//! allocation, no panic: every target computes the same bits, checked against golden vectors on x86
+//! and on a Cortex-M4 under QEMU (`firmware/ports/qemu`).
+//!
+//! # Blobs
+//!
+//! [`Policy::load`] checks a blob ([`blob`]) and borrows its weights; [`Policy::act`] runs it with
+//! buffers the caller owns ([`Scratch`]). The quantizer (`snake quantize`) writes blobs.
+#![cfg_attr(not(test), no_std)]
+#![cfg_attr(test, allow(clippy::unwrap_used, clippy::expect_used, clippy::panic, clippy::indexing_slicing))]
+#![warn(missing_docs)]
+
+pub mod action;
+pub mod blob;
+mod layer;
+pub mod obs;
+mod policy;
+pub mod requant;
+pub mod tanh;
+
+#[cfg(test)]
+mod tests;
+
+pub use blob::{BlobError, BufferTooSmall};
+pub use layer::{BIAS_LIMIT, Layer, MAX_HIDDEN};
+pub use obs::{Layout, MAX_ACTIONS, MAX_MODULES, MAX_OBSERVATION, MIN_MODULES, Observation, Signal};
+pub use policy::{Actions, LAYERS, ObservationLength, Policy, Scratch};
+pub use requant::Requant;
