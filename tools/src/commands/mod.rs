@@ -1,6 +1,7 @@
 //! The subcommands.
 
 mod budget;
+mod quantize;
 
 use clap::{Parser, Subcommand};
 
@@ -16,12 +17,15 @@ pub struct Cli {
 pub enum Command {
     /// Robot-bus load of a running snake, with worst-case bit stuffing.
     Budget(budget::Args),
+    /// Float actor weights (safetensors) -> policy blob, with the quantization report.
+    Quantize(quantize::Args),
 }
 
 impl Command {
     pub fn exec(self) -> Result<(), String> {
         match self {
             Command::Budget(args) => budget::exec(&args),
+            Command::Quantize(args) => quantize::exec(&args),
         }
     }
 }

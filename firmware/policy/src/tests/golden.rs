@@ -1,0 +1,40 @@
+//! The x86 side of the bit-exact check: these outputs are the ones the Cortex-M4 image must print.
+
+use crate::{Policy, Scratch};
+
+pub(super) const N5: &[u8] = include_bytes!("../../golden/n5_h16.blob");
+const N5_OBS: &[u8] = include_bytes!("../../golden/n5_h16.obs");
+const N9: &[u8] = include_bytes!("../../golden/n9_h32.blob");
+const N9_OBS: &[u8] = include_bytes!("../../golden/n9_h32.obs");
+const EXPECTED: &str = include_str!("../../golden/expected.txt");
+
+#[test]
+fn goldens_give_the_expected_bits() {
+    let mut lines = Vec::new();
+    for (name, modules, blob, obs) in [("n5_h16", 5, N5, N5_OBS), ("n9_h32", 9, N9, N9_OBS)] {
+        let policy = Policy::load(blob, modules).unwrap();
+        let values: Vec<i16> = obs.chunks_exact(2).map(|b| i16::from_le_bytes([b[0], b[1]])).collect();
+        for (i, o) in values.chunks_exact(policy.layout().observation_len()).enumerate() {
+            let actions = policy.act(o, &mut Scratch::new()).unwrap();
+            let hex: Vec<String> = actions.iter().map(|a| format!("{:04x}", *a as u16)).collect();
+            lines.push(format!("golden {name} {i} {}", hex.join(" ")));
+        }
+    }
+    assert_eq!(lines, EXPECTED.lines().collect::<Vec<_>>());
+}
+
+#[test]
+fn encode_reproduces_the_blob() {
+    let policy = Policy::load(N9, 9).unwrap();
+    let mut buf = [0u8; 4096];
+    let len = policy.encode(&mut buf).unwrap();
+    assert_eq!(&buf[..len], N9);
+    assert!(policy.encode(&mut buf[..len - 1]).is_err());
+}
+
+#[test]
+fn a_short_observation_is_refused() {
+    let policy = Policy::load(N5, 5).unwrap();
+    assert!(policy.act(&[0; 26], &mut Scratch::new()).is_err());
+    assert!(policy.act(&[0; 28], &mut Scratch::new()).is_err());
+}

@@ -1,0 +1,111 @@
+//! Every damaged blob is refused: each single-bit flip, each truncation, a wrong N, a wrong version,
+//! and layers that do not fit the checks even under a valid CRC.
+
+use snake_protocol::transfer::crc32;
+
+use super::golden::N5;
+use crate::{BlobError, Layer, Policy, Requant};
+
+/// `body` with a fresh CRC, so the checks after the CRC are the ones tested.
+fn sealed(body: &[u8]) -> Vec<u8> {
+    let mut blob = body.to_vec();
+    blob.extend(crc32(body).to_le_bytes());
+    blob
+}
+
+fn body(blob: &[u8]) -> &[u8] {
+    &blob[..blob.len() - 4]
+}
+
+#[test]
+fn every_bit_flip_is_refused() {
+    let mut blob = N5.to_vec();
+    for bit in 0..blob.len() * 8 {
+        blob[bit / 8] ^= 1 << (bit % 8);
+        assert!(Policy::load(&blob, 5).is_err(), "bit {bit}");
+        blob[bit / 8] ^= 1 << (bit % 8);
+    }
+    assert!(Policy::load(&blob, 5).is_ok());
+}
+
+#[test]
+fn every_truncation_is_refused() {
+    for len in 0..N5.len() {
+        assert!(Policy::load(&N5[..len], 5).is_err(), "length {len}");
+    }
+    assert_eq!(Policy::load(&N5[..3], 5), Err(BlobError::Truncated));
+    assert_eq!(Policy::load(&sealed(&N5[..200]), 5), Err(BlobError::Truncated));
+    let mut long = body(N5).to_vec();
+    long.push(0);
+    assert_eq!(Policy::load(&sealed(&long), 5), Err(BlobError::Malformed));
+}
+
+#[test]
+fn wrong_n_version_and_magic_are_refused() {
+    assert_eq!(Policy::load(N5, 7), Err(BlobError::WrongModules));
+    let mut b = body(N5).to_vec();
+    assert_eq!(b[4], 1, "version 1 is one varint byte after the magic");
+    b[4] = 2;
+    assert_eq!(Policy::load(&sealed(&b), 5), Err(BlobError::UnsupportedVersion));
+    b[4] = 1;
+    b[0] = b'X';
+    assert_eq!(Policy::load(&sealed(&b), 5), Err(BlobError::BadMagic));
+    b[0] = b'S';
+    assert_eq!(b[5], 5, "N follows the version");
+    b[5] = 7;
+    assert_eq!(Policy::load(&sealed(&b), 7), Err(BlobError::BadShape));
+    b[5] = 1;
+    assert_eq!(Policy::load(&sealed(&b), 1), Err(BlobError::ModulesOutOfRange));
+    let mut crc = N5.to_vec();
+    *crc.last_mut().unwrap() ^= 1;
+    assert_eq!(Policy::load(&crc, 5), Err(BlobError::BadCrc));
+}
+
+/// Re-encodes the golden policy with one layer changed by `f`, skipping `Policy::new`'s checks.
+fn with_layer(f: impl FnOnce(&mut Layer<'static>)) -> Result<Policy<'static>, BlobError> {
+    let policy = Policy::load(N5, 5).unwrap();
+    let mut layers = policy.layers().clone();
+    f(&mut layers[1]);
+    let mut buf = vec![0u8; 4096];
+    let len = postcard::to_slice(&(crate::blob::MAGIC, crate::blob::VERSION, 5u8, &layers), &mut buf)
+        .unwrap()
+        .len();
+    let blob: &'static [u8] = Box::leak(sealed(&buf[..len]).into_boxed_slice());
+    Policy::load(blob, 5)
+}
+
+#[test]
+fn out_of_range_layers_are_refused() {
+    assert!(with_layer(|_| ()).is_ok());
+    assert_eq!(
+        with_layer(|l| l.scale[3] = Requant { multiplier: 5, shift: 0 }).err(),
+        Some(BlobError::BadScale)
+    );
+    assert_eq!(with_layer(|l| l.scale[0].shift = -32).err(), Some(BlobError::BadScale));
+    assert_eq!(with_layer(|l| l.bias[2] = crate::BIAS_LIMIT + 1).err(), Some(BlobError::BadBias));
+    assert_eq!(with_layer(|l| l.weights = &l.weights[1..]).err(), Some(BlobError::BadShape));
+    assert_eq!(with_layer(|l| l.inputs += 1).err(), Some(BlobError::BadShape));
+    assert_eq!(
+        with_layer(|l| {
+            l.bias.pop();
+        })
+        .err(),
+        Some(BlobError::BadShape)
+    );
+}
+
+proptest::proptest! {
+    /// Arbitrary bytes, and valid blobs with arbitrary bytes overwritten, load or fail but never panic.
+    #[test]
+    fn arbitrary_bytes_never_panic(
+        bytes in proptest::collection::vec(proptest::prelude::any::<u8>(), 0..2000),
+        at in 0usize..1128,
+        patch in proptest::collection::vec(proptest::prelude::any::<u8>(), 1..8),
+    ) {
+        let _ = Policy::load(&bytes, 5);
+        let mut blob = N5.to_vec();
+        let end = (at + patch.len()).min(blob.len());
+        blob[at..end].copy_from_slice(&patch[..end - at]);
+        proptest::prop_assert!(Policy::load(&blob, 5).is_err() || blob == N5);
+    }
+}

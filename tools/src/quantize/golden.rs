@@ -1,0 +1,64 @@
+//! The golden vectors of `firmware/policy/golden/`, regenerated from their seeds: this test is their
+//! provenance. `SNAKE_BLESS=1 cargo test -p snake-tools golden` rewrites them; the QEMU check
+//! (`.ci/qemu-test.sh`) and `snake-policy`'s own tests compare against them.
+
+use std::path::PathBuf;
+
+use snake_policy::{Layout, Scratch};
+
+use super::actor::FloatActor;
+use super::quantizer::{quantize, to_q15};
+use super::random_observations;
+
+/// Name, N, hidden widths, seed, gain on the output layer (a large one drives tanh into saturation).
+const GOLDENS: [(&str, u8, [usize; 2], u64, f32); 2] =
+    [("n5_h16", 5, [16, 16], 5, 1.0), ("n9_h32", 9, [32, 32], 9, 20.0)];
+/// Observations per golden: all -1, all +1, all 0, then random ones.
+const OBSERVATIONS: usize = 8;
+
+fn dir() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../firmware/policy/golden")
+}
+
+/// The files of every golden and the expected lines, as the generator makes them.
+fn generate() -> (Vec<(String, Vec<u8>)>, String) {
+    let mut files = Vec::new();
+    let mut expected = String::new();
+    for (name, modules, hidden, seed, gain) in GOLDENS {
+        let layout = Layout::new(modules).unwrap();
+        let mut actor = FloatActor::random(layout, hidden, seed);
+        actor.layers[2].weights.iter_mut().for_each(|w| *w *= gain);
+        let q = quantize(&actor, &random_observations(layout, 256, seed + 100));
+        let n = layout.observation_len();
+        let mut observations = vec![vec![-1.0; n], vec![1.0; n], vec![0.0; n]];
+        observations.extend(random_observations(layout, OBSERVATIONS - 3, seed + 200));
+        let policy = q.policy().unwrap();
+        let mut scratch = Scratch::new();
+        let mut obs_bytes = Vec::new();
+        for (i, obs) in observations.iter().enumerate() {
+            let fixed: Vec<i16> = obs.iter().map(|&x| to_q15(x)).collect();
+            obs_bytes.extend(fixed.iter().flat_map(|v| v.to_le_bytes()));
+            let actions = policy.act(&fixed, &mut scratch).unwrap();
+            let hex: Vec<String> = actions.iter().map(|a| format!("{:04x}", *a as u16)).collect();
+            expected.push_str(&format!("golden {name} {i} {}\n", hex.join(" ")));
+        }
+        files.push((format!("{name}.blob"), q.blob().unwrap()));
+        files.push((format!("{name}.obs"), obs_bytes));
+    }
+    (files, expected)
+}
+
+#[test]
+fn golden_vectors_are_reproducible() {
+    let (mut files, expected) = generate();
+    files.push(("expected.txt".into(), expected.into_bytes()));
+    let bless = std::env::var_os("SNAKE_BLESS").is_some();
+    for (file, bytes) in files {
+        let path = dir().join(&file);
+        if bless {
+            std::fs::write(&path, &bytes).unwrap();
+        }
+        let stored = std::fs::read(&path).unwrap_or_default();
+        assert!(stored == bytes, "{file} differs from its generator (SNAKE_BLESS=1 to rewrite)");
+    }
+}

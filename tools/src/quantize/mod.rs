@@ -1,0 +1,18 @@
+//! The quantizer: a float actor (safetensors) -> a policy blob for `snake-policy`, and the report of
+//! what quantization cost.
+
+pub mod actor;
+#[cfg(test)]
+mod golden;
+pub mod quantizer;
+pub mod rng;
+
+use snake_policy::Layout;
+
+use rng::Rng;
+
+/// `count` normalised observations uniform in [-1, 1]^(6N-3), from `seed`.
+pub fn random_observations(layout: Layout, count: usize, seed: u64) -> Vec<Vec<f32>> {
+    let mut rng = Rng::new(seed);
+    (0..count).map(|_| (0..layout.observation_len()).map(|_| rng.symmetric()).collect()).collect()
+}

@@ -1,0 +1,211 @@
+//! Float actor -> integer policy: per-output-channel int8 weights, int16 activations whose scales
+//! come from a calibration set, int32 biases, TFLM multipliers.
+
+use snake_policy::requant::{MANTISSA_MIN, SHIFT_MAX, SHIFT_MIN};
+use snake_policy::{BIAS_LIMIT, LAYERS, Layer, Policy, Requant, Scratch};
+
+use super::actor::FloatActor;
+
+/// Scale of the observation: Q15.
+pub const OBSERVATION_SCALE: f64 = 1.0 / 32768.0;
+/// Scale of the output layer's pre-activation: Q3.12, what the integer tanh takes.
+pub const PRE_TANH_SCALE: f64 = 1.0 / 4096.0;
+/// Head-room over the largest hidden activation seen in calibration.
+pub const CALIBRATION_MARGIN: f64 = 1.25;
+
+/// One quantized layer and the real scales it was made with.
+#[derive(Clone, Debug, PartialEq)]
+pub struct QuantLayer {
+    pub inputs: usize,
+    pub outputs: usize,
+    pub weights: Vec<u8>,
+    pub bias: Vec<i32>,
+    pub scale: Vec<Requant>,
+    pub input_scale: f64,
+    pub weight_scales: Vec<f64>,
+    pub output_scale: f64,
+    /// Biases that did not fit `BIAS_LIMIT` and were clamped.
+    pub clamped_biases: usize,
+}
+
+/// A quantized actor, owning its weights.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Quantized {
+    pub modules: u8,
+    pub layers: Vec<QuantLayer>,
+}
+
+/// The Q15 value nearest `x` in [-1, 1], as `Layout::observe` would give.
+pub fn to_q15(x: f32) -> i16 {
+    (f64::from(x) * 32768.0).round().clamp(-32767.0, 32767.0) as i16
+}
+
+/// TFLM's `QuantizeMultiplier`: `m = mantissa / 2^31 * 2^shift` with the mantissa in [2^30, 2^31);
+/// multipliers too small for a shift of -31 become 0 (as TFLM does), too large ones saturate.
+pub fn quantize_multiplier(m: f64) -> Requant {
+    if m <= 0.0 || !m.is_finite() {
+        return Requant { multiplier: 0, shift: 0 };
+    }
+    let mut exponent = m.log2().floor() as i32 + 1;
+    let mut mantissa = (m / 2f64.powi(exponent) * 2f64.powi(31)).round() as i64;
+    // log2 can land one off near powers of two; renormalise into [2^30, 2^31).
+    while mantissa >= 1 << 31 {
+        mantissa = (mantissa + 1) / 2;
+        exponent += 1;
+    }
+    while mantissa < i64::from(MANTISSA_MIN) {
+        mantissa *= 2;
+        exponent -= 1;
+    }
+    if exponent < i32::from(SHIFT_MIN) {
+        return Requant { multiplier: 0, shift: 0 };
+    }
+    if exponent > i32::from(SHIFT_MAX) {
+        return Requant { multiplier: i32::MAX, shift: SHIFT_MAX };
+    }
+    Requant { multiplier: mantissa as i32, shift: exponent as i8 }
+}
+
+/// Quantizes `actor`, choosing each hidden layer's activation scale from its largest output over
+/// `calibration` (normalised observations) with [`CALIBRATION_MARGIN`].
+pub fn quantize(actor: &FloatActor, calibration: &[Vec<f32>]) -> Quantized {
+    let mut peaks = [0f64; LAYERS];
+    for obs in calibration {
+        for (peak, out) in peaks.iter_mut().zip(actor.activations(obs)) {
+            *peak = out.iter().fold(*peak, |p, &v| p.max(f64::from(v.abs())));
+        }
+    }
+    let mut input_scale = OBSERVATION_SCALE;
+    let layers = actor
+        .layers
+        .iter()
+        .zip(peaks)
+        .enumerate()
+        .map(|(l, (layer, peak))| {
+            let output_scale = if l + 1 < LAYERS {
+                (peak * CALIBRATION_MARGIN).max(f64::MIN_POSITIVE) / f64::from(i16::MAX)
+            } else {
+                PRE_TANH_SCALE
+            };
+            let mut q = QuantLayer {
+                inputs: layer.inputs,
+                outputs: layer.outputs,
+                weights: Vec::with_capacity(layer.weights.len()),
+                bias: Vec::with_capacity(layer.outputs),
+                scale: Vec::with_capacity(layer.outputs),
+                input_scale,
+                weight_scales: Vec::with_capacity(layer.outputs),
+                output_scale,
+                clamped_biases: 0,
+            };
+            for (row, &b) in layer.weights.chunks_exact(layer.inputs).zip(&layer.bias) {
+                let max = row.iter().fold(0f64, |m, &w| m.max(f64::from(w.abs())));
+                let ws = if max > 0.0 { max / 127.0 } else { 1.0 };
+                q.weights.extend(
+                    row.iter().map(|&w| (f64::from(w) / ws).round().clamp(-127.0, 127.0) as i8 as u8),
+                );
+                let acc_scale = input_scale * ws;
+                let bias = (f64::from(b) / acc_scale).round();
+                let limit = f64::from(BIAS_LIMIT);
+                q.clamped_biases += usize::from(bias.abs() > limit);
+                q.bias.push(bias.clamp(-limit, limit) as i32);
+                q.scale.push(quantize_multiplier(acc_scale / output_scale));
+                q.weight_scales.push(ws);
+            }
+            input_scale = output_scale;
+            q
+        })
+        .collect();
+    Quantized { modules: actor.layout.modules(), layers }
+}
+
+impl Quantized {
+    /// The checked policy, borrowing these weights.
+    pub fn policy(&self) -> Result<Policy<'_>, String> {
+        fn layer(q: &QuantLayer) -> Result<Layer<'_>, String> {
+            Ok(Layer {
+                inputs: u16::try_from(q.inputs).map_err(|e| e.to_string())?,
+                outputs: u16::try_from(q.outputs).map_err(|e| e.to_string())?,
+                weights: &q.weights,
+                bias: heapless::Vec::from_slice(&q.bias).map_err(|_| "layer too wide")?,
+                scale: heapless::Vec::from_slice(&q.scale).map_err(|_| "layer too wide")?,
+            })
+        }
+        let layers: Vec<Layer<'_>> = self.layers.iter().map(layer).collect::<Result<_, _>>()?;
+        let layers = layers.try_into().map_err(|_| format!("the actor has {LAYERS} layers"))?;
+        Policy::new(self.modules, layers).map_err(|e| format!("refused by the policy checks: {e:?}"))
+    }
+
+    /// The blob.
+    pub fn blob(&self) -> Result<Vec<u8>, String> {
+        let policy = self.policy()?;
+        let channels: usize = self.layers.iter().map(|l| l.outputs).sum();
+        let mut buf = vec![0; policy.macs() + 16 * channels + 64];
+        let len = policy.encode(&mut buf).map_err(|_| "blob buffer too small".to_string())?;
+        buf.truncate(len);
+        Ok(buf)
+    }
+}
+
+/// Float-versus-quantized action error over a set of observations.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ActionError {
+    pub mean: f64,
+    pub max: f64,
+    pub actions: usize,
+}
+
+/// Runs both actors on each normalised observation and compares every action.
+pub fn action_error(
+    actor: &FloatActor,
+    policy: &Policy<'_>,
+    observations: &[Vec<f32>],
+) -> Result<ActionError, String> {
+    let mut scratch = Scratch::new();
+    let (mut sum, mut max, mut actions) = (0f64, 0f64, 0usize);
+    for obs in observations {
+        let q: Vec<i16> = obs.iter().map(|&x| to_q15(x)).collect();
+        let fixed = policy.act(&q, &mut scratch).map_err(|_| "observation length".to_string())?;
+        for (f, &i) in actor.act(obs).iter().zip(&fixed) {
+            let e = (f64::from(*f) - f64::from(i) / 32768.0).abs();
+            sum += e;
+            max = max.max(e);
+            actions += 1;
+        }
+    }
+    Ok(ActionError { mean: sum / actions.max(1) as f64, max, actions })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::random_observations;
+    use super::*;
+    use snake_policy::Layout;
+
+    #[test]
+    fn multipliers_are_tflm_multipliers() {
+        assert_eq!(quantize_multiplier(0.5), Requant { multiplier: 1 << 30, shift: 0 });
+        assert_eq!(quantize_multiplier(1.0), Requant { multiplier: 1 << 30, shift: 1 });
+        assert_eq!(quantize_multiplier(0.75), Requant { multiplier: 3 << 29, shift: 0 });
+        assert_eq!(quantize_multiplier(1e-12), Requant { multiplier: 0, shift: 0 });
+        for m in [1e-9, 3.7e-5, 0.0123, 0.999_999_999, 1.5, 1234.5] {
+            let r = quantize_multiplier(m);
+            assert!(r.is_valid());
+            let back = f64::from(r.multiplier) / 2f64.powi(31) * 2f64.powi(r.shift.into());
+            assert!((back / m - 1.0).abs() < 1e-9, "{m}: {r:?}");
+        }
+    }
+
+    /// The bar: 10,000 in-range observations through a randomly initialised 9-module actor
+    /// with 64x64 hidden layers; `snake quantize --random-init 1` prints the same figures.
+    #[test]
+    fn random_actor_within_two_hundredths() {
+        let nine = Layout::new(9).unwrap();
+        let actor = FloatActor::random(nine, [64, 64], 1);
+        let q = quantize(&actor, &random_observations(nine, 1000, 2));
+        let e = action_error(&actor, &q.policy().unwrap(), &random_observations(nine, 10_000, 3)).unwrap();
+        println!("mean {:.6} max {:.6} over {} actions", e.mean, e.max, e.actions);
+        assert!(e.max < 0.02, "{e:?}");
+        assert!(q.layers.iter().all(|l| l.clamped_biases == 0));
+    }
+}
