@@ -1,0 +1,113 @@
+//! `host-sim`: run the simulated snake headless under the built-in serpenoid gait.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::Parser;
+use indicatif::{ProgressBar, ProgressStyle};
+use snake_sim::gait::{GaitDriver, Serpenoid};
+use snake_sim::{GroundModel, RobotSpec, Sim, SurfaceChoice, report, run};
+
+/// Run the simulated snake robot under the built-in serpenoid gait and report how it crawled.
+#[derive(Debug, Parser)]
+#[command(name = "host-sim", version)]
+struct Args {
+    /// Robot spec (TOML); thesis defaults when omitted.
+    #[arg(long)]
+    spec: Option<PathBuf>,
+    /// Override the number of modules.
+    #[arg(long)]
+    modules: Option<usize>,
+    /// Override the ground model.
+    #[arg(long, value_parser = ["fast", "wheels"])]
+    ground: Option<String>,
+    /// Override the surface (training, unseen-1, unseen-2, unseen-3).
+    #[arg(long)]
+    surface: Option<String>,
+    /// Override the physics step, s.
+    #[arg(long)]
+    dt: Option<f32>,
+    /// Simulated seconds.
+    #[arg(long, default_value_t = 20.0)]
+    seconds: f64,
+    /// Gait amplitude, deg.
+    #[arg(long, default_value_t = Serpenoid::default().amplitude_deg)]
+    amplitude: f32,
+    /// Gait frequency, Hz.
+    #[arg(long, default_value_t = Serpenoid::default().frequency_hz)]
+    frequency: f32,
+    /// Phase lag between joints, deg.
+    #[arg(long, default_value_t = Serpenoid::default().phase_lag_deg)]
+    phase_lag: f32,
+    /// Offset (turning), deg.
+    #[arg(long, default_value_t = 0.0)]
+    offset: f32,
+    /// Where the CSV and plots go.
+    #[arg(long, default_value = "target/host-sim")]
+    out: PathBuf,
+}
+
+fn main() -> ExitCode {
+    match run_main(Args::parse()) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run_main(args: Args) -> Result<(), Box<dyn std::error::Error>> {
+    let mut spec = match &args.spec {
+        Some(path) => RobotSpec::load(path)?,
+        None => RobotSpec::default(),
+    };
+    if let Some(n) = args.modules {
+        spec.modules = n;
+    }
+    if let Some(g) = &args.ground {
+        spec.ground = if g == "wheels" { GroundModel::Wheels } else { GroundModel::Fast };
+    }
+    if let Some(s) = &args.surface {
+        spec.surface = SurfaceChoice::Named(s.clone());
+    }
+    if let Some(dt) = args.dt {
+        spec.dt = dt;
+    }
+    if !(args.seconds.is_finite() && args.seconds > 0.0) {
+        return Err(format!("--seconds {}: must be positive", args.seconds).into());
+    }
+    let gait = Serpenoid {
+        amplitude_deg: args.amplitude,
+        frequency_hz: args.frequency,
+        phase_lag_deg: args.phase_lag,
+        offset_deg: args.offset,
+    };
+    gait.validate(spec.joint_range_deg, spec.speed_limit_deg_s)?;
+    let mut sim = Sim::new(spec)?;
+    let bar = ProgressBar::new(1000);
+    bar.set_style(ProgressStyle::with_template(
+        "{bar:40} {percent:>3}% simulated, {elapsed} elapsed, eta {eta}",
+    )?);
+    let wall = std::time::Instant::now();
+    let (summary, samples) = run::run_gait(&mut sim, &GaitDriver::new(gait), args.seconds, 0.02, |f| {
+        bar.set_position((f * 1000.0) as u64)
+    });
+    bar.finish_and_clear();
+    let realtime = args.seconds / wall.elapsed().as_secs_f64();
+    std::fs::create_dir_all(&args.out)?;
+    let csv = args.out.join("trajectories.csv");
+    report::write_csv(&csv, &samples)?;
+    report::write_plots(&args.out, &samples)?;
+    println!(
+        "{} modules, {:?} ground, {} steps of {} ms",
+        sim.spec().modules,
+        sim.spec().ground,
+        sim.steps(),
+        sim.dt() * 1e3
+    );
+    println!("{summary}");
+    println!("realtime factor  {realtime:.1}x");
+    println!("wrote {}, positions.svg, velocities.svg, paths.svg in {}", csv.display(), args.out.display());
+    Ok(())
+}

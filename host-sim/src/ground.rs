@@ -1,0 +1,114 @@
+//! The fast ground model: no rapier contacts; each wheel's contact point gets an explicit normal
+//! force and a friction constraint.
+//!
+//! Normal force: the thesis's spring-damper (eq. 3.1), `f_n = s(d) (k d + b d')`, with `s` a smooth
+//! ramp over the 1e-4 m transition width of table 3.3. An explicit spring of stiffness `k` on a
+//! contact mass `m` is stable only while `sqrt(k/m) dt < 2`, so stiffness is capped at `m / dt²` and
+//! damping at `m / (2 dt)`: at dt 1 ms the thesis surfaces are below the caps, at 5 ms the contact is
+//! softer than the thesis's (penetration is reported).
+//!
+//! Friction is anisotropic, as passive wheels make it. Each contact point is tied to the ground by a
+//! rapier joint with no locked axis and two zero-speed velocity motors in the module's frame: across
+//! the module axis, where the wheel slides, the motor's force is capped at `mu · f_n`; along it,
+//! where the wheel rolls, at `rolling_resistance · f_n`. The solver then does what Coulomb friction
+//! does: it holds the point still while that takes less than the cap and slides at the cap beyond.
+//! An explicit friction force with the thesis's 1e-3 m/s stick-slip velocity would be far too stiff
+//! for a millisecond step; the constraint is implicit and stable at any step.
+
+use rapier3d::prelude::*;
+
+use crate::surface::Surface;
+
+/// Transition width of the normal-force ramp, m (table 3.3).
+const TRANSITION: f32 = 1e-4;
+/// Damping gain of the friction motors, N s/m: large enough to act as a velocity constraint, the
+/// force cap does the rest.
+const FRICTION_GAIN: f32 = 1e6;
+
+/// The contact model for one robot.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FastGround {
+    stiffness: f32,
+    damping: f32,
+    mu: f32,
+    rolling: f32,
+}
+
+impl FastGround {
+    /// The model for `surface` with `points` contacts sharing `module_mass`, stepped every `dt`.
+    /// Sliding uses the dynamic coefficient: the static one matters only below the thesis's 1e-3 m/s
+    /// critical velocity, and rapier's own contacts (the reference model) have a single coefficient.
+    pub fn new(surface: &Surface, rolling: f32, module_mass: f32, points: usize, dt: f32) -> Self {
+        let contact_mass = module_mass / points as f32;
+        Self {
+            stiffness: surface.stiffness.min(contact_mass / (dt * dt)),
+            damping: surface.damping.min(contact_mass / (2.0 * dt)),
+            mu: surface.mu_dynamic,
+            rolling,
+        }
+    }
+
+    /// Normal force (N) and penetration (m) of a contact point at `point` moving at `velocity`;
+    /// the ground is the plane z = 0.
+    pub fn normal(&self, point: Vector, velocity: Vector) -> (f32, f32) {
+        let depth = -point.z;
+        if depth <= 0.0 {
+            return (0.0, 0.0);
+        }
+        let ramp = smoothstep(depth / TRANSITION);
+        ((ramp * (self.stiffness * depth - self.damping * velocity.z)).max(0.0), depth)
+    }
+
+    /// A friction joint for the contact point `local` of a module (`body1` = module, `body2` =
+    /// ground).
+    pub fn friction_joint(local: Vector) -> GenericJoint {
+        GenericJointBuilder::new(JointAxesMask::empty())
+            .local_anchor1(local)
+            .motor_model(JointAxis::LinX, MotorModel::ForceBased)
+            .motor_velocity(JointAxis::LinX, 0.0, FRICTION_GAIN)
+            .motor_max_force(JointAxis::LinX, 0.0)
+            .motor_model(JointAxis::LinY, MotorModel::ForceBased)
+            .motor_velocity(JointAxis::LinY, 0.0, FRICTION_GAIN)
+            .motor_max_force(JointAxis::LinY, 0.0)
+            .contacts_enabled(false)
+            .build()
+    }
+
+    /// Sets a friction joint's caps for normal force `normal` at world point `at`.
+    pub fn update_friction(&self, joint: &mut GenericJoint, normal: f32, at: Vector) {
+        joint.set_local_anchor2(at);
+        joint.set_motor_max_force(JointAxis::LinX, self.rolling * normal);
+        joint.set_motor_max_force(JointAxis::LinY, self.mu * normal);
+    }
+}
+
+fn smoothstep(x: f32) -> f32 {
+    let x = x.clamp(0.0, 1.0);
+    x * x * (3.0 - 2.0 * x)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn normal_force_is_the_spring_damper() {
+        let g = FastGround::new(&Surface::TRAINING, 0.01, 0.7, 4, 0.001);
+        assert_eq!(g.normal(Vector::new(0.0, 0.0, 0.01), Vector::ZERO), (0.0, 0.0));
+        let (f, d) = g.normal(Vector::new(0.0, 0.0, -0.001), Vector::ZERO);
+        assert!((f - 10.0).abs() < 1e-3 && d == 0.001);
+        // Pulling out of the ground lowers it, never below zero.
+        let (f, _) = g.normal(Vector::new(0.0, 0.0, -0.001), Vector::new(0.0, 0.0, 0.1));
+        assert!((f - 6.0).abs() < 1e-3);
+        assert_eq!(g.normal(Vector::new(0.0, 0.0, -0.001), Vector::new(0.0, 0.0, 1.0)).0, 0.0);
+        // Within the transition width the force ramps in: half way at half the width.
+        assert!((g.normal(Vector::new(0.0, 0.0, -0.5e-4), Vector::ZERO).0 - 0.5 * 1e4 * 0.5e-4).abs() < 1e-5);
+    }
+
+    #[test]
+    fn large_steps_cap_the_stiffness() {
+        let g = FastGround::new(&Surface::UNSEEN_2, 0.0, 0.7, 4, 0.005);
+        let (f, _) = g.normal(Vector::new(0.0, 0.0, -0.001), Vector::ZERO);
+        assert!((f - 0.175 / 25e-6 * 0.001).abs() < 1e-2, "capped at m/dt²: {f}");
+    }
+}

@@ -1,0 +1,142 @@
+//! Builds the robot in a rapier world: modules in a line along -x from the head at the origin, a
+//! two-axis joint (yaw about z, pitch about y, roll locked) between consecutive modules, and for
+//! the reference ground model four wheels per module on free axles.
+
+use rapier3d::prelude::*;
+
+use crate::spec::{GroundModel, RobotSpec};
+use crate::surface::Surface;
+
+/// Where a module's wheels touch the ground, in the module frame.
+pub fn wheel_contacts(spec: &RobotSpec) -> [Vector; 4] {
+    let (a, w, z) =
+        (spec.axle_spacing / 2.0, spec.wheel_track / 2.0, -spec.diameter / 2.0 - spec.wheel_radius);
+    [Vector::new(a, w, z), Vector::new(a, -w, z), Vector::new(-a, w, z), Vector::new(-a, -w, z)]
+}
+
+/// Handles of the built robot.
+#[derive(Debug)]
+pub struct Body {
+    /// Module bodies, head first.
+    pub modules: Vec<RigidBodyHandle>,
+    /// Wheel colliders of each module (reference model only).
+    pub wheels: Vec<Vec<ColliderHandle>>,
+    /// The ground collider (reference model only).
+    pub ground: Option<ColliderHandle>,
+}
+
+/// Height of a module's axis above the ground when it rests on its wheels.
+pub fn ride_height(spec: &RobotSpec) -> f32 {
+    spec.diameter / 2.0 + spec.wheel_radius
+}
+
+/// The pose of every module, head at the origin heading +x, for joint angles `angles`
+/// (`[yaw, pitch]` per joint, rad): each module hangs off the rear anchor of the one in front.
+pub fn chain_poses(spec: &RobotSpec, angles: &[[f32; 2]]) -> Vec<Pose> {
+    let half = Vector::new(spec.link_length / 2.0, 0.0, 0.0);
+    let mut pose = Pose::from_translation(Vector::new(0.0, 0.0, ride_height(spec)));
+    let mut poses = vec![pose];
+    for [yaw, pitch] in angles.iter().copied().take(spec.modules - 1) {
+        let turn = Rotation::from_rotation_z(yaw) * Rotation::from_rotation_y(pitch);
+        let anchor = pose.translation + pose.rotation * -half;
+        let rotation = pose.rotation * turn;
+        pose = Pose::from_parts(anchor + rotation * -half, rotation);
+        poses.push(pose);
+    }
+    poses
+}
+
+/// Per-axis limits of every joint, `[yaw, pitch]`, each `[low, high]` rad.
+pub type JointLimits = Vec<[[f32; 2]; 2]>;
+
+/// Builds the robot into `world` for `surface`, with the joints at `angles` and limited to
+/// `limits`.
+pub fn build(
+    world: &mut PhysicsWorld,
+    spec: &RobotSpec,
+    surface: &Surface,
+    angles: &[[f32; 2]],
+    limits: &JointLimits,
+) -> Body {
+    let n = spec.modules;
+    let body_mass = match spec.ground {
+        GroundModel::Fast => spec.module_mass,
+        GroundModel::Wheels => spec.module_mass - 4.0 * spec.wheel_mass,
+    };
+    // A solid cylinder along x: radius r, length l.
+    let (r, l) = (spec.diameter / 2.0, spec.link_length * 0.9);
+    let ixx = 0.5 * body_mass * r * r;
+    let iyy = body_mass * (3.0 * r * r + l * l) / 12.0;
+    let props = MassProperties::new(Vector::ZERO, body_mass, Vector::new(ixx, iyy, iyy));
+    let modules: Vec<RigidBodyHandle> = chain_poses(spec, angles)
+        .into_iter()
+        .take(n)
+        .map(|pose| {
+            world.insert_body(
+                RigidBodyBuilder::dynamic().pose(pose).additional_mass_properties(props).can_sleep(false),
+            )
+        })
+        .collect();
+    let locked = JointAxesMask::LIN_X | JointAxesMask::LIN_Y | JointAxesMask::LIN_Z | JointAxesMask::ANG_X;
+    for (pair, [yaw, pitch]) in modules.windows(2).zip(limits) {
+        let [front, back] = pair else { continue };
+        let joint = GenericJointBuilder::new(locked)
+            .local_anchor1(Vector::new(-spec.link_length / 2.0, 0.0, 0.0))
+            .local_anchor2(Vector::new(spec.link_length / 2.0, 0.0, 0.0))
+            .limits(JointAxis::AngZ, *yaw)
+            .limits(JointAxis::AngY, *pitch)
+            // The joint's viscous damping as a zero-speed motor: implicit, so stable at any dt.
+            .motor_model(JointAxis::AngZ, MotorModel::ForceBased)
+            .motor_velocity(JointAxis::AngZ, 0.0, spec.joint_damping)
+            .motor_model(JointAxis::AngY, MotorModel::ForceBased)
+            .motor_velocity(JointAxis::AngY, 0.0, spec.joint_damping)
+            .contacts_enabled(false)
+            .build();
+        world.insert_impulse_joint(*front, *back, joint);
+    }
+    let (wheels, ground) = match spec.ground {
+        GroundModel::Fast => (vec![Vec::new(); n], None),
+        GroundModel::Wheels => {
+            let ground = world.insert_collider(
+                ColliderBuilder::halfspace(rapier3d::na::Unit::new_unchecked(Vector::Z))
+                    .friction(surface.mu_dynamic)
+                    .friction_combine_rule(CoefficientCombineRule::Min),
+                None,
+            );
+            let wheels = modules.iter().map(|&m| add_wheels(world, spec, surface, m)).collect();
+            (wheels, Some(ground))
+        }
+    };
+    Body { modules, wheels, ground }
+}
+
+/// Four wheels on free axles (revolute about the module's y axis).
+fn add_wheels(
+    world: &mut PhysicsWorld,
+    spec: &RobotSpec,
+    surface: &Surface,
+    module: RigidBodyHandle,
+) -> Vec<ColliderHandle> {
+    let pose = world.bodies.get(module).map_or(Pose::IDENTITY, |b| *b.position());
+    let rw = spec.wheel_radius;
+    let width = 0.01;
+    wheel_contacts(spec)
+        .iter()
+        .map(|contact| {
+            let axle = Vector::new(contact.x, contact.y, contact.z + rw);
+            let (body, collider) = world.insert(
+                RigidBodyBuilder::dynamic().pose(pose * Pose::from_translation(axle)).can_sleep(false),
+                ColliderBuilder::cylinder(width / 2.0, rw)
+                    .mass(spec.wheel_mass)
+                    .friction(surface.mu_dynamic)
+                    .friction_combine_rule(CoefficientCombineRule::Min),
+            );
+            let axle_joint = RevoluteJointBuilder::new(Vector::Y)
+                .local_anchor1(axle)
+                .local_anchor2(Vector::ZERO)
+                .contacts_enabled(false);
+            world.insert_impulse_joint(module, body, axle_joint);
+            collider
+        })
+        .collect()
+}
