@@ -46,17 +46,23 @@ pub fn chain_poses(spec: &RobotSpec, angles: &[[f32; 2]]) -> Vec<Pose> {
     poses
 }
 
-/// Per-axis limits of every joint, `[yaw, pitch]`, each `[low, high]` rad.
-pub type JointLimits = Vec<[[f32; 2]; 2]>;
+/// How one joint axis is built.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum AxisSetup {
+    /// Free within ±range.
+    Free,
+    /// Locked at this angle, rad (a stuck joint).
+    Stuck(f32),
+}
 
-/// Builds the robot into `world` for `surface`, with the joints at `angles` and limited to
-/// `limits`.
+/// Builds the robot into `world` for `surface`, with the joints at `angles` and their axes set up
+/// as `axes` (`[yaw, pitch]` per joint).
 pub fn build(
     world: &mut PhysicsWorld,
     spec: &RobotSpec,
     surface: &Surface,
     angles: &[[f32; 2]],
-    limits: &JointLimits,
+    axes: &[[AxisSetup; 2]],
 ) -> Body {
     let n = spec.modules;
     let body_mass = match spec.ground {
@@ -77,14 +83,27 @@ pub fn build(
             )
         })
         .collect();
-    let locked = JointAxesMask::LIN_X | JointAxesMask::LIN_Y | JointAxesMask::LIN_Z | JointAxesMask::ANG_X;
-    for (pair, [yaw, pitch]) in modules.windows(2).zip(limits) {
+    let range = spec.range();
+    for (pair, [yaw, pitch]) in modules.windows(2).zip(axes) {
         let [front, back] = pair else { continue };
+        // A stuck axis is locked in a joint frame turned to its angle; yaw turns first, then pitch,
+        // as the angles are measured.
+        let mut locked =
+            JointAxesMask::LIN_X | JointAxesMask::LIN_Y | JointAxesMask::LIN_Z | JointAxesMask::ANG_X;
+        let mut turn = Rotation::IDENTITY;
+        if let AxisSetup::Stuck(a) = yaw {
+            locked |= JointAxesMask::ANG_Z;
+            turn *= Rotation::from_rotation_z(*a);
+        }
+        if let AxisSetup::Stuck(a) = pitch {
+            locked |= JointAxesMask::ANG_Y;
+            turn *= Rotation::from_rotation_y(*a);
+        }
         let joint = GenericJointBuilder::new(locked)
-            .local_anchor1(Vector::new(-spec.link_length / 2.0, 0.0, 0.0))
+            .local_frame1(Pose::from_parts(Vector::new(-spec.link_length / 2.0, 0.0, 0.0), turn))
             .local_anchor2(Vector::new(spec.link_length / 2.0, 0.0, 0.0))
-            .limits(JointAxis::AngZ, *yaw)
-            .limits(JointAxis::AngY, *pitch)
+            .limits(JointAxis::AngZ, [-range, range])
+            .limits(JointAxis::AngY, [-range, range])
             // The joint's viscous damping as a zero-speed motor: implicit, so stable at any dt.
             .motor_model(JointAxis::AngZ, MotorModel::ForceBased)
             .motor_velocity(JointAxis::AngZ, 0.0, spec.joint_damping)

@@ -7,7 +7,7 @@ use rapier3d::prelude::*;
 use snake_protocol::Axis;
 
 use crate::ground::FastGround;
-use crate::robot::{self, Body, JointLimits, wheel_contacts};
+use crate::robot::{self, AxisSetup, Body, wheel_contacts};
 use crate::spec::{FaultSpec, GroundModel, RobotSpec, SpecError};
 use crate::surface::Surface;
 
@@ -108,23 +108,23 @@ impl Sim {
         }
         let range = spec.range();
         let mut angles = angles.to_vec();
-        let mut limits: JointLimits = vec![[[-range, range]; 2]; joints];
+        let mut axes = vec![[AxisSetup::Free; 2]; joints];
         let mut faults = vec![[AxisFaults { torque_scale: 1.0, ..AxisFaults::default() }; 2]; joints];
         for f in &spec.faults {
             let (module, axis) = f.joint();
             let (j, a) = (module - 1, axis.index());
-            let (Some(fault), Some(limit), Some(angle)) = (
+            let (Some(fault), Some(setup), Some(angle)) = (
                 faults.get_mut(j).and_then(|x| x.get_mut(a)),
-                limits.get_mut(j).and_then(|x| x.get_mut(a)),
+                axes.get_mut(j).and_then(|x| x.get_mut(a)),
                 angles.get_mut(j).and_then(|x| x.get_mut(a)),
             ) else {
                 continue;
             };
             match *f {
-                FaultSpec::Stuck { angle_deg, tolerance_deg, .. } => {
-                    let (at, tol) = (angle_deg.to_radians(), tolerance_deg.to_radians());
-                    *limit = [at - tol, at + tol];
-                    *angle = at;
+                // Locked exactly at the angle: within any tolerance the spec gives.
+                FaultSpec::Stuck { angle_deg, .. } => {
+                    *setup = AxisSetup::Stuck(angle_deg.to_radians());
+                    *angle = angle_deg.to_radians();
                 }
                 FaultSpec::Unpowered { .. } => fault.unpowered = true,
                 FaultSpec::Weak { scale, .. } => fault.torque_scale = scale,
@@ -138,10 +138,14 @@ impl Sim {
         let mut world = PhysicsWorld::new();
         world.gravity = Vector::new(0.0, 0.0, -9.81);
         world.integration_parameters.dt = spec.dt;
+        // A locked (stuck) joint under full torque needs more iterations to stay within hundredths
+        // of a degree: 4 give 0.07 deg, 8 give 0.025 deg.
+        let stuck = axes.iter().flatten().any(|a| matches!(a, AxisSetup::Stuck(_)));
+        world.integration_parameters.num_solver_iterations = if stuck { 8 } else { 4 };
         let contact = contact_softness(&surface, &spec);
         world.integration_parameters.contact_softness = contact;
         world.integration_parameters.static_contact_softness = contact;
-        let body = robot::build(&mut world, &spec, &surface, &angles, &limits);
+        let body = robot::build(&mut world, &spec, &surface, &angles, &axes);
         let fast = (spec.ground == GroundModel::Fast).then(|| {
             FastGround::new(
                 &surface,

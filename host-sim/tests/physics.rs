@@ -1,0 +1,166 @@
+//! The simulator checked against physics: chapter 2's controllability, agreement of the two ground
+//! models, determinism, and the plant faults.
+
+use snake_protocol::Axis;
+use snake_sim::gait::{GaitDriver, Serpenoid};
+use snake_sim::run::run_gait;
+use snake_sim::{FaultSpec, GroundModel, RobotSpec, Sim, Surface, SurfaceChoice};
+
+fn spec(modules: usize, ground: GroundModel) -> RobotSpec {
+    RobotSpec { modules, ground, ..RobotSpec::default() }
+}
+
+/// Centre-of-mass speed along x between `from` and `to` seconds of the default gait.
+fn steady_speed(spec: RobotSpec, from: f64, to: f64) -> f32 {
+    let mut sim = Sim::new(spec).unwrap();
+    let driver = GaitDriver::new(Serpenoid::default());
+    let (_, samples) = run_gait(&mut sim, &driver, to, 0.1, |_| {});
+    let com = |t: f64| {
+        let s = samples.iter().min_by(|a, b| (a.time - t).abs().total_cmp(&(b.time - t).abs())).unwrap();
+        s.modules.iter().map(|m| m.position.x).sum::<f32>() / s.modules.len() as f32
+    };
+    (com(to) - com(from)) / (to - from) as f32
+}
+
+#[test]
+fn isotropic_friction_cannot_move_the_centre_of_mass() {
+    // Chapter 2, eq. 2.3: with equal friction along and across, the centre of mass of a snake
+    // starting from rest does not accelerate, whatever the joints do.
+    let aniso = spec(9, GroundModel::Fast);
+    let iso = RobotSpec { rolling_resistance: Surface::TRAINING.mu_dynamic, ..aniso.clone() };
+    let travel = |spec: RobotSpec| {
+        let mut sim = Sim::new(spec).unwrap();
+        let start = sim.centre_of_mass();
+        run_gait(&mut sim, &GaitDriver::new(Serpenoid::default()), 6.0, 1.0, |_| {});
+        (sim.centre_of_mass() - start).truncate().length()
+    };
+    let (moved_aniso, moved_iso) = (travel(aniso), travel(iso));
+    println!("centre of mass moved {moved_aniso:.3} m anisotropic, {moved_iso:.5} m isotropic");
+    assert!(moved_aniso > 0.5);
+    assert!(moved_iso < 0.01 * moved_aniso, "isotropic {moved_iso} vs anisotropic {moved_aniso}");
+}
+
+#[test]
+fn fast_and_wheeled_ground_models_agree_within_5_percent() {
+    for n in [5, 9, 11] {
+        let fast = steady_speed(spec(n, GroundModel::Fast), 4.0, 12.0);
+        let wheels = steady_speed(spec(n, GroundModel::Wheels), 4.0, 12.0);
+        let diff = (fast - wheels) / wheels;
+        println!("{n} modules: fast {fast:.4} m/s, wheels {wheels:.4} m/s, {:+.1} %", diff * 100.0);
+        assert!(fast > 0.15, "{n} modules crawl at {fast} m/s");
+        assert!(diff.abs() < 0.05, "{n} modules: fast {fast} vs wheels {wheels}");
+    }
+}
+
+#[test]
+fn same_spec_and_seed_give_bit_identical_trajectories() {
+    let noisy = RobotSpec {
+        seed: 7,
+        faults: vec![FaultSpec::EncoderNoise { module: 2, axis: Axis::Yaw, std_deg: 0.5 }],
+        ..spec(7, GroundModel::Fast)
+    };
+    let run = |spec: RobotSpec| {
+        let mut sim = Sim::new(spec).unwrap();
+        let mut trace = Vec::new();
+        for _ in 0..1500 {
+            let readings: Vec<_> = (0..sim.spec().joints()).map(|j| sim.read_joint(j)).collect();
+            let torques: Vec<[f32; 2]> = readings
+                .iter()
+                .enumerate()
+                .map(|(j, r)| {
+                    let angle = r[0].map_or(0.0, |r| r.angle);
+                    let target = 0.5 * (sim.time() as f32 * 2.0 - j as f32).sin();
+                    [20.0 * (target - angle), 0.0]
+                })
+                .collect();
+            sim.step(&torques);
+            trace.extend(sim.modules().iter().flat_map(|m| m.position.to_array()).map(f32::to_bits));
+        }
+        trace
+    };
+    assert_eq!(run(noisy.clone()), run(noisy.clone()));
+    let other = RobotSpec { seed: 8, ..noisy.clone() };
+    assert_ne!(run(noisy), run(other), "the seed reaches the noise");
+}
+
+fn defective_11() -> RobotSpec {
+    RobotSpec {
+        modules: 11,
+        faults: vec![
+            FaultSpec::Stuck { module: 3, axis: Axis::Yaw, angle_deg: 0.0, tolerance_deg: 0.05 },
+            FaultSpec::Unpowered { module: 5, axis: Axis::Yaw },
+            FaultSpec::Stuck { module: 7, axis: Axis::Yaw, angle_deg: 6.8, tolerance_deg: 0.02 },
+        ],
+        ..RobotSpec::default()
+    }
+}
+
+#[test]
+fn stuck_joints_stay_within_their_tolerance_under_full_torque() {
+    let mut sim = Sim::new(defective_11()).unwrap();
+    let limit = sim.spec().torque_limit;
+    let mut worst = [0.0f32; 2];
+    for i in 0..3000 {
+        // Full torque on every joint, flipping every 0.25 s, while the gait shakes the body.
+        let sign = if (i / 250) % 2 == 0 { 1.0 } else { -1.0 };
+        sim.step(&[[sign * limit, 0.0]; 10]);
+        let at3 = sim.joint_state(2).0[0].to_degrees();
+        let at7 = sim.joint_state(6).0[0].to_degrees();
+        worst[0] = worst[0].max(at3.abs());
+        worst[1] = worst[1].max((at7 - 6.8).abs());
+    }
+    println!(
+        "stuck joints: module 3 within {:.4} deg of 0, module 7 within {:.4} deg of 6.8",
+        worst[0], worst[1]
+    );
+    assert!(worst[0] <= 0.05, "module 3 strayed {} deg", worst[0]);
+    assert!(worst[1] <= 0.02, "module 7 strayed {} deg", worst[1]);
+}
+
+#[test]
+fn an_unpowered_joint_moves_only_under_external_forces() {
+    // Torque commanded on the unpowered joint alone: nothing moves.
+    let mut sim = Sim::new(defective_11()).unwrap();
+    for _ in 0..1000 {
+        let mut torques = vec![[0.0; 2]; 10];
+        torques[4] = [6.5, 0.0];
+        sim.step(&torques);
+    }
+    assert_eq!(sim.applied()[4], [0.0, 0.0]);
+    assert!(sim.joint_state(4).0[0].abs() < 1e-3, "moved by itself: {}", sim.joint_state(4).0[0]);
+    assert_eq!(sim.read_joint(4)[0].unwrap().current, 0.0);
+    // Its neighbours driving the body move it passively.
+    let driver = GaitDriver::new(Serpenoid::default());
+    let mut swing = 0.0f32;
+    for _ in 0..3000 {
+        let states: Vec<_> = (0..10).map(|j| sim.joint_state(j)).collect();
+        sim.step(&driver.torques(sim.time(), &states));
+        swing = swing.max(sim.joint_state(4).0[0].abs());
+    }
+    assert!(swing > 0.02, "the free joint swung only {swing} rad");
+}
+
+#[test]
+fn every_surface_runs_and_penetration_is_small() {
+    for (name, surface) in Surface::NAMED {
+        for ground in [GroundModel::Fast, GroundModel::Wheels] {
+            let spec = RobotSpec {
+                modules: 7,
+                ground,
+                surface: SurfaceChoice::Named(name.into()),
+                ..RobotSpec::default()
+            };
+            let mut sim = Sim::new(spec).unwrap();
+            let (summary, _) = run_gait(&mut sim, &GaitDriver::new(Serpenoid::default()), 3.0, 1.0, |_| {});
+            println!(
+                "{name:>9} {ground:?}: {:.3} m/s, max penetration {:.2} mm (static estimate {:.2} mm)",
+                summary.mean_speed,
+                summary.max_penetration * 1e3,
+                0.7 * 9.81 / 4.0 / surface.stiffness * 1e3
+            );
+            assert!(sim.is_finite());
+            assert!(summary.max_penetration < 0.01, "{name}: {} m", summary.max_penetration);
+            assert!(summary.joint_separation < 1e-3);
+        }
+    }
+}
