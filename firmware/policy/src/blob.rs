@@ -4,8 +4,8 @@
 //! Layout: the postcard encoding of `(magic, version, N, [layer; 3])`, each layer as
 //! [`Layer`] (widths, weight bytes, biases, requantisation scales), followed by the CRC-32 of those
 //! bytes, little-endian (the protocol's CRC, the one the segmented transfer also checks). Loading
-//! checks, in order: the magic, the version, the CRC, the encoding (no trailing bytes), every shape
-//! and range ([`Policy::new`]) and N. Anything else is refused; the brain then stays in its safe mode.
+//! checks, in order: the magic, the version, the CRC, the encoding (no trailing bytes) ([`decode`]),
+//! every shape and range ([`Policy::new`]) and N. Anything else is refused; the brain then stays in its safe mode.
 
 use serde::{Deserialize, Serialize};
 use snake_protocol::transfer::crc32;
@@ -46,6 +46,8 @@ pub enum BlobError {
     BadScale = 9,
     /// A bias beyond `BIAS_LIMIT`.
     BadBias = 10,
+    /// The caller's weight store is smaller than the policy's weights.
+    NoRoom = 11,
 }
 
 /// The buffer cannot hold the blob.
@@ -58,41 +60,49 @@ struct Header {
     version: u16,
 }
 
-impl<'a> Policy<'a> {
-    /// Checks `blob` and returns the policy it holds, if it is for a snake of `modules` modules.
-    pub fn load(blob: &'a [u8], modules: u8) -> Result<Self, BlobError> {
-        let body_len = blob.len().checked_sub(CRC_BYTES).ok_or(BlobError::Truncated)?;
-        let (body, crc) = blob.split_at(body_len);
-        let (header, _) = postcard::take_from_bytes::<Header>(body).map_err(decode_error)?;
-        if header.magic != MAGIC {
-            return Err(BlobError::BadMagic);
-        }
-        if header.version != VERSION {
-            return Err(BlobError::UnsupportedVersion);
-        }
-        if crc32(body).to_le_bytes() != crc {
-            return Err(BlobError::BadCrc);
-        }
-        let ((_, n, layers), rest): ((Header, u8, [Layer<'a>; LAYERS]), _) =
-            postcard::take_from_bytes(body).map_err(decode_error)?;
-        if !rest.is_empty() {
-            return Err(BlobError::Malformed);
-        }
-        let policy = Policy::new(n, layers)?;
+/// The N and layers of a blob whose magic, version, CRC and encoding are right; the layers are not
+/// yet checked against each other ([`Policy::new`] does that).
+pub fn decode(blob: &[u8]) -> Result<(u8, [Layer<'_>; LAYERS]), BlobError> {
+    let body_len = blob.len().checked_sub(CRC_BYTES).ok_or(BlobError::Truncated)?;
+    let (body, crc) = blob.split_at(body_len);
+    let (header, _) = postcard::take_from_bytes::<Header>(body).map_err(decode_error)?;
+    if header.magic != MAGIC {
+        return Err(BlobError::BadMagic);
+    }
+    if header.version != VERSION {
+        return Err(BlobError::UnsupportedVersion);
+    }
+    if crc32(body).to_le_bytes() != crc {
+        return Err(BlobError::BadCrc);
+    }
+    let ((_, modules, layers), rest): ((Header, u8, [Layer<'_>; LAYERS]), _) =
+        postcard::take_from_bytes(body).map_err(decode_error)?;
+    if !rest.is_empty() {
+        return Err(BlobError::Malformed);
+    }
+    Ok((modules, layers))
+}
+
+/// Writes the blob of an N-module actor into `buf`, returning its length. The layers are written as
+/// given; [`Policy::new`] tells whether they would load.
+pub fn encode(modules: u8, layers: &[Layer<'_>; LAYERS], buf: &mut [u8]) -> Result<usize, BufferTooSmall> {
+    let header = Header { magic: MAGIC, version: VERSION };
+    let len = postcard::to_slice(&(&header, modules, layers), buf).map_err(|_| BufferTooSmall)?.len();
+    let crc = crc32(buf.get(..len).ok_or(BufferTooSmall)?).to_le_bytes();
+    buf.get_mut(len..len + CRC_BYTES).ok_or(BufferTooSmall)?.copy_from_slice(&crc);
+    Ok(len + CRC_BYTES)
+}
+
+impl<'w> Policy<'w> {
+    /// Checks `blob` and returns the policy it holds, if it is for a snake of `modules` modules, with
+    /// its weights widened into `store` (see [`Policy::new`]).
+    pub fn load(blob: &[u8], modules: u8, store: &'w mut [i16]) -> Result<Self, BlobError> {
+        let (n, layers) = decode(blob)?;
+        let policy = Policy::new(n, &layers, store)?;
         if n != modules {
             return Err(BlobError::WrongModules);
         }
         Ok(policy)
-    }
-
-    /// Writes the blob into `buf`, returning its length.
-    pub fn encode(&self, buf: &mut [u8]) -> Result<usize, BufferTooSmall> {
-        let header = Header { magic: MAGIC, version: VERSION };
-        let body = (&header, self.layout().modules(), self.layers());
-        let len = postcard::to_slice(&body, buf).map_err(|_| BufferTooSmall)?.len();
-        let crc = crc32(buf.get(..len).ok_or(BufferTooSmall)?).to_le_bytes();
-        buf.get_mut(len..len + CRC_BYTES).ok_or(BufferTooSmall)?.copy_from_slice(&crc);
-        Ok(len + CRC_BYTES)
     }
 }
 

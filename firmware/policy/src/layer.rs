@@ -59,14 +59,54 @@ impl Layer<'_> {
         }
         Ok(())
     }
+}
+
+/// A checked layer as inference runs it: the int8 weights widened to int16 once, at load, so the
+/// inner loop multiplies 16-bit pairs (on a Cortex-M4, LLVM turns it into `SMLAD`, two MACs per
+/// instruction, as CMSIS-NN's kernels do).
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) struct Dense<'w> {
+    inputs: usize,
+    weights: &'w [i16],
+    bias: heapless::Vec<i32, MAX_HIDDEN>,
+    scale: heapless::Vec<Requant, MAX_HIDDEN>,
+}
+
+impl<'w> Dense<'w> {
+    /// `layer` (already checked) with its weights widened into `store`, which has exactly their count.
+    pub(crate) fn widen(layer: &Layer<'_>, store: &'w mut [i16]) -> Self {
+        for (w, &b) in store.iter_mut().zip(layer.weights) {
+            *w = i16::from(b as i8);
+        }
+        Self {
+            inputs: usize::from(layer.inputs),
+            weights: store,
+            bias: layer.bias.clone(),
+            scale: layer.scale.clone(),
+        }
+    }
+
+    /// Output width.
+    pub(crate) fn outputs(&self) -> usize {
+        self.bias.len()
+    }
+
+    /// Weights, i.e. multiply-accumulates per inference.
+    pub(crate) fn macs(&self) -> usize {
+        self.weights.len()
+    }
 
     /// `y = activation(requant(bias + W x))` for the first `outputs` entries of `y`; `x` holds at
-    /// least `inputs` values (checked by the caller).
-    pub(crate) fn forward(&self, x: &[i16], y: &mut [i16], activation: Activation) {
-        let rows = self.weights.chunks_exact(usize::from(self.inputs));
-        for (((out, row), &bias), &scale) in y.iter_mut().zip(rows).zip(&self.bias).zip(&self.scale) {
-            let acc = dot(bias, row, x);
-            let q = scale.apply(acc);
+    /// least `inputs` values (the caller's shapes are checked). The accumulators go through `acc` so
+    /// that the multiply-accumulate loop and the requantisation loop each keep their values in
+    /// registers.
+    pub(crate) fn forward(&self, x: &[i16], acc: &mut [i32], y: &mut [i16], activation: Activation) {
+        let Some(x) = x.get(..self.inputs) else { return };
+        for ((a, row), &bias) in acc.iter_mut().zip(self.weights.chunks_exact(self.inputs)).zip(&self.bias) {
+            *a = dot(bias, row, x);
+        }
+        for ((out, &a), &scale) in y.iter_mut().zip(acc.iter()).zip(&self.scale) {
+            let q = scale.apply(a);
             *out = match activation {
                 Activation::Relu => q.clamp(0, i16::MAX.into()) as i16,
                 Activation::Tanh => tanh_q15(q.clamp(i16::MIN.into(), i16::MAX.into()) as i16),
@@ -75,8 +115,14 @@ impl Layer<'_> {
     }
 }
 
-/// `acc + sum(w * x)`. Wrapping adds only to keep the loop free of overflow checks: [`BIAS_LIMIT`]
-/// and the bounded widths make overflow impossible.
-fn dot(acc: i32, w: &[u8], x: &[i16]) -> i32 {
-    w.iter().zip(x).fold(acc, |acc, (&w, &x)| acc.wrapping_add(i32::from(w as i8) * i32::from(x)))
+/// `acc + sum(w * x)` over equal lengths, in pairs (the shape LLVM's ARM parallel-DSP pass turns
+/// into `SMLAD`). Wrapping adds only to keep the loop free of overflow checks: [`BIAS_LIMIT`] and
+/// the bounded widths make overflow impossible.
+fn dot(acc: i32, w: &[i16], x: &[i16]) -> i32 {
+    let (w_pairs, w_last) = w.as_chunks::<2>();
+    let (x_pairs, x_last) = x.as_chunks::<2>();
+    let mac = |acc: i32, w: i16, x: i16| acc.wrapping_add(i32::from(w) * i32::from(x));
+    let acc =
+        w_pairs.iter().zip(x_pairs).fold(acc, |acc, (&[w0, w1], &[x0, x1])| mac(mac(acc, w0, x0), w1, x1));
+    w_last.iter().zip(x_last).fold(acc, |acc, (&w, &x)| mac(acc, w, x))
 }

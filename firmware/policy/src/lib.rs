@@ -13,8 +13,9 @@
 //!
 //! # Blobs
 //!
-//! [`Policy::load`] checks a blob ([`blob`]) and borrows its weights; [`Policy::act`] runs it with
-//! buffers the caller owns ([`Scratch`]). The quantizer (`snake quantize`) writes blobs.
+//! [`Policy::load`] checks a blob ([`blob`]) and widens its int8 weights into an int16 store the
+//! caller owns (so the inner loop is two MACs per `SMLAD` on the Cortex-M4); [`Policy::act`] runs it
+//! with activation buffers the caller owns ([`Scratch`]). The quantizer (`snake quantize`) writes blobs.
 #![cfg_attr(not(test), no_std)]
 #![cfg_attr(test, allow(clippy::unwrap_used, clippy::expect_used, clippy::panic, clippy::indexing_slicing))]
 #![warn(missing_docs)]
@@ -33,5 +34,5 @@ mod tests;
 pub use blob::{BlobError, BufferTooSmall};
 pub use layer::{BIAS_LIMIT, Layer, MAX_HIDDEN};
 pub use obs::{Layout, MAX_ACTIONS, MAX_MODULES, MAX_OBSERVATION, MIN_MODULES, Observation, Signal};
-pub use policy::{Actions, LAYERS, ObservationLength, Policy, Scratch};
+pub use policy::{Actions, LAYERS, MAX_WEIGHTS, ObservationLength, Policy, Scratch};
 pub use requant::Requant;

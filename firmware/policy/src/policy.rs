@@ -1,11 +1,15 @@
 //! The actor: observation -> hidden (ReLU) -> hidden (ReLU) -> actions (tanh), in integers.
 
 use crate::blob::BlobError;
-use crate::layer::{Activation, Layer, MAX_HIDDEN};
-use crate::obs::{Layout, MAX_ACTIONS};
+use crate::layer::{Activation, Dense, Layer, MAX_HIDDEN};
+use crate::obs::{Layout, MAX_ACTIONS, MAX_OBSERVATION};
 
 /// Layers of the actor: two hidden and the output.
 pub const LAYERS: usize = 3;
+
+/// Most weights of any policy: what a [`Policy`]'s weight store needs at most (22 KiB).
+pub const MAX_WEIGHTS: usize =
+    MAX_HIDDEN * MAX_OBSERVATION + MAX_HIDDEN * MAX_HIDDEN + MAX_HIDDEN * MAX_ACTIONS;
 
 /// Actions in Q15 (1.0 = 32768), one per yaw joint; scale by the torque limit with
 /// [`crate::action::torque`].
@@ -18,6 +22,7 @@ pub struct ObservationLength;
 /// Activation buffers the caller owns, so the policy itself stays immutable.
 #[derive(Clone, Debug)]
 pub struct Scratch {
+    acc: [i32; MAX_HIDDEN],
     a: [i16; MAX_HIDDEN],
     b: [i16; MAX_HIDDEN],
 }
@@ -25,7 +30,7 @@ pub struct Scratch {
 impl Scratch {
     /// Zeroed buffers.
     pub const fn new() -> Self {
-        Self { a: [0; MAX_HIDDEN], b: [0; MAX_HIDDEN] }
+        Self { acc: [0; MAX_HIDDEN], a: [0; MAX_HIDDEN], b: [0; MAX_HIDDEN] }
     }
 }
 
@@ -35,27 +40,34 @@ impl Default for Scratch {
     }
 }
 
-/// A checked quantized actor; its weights borrow the blob they came from.
+/// A checked quantized actor. Its weights live, widened to int16, in a store the caller owns (the
+/// blob itself can be dropped once loaded).
 #[derive(Clone, Debug, PartialEq)]
-pub struct Policy<'a> {
+pub struct Policy<'w> {
     layout: Layout,
-    layers: [Layer<'a>; LAYERS],
+    layers: [Dense<'w>; LAYERS],
 }
 
-impl<'a> Policy<'a> {
+impl<'w> Policy<'w> {
     /// The actor of an N-module snake from its layers, with the checks a loaded blob gets: the
     /// first layer takes 6N-3 inputs, each layer takes the previous one's outputs, the last gives
-    /// N-1, and every width, scale and bias is in range.
-    pub fn new(modules: u8, layers: [Layer<'a>; LAYERS]) -> Result<Self, BlobError> {
+    /// N-1, and every width, scale and bias is in range. The weights are widened into `store`,
+    /// which needs at least as many entries as the layers have weights ([`MAX_WEIGHTS`] always do).
+    pub fn new(modules: u8, layers: &[Layer<'_>; LAYERS], store: &'w mut [i16]) -> Result<Self, BlobError> {
         let layout = Layout::new(modules).map_err(|_| BlobError::ModulesOutOfRange)?;
         let mut inputs = layout.observation_len();
-        for layer in &layers {
+        for layer in layers {
             layer.check(inputs)?;
             inputs = usize::from(layer.outputs);
         }
         if inputs != layout.action_len() {
             return Err(BlobError::BadShape);
         }
+        let [l1, l2, l3] = layers;
+        let (s1, rest) = store.split_at_mut_checked(l1.weights.len()).ok_or(BlobError::NoRoom)?;
+        let (s2, rest) = rest.split_at_mut_checked(l2.weights.len()).ok_or(BlobError::NoRoom)?;
+        let (s3, _) = rest.split_at_mut_checked(l3.weights.len()).ok_or(BlobError::NoRoom)?;
+        let layers = [Dense::widen(l1, s1), Dense::widen(l2, s2), Dense::widen(l3, s3)];
         Ok(Self { layout, layers })
     }
 
@@ -64,14 +76,9 @@ impl<'a> Policy<'a> {
         self.layout
     }
 
-    /// The layers, input first.
-    pub fn layers(&self) -> &[Layer<'a>; LAYERS] {
-        &self.layers
-    }
-
-    /// Multiply-accumulates of one inference.
+    /// Multiply-accumulates of one inference (also the weight store it uses).
     pub fn macs(&self) -> usize {
-        self.layers.iter().map(|l| l.weights.len()).sum()
+        self.layers.iter().map(Dense::macs).sum()
     }
 
     /// The actions for a Q15 observation (from [`Layout::observe`]).
@@ -80,10 +87,10 @@ impl<'a> Policy<'a> {
             return Err(ObservationLength);
         }
         let [hidden1, hidden2, output] = &self.layers;
-        let Scratch { a, b } = scratch;
-        hidden1.forward(observation, a, Activation::Relu);
-        hidden2.forward(a, b, Activation::Relu);
-        output.forward(b, a, Activation::Tanh);
-        Ok(a.iter().take(self.layout.action_len()).copied().collect())
+        let Scratch { acc, a, b } = scratch;
+        hidden1.forward(observation, acc, a, Activation::Relu);
+        hidden2.forward(a, acc, b, Activation::Relu);
+        output.forward(b, acc, a, Activation::Tanh);
+        Ok(a.iter().take(output.outputs()).copied().collect())
     }
 }

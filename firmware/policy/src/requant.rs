@@ -1,7 +1,9 @@
 //! Fixed-point requantisation as TensorFlow Lite Micro and CMSIS-NN define it: a real multiplier
 //! `M = m * 2^shift` with `m` a Q31 mantissa in [0.5, 1), applied by a rounding doubling high multiply
 //! and a rounding right shift. Same rounding as theirs, so a model checked against their reference
-//! kernels gives the same integers here.
+//! kernels gives the same integers here. Only `M < 1` (shift <= 0) is accepted: an output scale finer
+//! than the accumulator's resolution buys nothing, the quantizer never makes one, and the inner loop
+//! is spared TFLM's left shift.
 
 use serde::{Deserialize, Serialize};
 
@@ -9,8 +11,8 @@ use serde::{Deserialize, Serialize};
 pub const MANTISSA_MIN: i32 = 1 << 30;
 /// Most negative shift (a right shift by 31).
 pub const SHIFT_MIN: i8 = -31;
-/// Largest shift (a left shift by 30, saturating).
-pub const SHIFT_MAX: i8 = 30;
+/// Largest shift: none (`M < 1`).
+pub const SHIFT_MAX: i8 = 0;
 
 /// A real multiplier `multiplier / 2^31 * 2^shift`; `multiplier` is 0 or in `[2^30, 2^31)`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -28,13 +30,15 @@ impl Requant {
             && (SHIFT_MIN..=SHIFT_MAX).contains(&self.shift)
     }
 
-    /// `x * M`, rounded as TFLM's `MultiplyByQuantizedMultiplier`. The left shift saturates where TFLM's
-    /// would overflow (undefined there), so every input has a defined result.
+    /// `x * M`, rounded as TFLM's `MultiplyByQuantizedMultiplier` (a positive shift, never valid, is
+    /// taken as 0).
     pub fn apply(self, x: i32) -> i32 {
-        let left = self.shift.clamp(0, SHIFT_MAX).unsigned_abs();
-        let right = i32::from(self.shift.min(0)).unsigned_abs();
-        let shifted = (i64::from(x) << left).clamp(i32::MIN.into(), i32::MAX.into()) as i32;
-        rounding_divide_by_pot(saturating_rounding_doubling_high_mul(shifted, self.multiplier), right)
+        rounding_divide_by_pot(saturating_rounding_doubling_high_mul(x, self.multiplier), self.right_shift())
+    }
+
+    /// The right shift, `-shift`.
+    pub fn right_shift(self) -> u32 {
+        i32::from(self.shift.min(0)).unsigned_abs()
     }
 }
 
@@ -86,8 +90,6 @@ mod tests {
         assert_eq!(Requant { multiplier: 1 << 30, shift: 0 }.apply(3), 2);
         // Ties of the high multiply go up (towards +inf), as in gemmlowp: -1.5 gives -1.
         assert_eq!(Requant { multiplier: 1 << 30, shift: 0 }.apply(-3), -1);
-        // The left shift saturates at i32::MAX before the multiply by 0.5.
-        assert_eq!(Requant { multiplier: 1 << 30, shift: 30 }.apply(1 << 20), 1 << 30);
     }
 
     #[test]
@@ -97,6 +99,7 @@ mod tests {
         assert!(!Requant { multiplier: (1 << 30) - 1, shift: 0 }.is_valid());
         assert!(!Requant { multiplier: -(1 << 30), shift: 0 }.is_valid());
         assert!(!Requant { multiplier: 1 << 30, shift: SHIFT_MAX + 1 }.is_valid());
+        assert!(!Requant { multiplier: 1 << 30, shift: SHIFT_MIN - 1 }.is_valid());
     }
 
     proptest! {

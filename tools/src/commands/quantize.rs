@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use snake_policy::Layout;
+use snake_policy::{Layout, MAX_WEIGHTS};
 
 #[path = "../quantize/mod.rs"]
 mod engine;
@@ -63,14 +63,15 @@ pub fn exec(args: &Args) -> Result<(), String> {
     if let Some(path) = &args.save_float {
         std::fs::write(path, actor.to_safetensors()?).map_err(|e| format!("{}: {e}", path.display()))?;
     }
-    let q = quantize(&actor, &random_observations(layout, args.calibration, args.seed));
+    let q = quantize(&actor, &random_observations(layout, args.calibration, args.seed))?;
     println!(
         "layer  in  out  input scale   weight scale (min..max)   output scale   shift (min..max)  clamped biases"
     );
     for (l, layer) in q.layers.iter().enumerate() {
         print_layer(l, layer);
     }
-    let policy = q.policy()?;
+    let mut store = vec![0; MAX_WEIGHTS];
+    let policy = q.policy(&mut store)?;
     let blob = q.blob()?;
     let observations = random_observations(layout, args.observations, args.seed + 1);
     let e = action_error(&actor, &policy, &observations)?;

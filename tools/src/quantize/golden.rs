@@ -4,7 +4,7 @@
 
 use std::path::PathBuf;
 
-use snake_policy::{Layout, Scratch};
+use snake_policy::{Layout, MAX_WEIGHTS, Scratch};
 
 use super::actor::FloatActor;
 use super::quantizer::{quantize, to_q15};
@@ -28,11 +28,12 @@ fn generate() -> (Vec<(String, Vec<u8>)>, String) {
         let layout = Layout::new(modules).unwrap();
         let mut actor = FloatActor::random(layout, hidden, seed);
         actor.layers[2].weights.iter_mut().for_each(|w| *w *= gain);
-        let q = quantize(&actor, &random_observations(layout, 256, seed + 100));
+        let q = quantize(&actor, &random_observations(layout, 256, seed + 100)).unwrap();
         let n = layout.observation_len();
         let mut observations = vec![vec![-1.0; n], vec![1.0; n], vec![0.0; n]];
         observations.extend(random_observations(layout, OBSERVATIONS - 3, seed + 200));
-        let policy = q.policy().unwrap();
+        let mut store = vec![0; MAX_WEIGHTS];
+        let policy = q.policy(&mut store).unwrap();
         let mut scratch = Scratch::new();
         let mut obs_bytes = Vec::new();
         for (i, obs) in observations.iter().enumerate() {

@@ -1,6 +1,7 @@
 //! Float actor -> integer policy: per-output-channel int8 weights, int16 activations whose scales
 //! come from a calibration set, int32 biases, TFLM multipliers.
 
+use snake_policy::blob::encode;
 use snake_policy::requant::{MANTISSA_MIN, SHIFT_MAX, SHIFT_MIN};
 use snake_policy::{BIAS_LIMIT, LAYERS, Layer, Policy, Requant, Scratch};
 
@@ -41,10 +42,11 @@ pub fn to_q15(x: f32) -> i16 {
 }
 
 /// TFLM's `QuantizeMultiplier`: `m = mantissa / 2^31 * 2^shift` with the mantissa in [2^30, 2^31);
-/// multipliers too small for a shift of -31 become 0 (as TFLM does), too large ones saturate.
-pub fn quantize_multiplier(m: f64) -> Requant {
+/// multipliers too small for a shift of -31 become 0 (as TFLM does); `None` for `m` that rounds to 1
+/// or more, which the policy does not take.
+pub fn quantize_multiplier(m: f64) -> Option<Requant> {
     if m <= 0.0 || !m.is_finite() {
-        return Requant { multiplier: 0, shift: 0 };
+        return Some(Requant { multiplier: 0, shift: 0 });
     }
     let mut exponent = m.log2().floor() as i32 + 1;
     let mut mantissa = (m / 2f64.powi(exponent) * 2f64.powi(31)).round() as i64;
@@ -58,17 +60,23 @@ pub fn quantize_multiplier(m: f64) -> Requant {
         exponent -= 1;
     }
     if exponent < i32::from(SHIFT_MIN) {
-        return Requant { multiplier: 0, shift: 0 };
+        return Some(Requant { multiplier: 0, shift: 0 });
     }
-    if exponent > i32::from(SHIFT_MAX) {
-        return Requant { multiplier: i32::MAX, shift: SHIFT_MAX };
-    }
-    Requant { multiplier: mantissa as i32, shift: exponent as i8 }
+    (exponent <= i32::from(SHIFT_MAX))
+        .then_some(Requant { multiplier: mantissa as i32, shift: exponent as i8 })
+}
+
+/// Largest weight scale of each row: `max |w| / 127`, or 1 for an all-zero row.
+fn weight_scale(row: &[f32]) -> f64 {
+    let max = row.iter().fold(0f64, |m, &w| m.max(f64::from(w.abs())));
+    if max > 0.0 { max / 127.0 } else { 1.0 }
 }
 
 /// Quantizes `actor`, choosing each hidden layer's activation scale from its largest output over
-/// `calibration` (normalised observations) with [`CALIBRATION_MARGIN`].
-pub fn quantize(actor: &FloatActor, calibration: &[Vec<f32>]) -> Quantized {
+/// `calibration` (normalised observations) with [`CALIBRATION_MARGIN`], but never finer than its
+/// accumulator's resolution (so every multiplier is below 1). Fails only for an output layer whose
+/// accumulator is coarser than the Q3.12 pre-activation, which takes weights beyond any trained actor's.
+pub fn quantize(actor: &FloatActor, calibration: &[Vec<f32>]) -> Result<Quantized, String> {
     let mut peaks = [0f64; LAYERS];
     for obs in calibration {
         for (peak, out) in peaks.iter_mut().zip(actor.activations(obs)) {
@@ -82,8 +90,10 @@ pub fn quantize(actor: &FloatActor, calibration: &[Vec<f32>]) -> Quantized {
         .zip(peaks)
         .enumerate()
         .map(|(l, (layer, peak))| {
+            let finest =
+                layer.weights.chunks_exact(layer.inputs).map(weight_scale).fold(0f64, f64::max) * input_scale;
             let output_scale = if l + 1 < LAYERS {
-                (peak * CALIBRATION_MARGIN).max(f64::MIN_POSITIVE) / f64::from(i16::MAX)
+                (peak * CALIBRATION_MARGIN / f64::from(i16::MAX)).max(finest * 1.001)
             } else {
                 PRE_TANH_SCALE
             };
@@ -99,8 +109,7 @@ pub fn quantize(actor: &FloatActor, calibration: &[Vec<f32>]) -> Quantized {
                 clamped_biases: 0,
             };
             for (row, &b) in layer.weights.chunks_exact(layer.inputs).zip(&layer.bias) {
-                let max = row.iter().fold(0f64, |m, &w| m.max(f64::from(w.abs())));
-                let ws = if max > 0.0 { max / 127.0 } else { 1.0 };
+                let ws = weight_scale(row);
                 q.weights.extend(
                     row.iter().map(|&w| (f64::from(w) / ws).round().clamp(-127.0, 127.0) as i8 as u8),
                 );
@@ -109,19 +118,23 @@ pub fn quantize(actor: &FloatActor, calibration: &[Vec<f32>]) -> Quantized {
                 let limit = f64::from(BIAS_LIMIT);
                 q.clamped_biases += usize::from(bias.abs() > limit);
                 q.bias.push(bias.clamp(-limit, limit) as i32);
-                q.scale.push(quantize_multiplier(acc_scale / output_scale));
+                let m = acc_scale / output_scale;
+                q.scale.push(
+                    quantize_multiplier(m)
+                        .ok_or(format!("layer {}: multiplier {m} is not below 1", l + 1))?,
+                );
                 q.weight_scales.push(ws);
             }
             input_scale = output_scale;
-            q
+            Ok(q)
         })
-        .collect();
-    Quantized { modules: actor.layout.modules(), layers }
+        .collect::<Result<_, String>>()?;
+    Ok(Quantized { modules: actor.layout.modules(), layers })
 }
 
 impl Quantized {
-    /// The checked policy, borrowing these weights.
-    pub fn policy(&self) -> Result<Policy<'_>, String> {
+    /// The layers as the blob holds them, borrowing these weights.
+    pub fn layers(&self) -> Result<[Layer<'_>; LAYERS], String> {
         fn layer(q: &QuantLayer) -> Result<Layer<'_>, String> {
             Ok(Layer {
                 inputs: u16::try_from(q.inputs).map_err(|e| e.to_string())?,
@@ -132,17 +145,24 @@ impl Quantized {
             })
         }
         let layers: Vec<Layer<'_>> = self.layers.iter().map(layer).collect::<Result<_, _>>()?;
-        let layers = layers.try_into().map_err(|_| format!("the actor has {LAYERS} layers"))?;
-        Policy::new(self.modules, layers).map_err(|e| format!("refused by the policy checks: {e:?}"))
+        layers.try_into().map_err(|_| format!("the actor has {LAYERS} layers"))
     }
 
-    /// The blob.
+    /// The checked policy, its weights widened into `store`.
+    pub fn policy<'w>(&self, store: &'w mut [i16]) -> Result<Policy<'w>, String> {
+        Policy::new(self.modules, &self.layers()?, store)
+            .map_err(|e| format!("refused by the policy checks: {e:?}"))
+    }
+
+    /// The blob, after checking that it loads.
     pub fn blob(&self) -> Result<Vec<u8>, String> {
-        let policy = self.policy()?;
-        let channels: usize = self.layers.iter().map(|l| l.outputs).sum();
-        let mut buf = vec![0; policy.macs() + 16 * channels + 64];
-        let len = policy.encode(&mut buf).map_err(|_| "blob buffer too small".to_string())?;
+        let layers = self.layers()?;
+        let macs: usize = self.layers.iter().map(|l| l.weights.len()).sum();
+        let mut buf = vec![0; macs + 16 * self.layers.iter().map(|l| l.outputs).sum::<usize>() + 64];
+        let len = encode(self.modules, &layers, &mut buf).map_err(|_| "blob buffer too small".to_string())?;
         buf.truncate(len);
+        Policy::load(&buf, self.modules, &mut vec![0; macs])
+            .map_err(|e| format!("the blob does not load: {e:?}"))?;
         Ok(buf)
     }
 }
@@ -180,16 +200,17 @@ pub fn action_error(
 mod tests {
     use super::super::random_observations;
     use super::*;
-    use snake_policy::Layout;
+    use snake_policy::{Layout, MAX_WEIGHTS};
 
     #[test]
     fn multipliers_are_tflm_multipliers() {
-        assert_eq!(quantize_multiplier(0.5), Requant { multiplier: 1 << 30, shift: 0 });
-        assert_eq!(quantize_multiplier(1.0), Requant { multiplier: 1 << 30, shift: 1 });
-        assert_eq!(quantize_multiplier(0.75), Requant { multiplier: 3 << 29, shift: 0 });
-        assert_eq!(quantize_multiplier(1e-12), Requant { multiplier: 0, shift: 0 });
-        for m in [1e-9, 3.7e-5, 0.0123, 0.999_999_999, 1.5, 1234.5] {
-            let r = quantize_multiplier(m);
+        assert_eq!(quantize_multiplier(0.5), Some(Requant { multiplier: 1 << 30, shift: 0 }));
+        assert_eq!(quantize_multiplier(0.75), Some(Requant { multiplier: 3 << 29, shift: 0 }));
+        assert_eq!(quantize_multiplier(1e-12), Some(Requant { multiplier: 0, shift: 0 }));
+        assert_eq!(quantize_multiplier(1.0), None);
+        assert_eq!(quantize_multiplier(1.0 - 1e-12), None, "rounds to 1");
+        for m in [1e-9, 3.7e-5, 0.0123, 0.999_999, 0.5 + 1e-12] {
+            let r = quantize_multiplier(m).unwrap();
             assert!(r.is_valid());
             let back = f64::from(r.multiplier) / 2f64.powi(31) * 2f64.powi(r.shift.into());
             assert!((back / m - 1.0).abs() < 1e-9, "{m}: {r:?}");
@@ -202,8 +223,10 @@ mod tests {
     fn random_actor_within_two_hundredths() {
         let nine = Layout::new(9).unwrap();
         let actor = FloatActor::random(nine, [64, 64], 1);
-        let q = quantize(&actor, &random_observations(nine, 1000, 2));
-        let e = action_error(&actor, &q.policy().unwrap(), &random_observations(nine, 10_000, 3)).unwrap();
+        let q = quantize(&actor, &random_observations(nine, 1000, 2)).unwrap();
+        let mut store = vec![0; MAX_WEIGHTS];
+        let e = action_error(&actor, &q.policy(&mut store).unwrap(), &random_observations(nine, 10_000, 3))
+            .unwrap();
         println!("mean {:.6} max {:.6} over {} actions", e.mean, e.max, e.actions);
         assert!(e.max < 0.02, "{e:?}");
         assert!(q.layers.iter().all(|l| l.clamped_biases == 0));

@@ -1,6 +1,7 @@
 //! The x86 side of the bit-exact check: these outputs are the ones the Cortex-M4 image must print.
 
-use crate::{Policy, Scratch};
+use crate::blob::{decode, encode};
+use crate::{MAX_WEIGHTS, Policy, Scratch};
 
 pub(super) const N5: &[u8] = include_bytes!("../../golden/n5_h16.blob");
 const N5_OBS: &[u8] = include_bytes!("../../golden/n5_h16.obs");
@@ -12,7 +13,8 @@ const EXPECTED: &str = include_str!("../../golden/expected.txt");
 fn goldens_give_the_expected_bits() {
     let mut lines = Vec::new();
     for (name, modules, blob, obs) in [("n5_h16", 5, N5, N5_OBS), ("n9_h32", 9, N9, N9_OBS)] {
-        let policy = Policy::load(blob, modules).unwrap();
+        let mut store = vec![0; MAX_WEIGHTS];
+        let policy = Policy::load(blob, modules, &mut store).unwrap();
         let values: Vec<i16> = obs.chunks_exact(2).map(|b| i16::from_le_bytes([b[0], b[1]])).collect();
         for (i, o) in values.chunks_exact(policy.layout().observation_len()).enumerate() {
             let actions = policy.act(o, &mut Scratch::new()).unwrap();
@@ -25,16 +27,26 @@ fn goldens_give_the_expected_bits() {
 
 #[test]
 fn encode_reproduces_the_blob() {
-    let policy = Policy::load(N9, 9).unwrap();
+    let (modules, layers) = decode(N9).unwrap();
     let mut buf = [0u8; 4096];
-    let len = policy.encode(&mut buf).unwrap();
+    let len = encode(modules, &layers, &mut buf).unwrap();
     assert_eq!(&buf[..len], N9);
-    assert!(policy.encode(&mut buf[..len - 1]).is_err());
+    assert!(encode(modules, &layers, &mut buf[..len - 1]).is_err());
 }
 
 #[test]
 fn a_short_observation_is_refused() {
-    let policy = Policy::load(N5, 5).unwrap();
+    let mut store = vec![0; MAX_WEIGHTS];
+    let policy = Policy::load(N5, 5, &mut store).unwrap();
     assert!(policy.act(&[0; 26], &mut Scratch::new()).is_err());
     assert!(policy.act(&[0; 28], &mut Scratch::new()).is_err());
+}
+
+#[test]
+fn the_store_must_hold_the_weights() {
+    let (_, layers) = decode(N5).unwrap();
+    let macs: usize = layers.iter().map(|l| l.weights.len()).sum();
+    let mut store = vec![0; macs];
+    assert_eq!(Policy::load(N5, 5, &mut store).unwrap().macs(), macs);
+    assert_eq!(Policy::load(N5, 5, &mut store[..macs - 1]), Err(crate::BlobError::NoRoom));
 }

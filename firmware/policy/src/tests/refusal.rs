@@ -4,7 +4,8 @@
 use snake_protocol::transfer::crc32;
 
 use super::golden::N5;
-use crate::{BlobError, Layer, Policy, Requant};
+use crate::blob::decode;
+use crate::{BlobError, Layer, MAX_WEIGHTS, Policy, Requant};
 
 /// `body` with a fresh CRC, so the checks after the CRC are the ones tested.
 fn sealed(body: &[u8]) -> Vec<u8> {
@@ -17,61 +18,61 @@ fn body(blob: &[u8]) -> &[u8] {
     &blob[..blob.len() - 4]
 }
 
+fn load(blob: &[u8], modules: u8) -> Result<(), BlobError> {
+    Policy::load(blob, modules, &mut vec![0; MAX_WEIGHTS]).map(|_| ())
+}
+
 #[test]
 fn every_bit_flip_is_refused() {
     let mut blob = N5.to_vec();
     for bit in 0..blob.len() * 8 {
         blob[bit / 8] ^= 1 << (bit % 8);
-        assert!(Policy::load(&blob, 5).is_err(), "bit {bit}");
+        assert!(load(&blob, 5).is_err(), "bit {bit}");
         blob[bit / 8] ^= 1 << (bit % 8);
     }
-    assert!(Policy::load(&blob, 5).is_ok());
+    assert!(load(&blob, 5).is_ok());
 }
 
 #[test]
 fn every_truncation_is_refused() {
     for len in 0..N5.len() {
-        assert!(Policy::load(&N5[..len], 5).is_err(), "length {len}");
+        assert!(load(&N5[..len], 5).is_err(), "length {len}");
     }
-    assert_eq!(Policy::load(&N5[..3], 5), Err(BlobError::Truncated));
-    assert_eq!(Policy::load(&sealed(&N5[..200]), 5), Err(BlobError::Truncated));
+    assert_eq!(load(&N5[..3], 5), Err(BlobError::Truncated));
+    assert_eq!(load(&sealed(&N5[..200]), 5), Err(BlobError::Truncated));
     let mut long = body(N5).to_vec();
     long.push(0);
-    assert_eq!(Policy::load(&sealed(&long), 5), Err(BlobError::Malformed));
+    assert_eq!(load(&sealed(&long), 5), Err(BlobError::Malformed));
 }
 
 #[test]
 fn wrong_n_version_and_magic_are_refused() {
-    assert_eq!(Policy::load(N5, 7), Err(BlobError::WrongModules));
+    assert_eq!(load(N5, 7), Err(BlobError::WrongModules));
     let mut b = body(N5).to_vec();
     assert_eq!(b[4], 1, "version 1 is one varint byte after the magic");
     b[4] = 2;
-    assert_eq!(Policy::load(&sealed(&b), 5), Err(BlobError::UnsupportedVersion));
+    assert_eq!(load(&sealed(&b), 5), Err(BlobError::UnsupportedVersion));
     b[4] = 1;
     b[0] = b'X';
-    assert_eq!(Policy::load(&sealed(&b), 5), Err(BlobError::BadMagic));
+    assert_eq!(load(&sealed(&b), 5), Err(BlobError::BadMagic));
     b[0] = b'S';
     assert_eq!(b[5], 5, "N follows the version");
     b[5] = 7;
-    assert_eq!(Policy::load(&sealed(&b), 7), Err(BlobError::BadShape));
+    assert_eq!(load(&sealed(&b), 7), Err(BlobError::BadShape));
     b[5] = 1;
-    assert_eq!(Policy::load(&sealed(&b), 1), Err(BlobError::ModulesOutOfRange));
+    assert_eq!(load(&sealed(&b), 1), Err(BlobError::ModulesOutOfRange));
     let mut crc = N5.to_vec();
     *crc.last_mut().unwrap() ^= 1;
-    assert_eq!(Policy::load(&crc, 5), Err(BlobError::BadCrc));
+    assert_eq!(load(&crc, 5), Err(BlobError::BadCrc));
 }
 
-/// Re-encodes the golden policy with one layer changed by `f`, skipping `Policy::new`'s checks.
-fn with_layer(f: impl FnOnce(&mut Layer<'static>)) -> Result<Policy<'static>, BlobError> {
-    let policy = Policy::load(N5, 5).unwrap();
-    let mut layers = policy.layers().clone();
+/// Re-encodes the golden policy with its middle layer changed by `f`, then loads it.
+fn with_layer(f: impl FnOnce(&mut Layer<'_>)) -> Result<(), BlobError> {
+    let (modules, mut layers) = decode(N5).unwrap();
     f(&mut layers[1]);
     let mut buf = vec![0u8; 4096];
-    let len = postcard::to_slice(&(crate::blob::MAGIC, crate::blob::VERSION, 5u8, &layers), &mut buf)
-        .unwrap()
-        .len();
-    let blob: &'static [u8] = Box::leak(sealed(&buf[..len]).into_boxed_slice());
-    Policy::load(blob, 5)
+    let len = crate::blob::encode(modules, &layers, &mut buf).unwrap();
+    load(&buf[..len], 5)
 }
 
 #[test]
@@ -102,10 +103,10 @@ proptest::proptest! {
         at in 0usize..1128,
         patch in proptest::collection::vec(proptest::prelude::any::<u8>(), 1..8),
     ) {
-        let _ = Policy::load(&bytes, 5);
+        let _ = load(&bytes, 5);
         let mut blob = N5.to_vec();
         let end = (at + patch.len()).min(blob.len());
         blob[at..end].copy_from_slice(&patch[..end - at]);
-        proptest::prop_assert!(Policy::load(&blob, 5).is_err() || blob == N5);
+        proptest::prop_assert!(load(&blob, 5).is_err() || blob == N5);
     }
 }
