@@ -1,0 +1,26 @@
+#!/usr/bin/env bash
+# The policy on a Cortex-M4 under QEMU: builds firmware/ports/qemu, runs it on mps2-an386, checks that
+# its output bits for every golden vector are the x86 build's, and prints its instruction counts.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+if ! command -v qemu-system-arm >/dev/null; then
+  export DEBIAN_FRONTEND=noninteractive
+  apt-get update -qq
+  apt-get install -y -qq qemu-system-arm >/dev/null
+fi
+
+# The x86 side: snake-policy's host build reproduces firmware/policy/golden/expected.txt.
+cargo test --quiet -p snake-policy --lib goldens_give_the_expected_bits
+
+out=$(mktemp)
+trap 'rm -f "$out"' EXIT
+# The image exits through semihosting: 0 when every call succeeded, 1 on any panic.
+(cd firmware/ports/qemu && timeout 300 cargo run --release --quiet) >"$out"
+
+if ! grep '^golden ' "$out" | diff -u firmware/policy/golden/expected.txt -; then
+  echo "FAIL: the Cortex-M4 output bits differ from the x86 build's (diff above)" >&2
+  exit 1
+fi
+echo "bit-exact: $(grep -c '^golden ' "$out") golden inferences identical on x86 and Cortex-M4"
+grep -E '^(clock|cost|memory) ' "$out"
