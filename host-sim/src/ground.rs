@@ -7,13 +7,17 @@
 //! damping at `m / (2 dt)`: at dt 1 ms the thesis surfaces are below the caps, at 5 ms the contact is
 //! softer than the thesis's (penetration is reported).
 //!
-//! Friction is anisotropic, as passive wheels make it. Each contact point is tied to the ground by a
-//! rapier joint with no locked axis and two zero-speed velocity motors in the module's frame: across
-//! the module axis, where the wheel slides, the motor's force is capped at `mu · f_n`; along it,
-//! where the wheel rolls, at `rolling_resistance · f_n`. The solver then does what Coulomb friction
-//! does: it holds the point still while that takes less than the cap and slides at the cap beyond.
-//! An explicit friction force with the thesis's 1e-3 m/s stick-slip velocity would be far too stiff
-//! for a millisecond step; the constraint is implicit and stable at any step.
+//! Friction is anisotropic, as passive wheels make it: the coefficient is `rolling_resistance` along
+//! the module axis, where the wheel rolls, and `mu` across it, where it slides; in between the
+//! friction limit is the ellipse with those half-axes. Each axle's contact is tied to the ground by
+//! a rapier joint with no locked axis and two zero-speed velocity motors, whose forces are capped at
+//! the ellipse's radius times the normal load. The motors' frame turns each step to the direction of
+//! maximum dissipation for the current sliding velocity (`-(μt² vt, μn² vn)`), so the friction is
+//! that of the elliptic cone: opposite to the velocity when the coefficients are equal, almost purely
+//! sideways for a wheel. The solver then does what Coulomb friction does: it holds the point still
+//! while that takes less than the cap and slides at the cap beyond. An explicit friction force with
+//! the thesis's 1e-3 m/s stick-slip velocity would be far too stiff for a millisecond step; the
+//! constraint is implicit and stable at any step.
 
 use rapier3d::prelude::*;
 
@@ -74,13 +78,42 @@ impl FastGround {
             .build()
     }
 
-    /// Sets a friction joint's caps for normal force `normal` at world point `at`.
-    pub fn update_friction(&self, joint: &mut GenericJoint, normal: f32, at: Vector) {
+    /// Sets a friction joint for normal force `normal` at world point `at`, where the contact moves
+    /// at `velocity` given in the module's frame.
+    pub fn update_friction(
+        &self,
+        joint: &mut GenericJoint,
+        local: Vector,
+        normal: f32,
+        at: Vector,
+        velocity: Vector,
+    ) {
+        let (mt, mn) = (self.rolling, self.mu);
+        let dissipation = Vector::new(mt * mt * velocity.x, mn * mn * velocity.y, 0.0);
+        let d = if velocity.truncate().length() < SLIDING || dissipation.length() == 0.0 {
+            Vector::X
+        } else {
+            dissipation.normalize()
+        };
+        let across = Vector::new(-d.y, d.x, 0.0);
+        joint.set_local_frame1(Pose::from_parts(local, Rotation::from_rotation_z(d.y.atan2(d.x))));
         joint.set_local_anchor2(at);
-        joint.set_motor_max_force(JointAxis::LinX, self.rolling * normal);
-        joint.set_motor_max_force(JointAxis::LinY, self.mu * normal);
+        joint.set_motor_max_force(JointAxis::LinX, self.radius(d) * normal);
+        joint.set_motor_max_force(JointAxis::LinY, self.radius(across) * normal);
+    }
+
+    /// Radius of the friction ellipse in the horizontal direction `d` (module frame).
+    fn radius(&self, d: Vector) -> f32 {
+        // 1 / sqrt((dt/μt)² + (dn/μn)²), with a zero coefficient giving no friction along its axis.
+        let part = |c: f32, mu: f32| if c == 0.0 { 0.0 } else { c / mu };
+        let inv = part(d.x, self.rolling).hypot(part(d.y, self.mu));
+        if inv.is_finite() && inv > 0.0 { 1.0 / inv } else { 0.0 }
     }
 }
+
+/// Below this contact speed, m/s, the contact is taken as sticking and the friction frame stays on
+/// the module axes.
+const SLIDING: f32 = 1e-4;
 
 fn smoothstep(x: f32) -> f32 {
     let x = x.clamp(0.0, 1.0);
@@ -103,6 +136,18 @@ mod tests {
         assert_eq!(g.normal(Vector::new(0.0, 0.0, -0.001), Vector::new(0.0, 0.0, 1.0)).0, 0.0);
         // Within the transition width the force ramps in: half way at half the width.
         assert!((g.normal(Vector::new(0.0, 0.0, -0.5e-4), Vector::ZERO).0 - 0.5 * 1e4 * 0.5e-4).abs() < 1e-5);
+    }
+
+    #[test]
+    fn the_friction_ellipse() {
+        let g = FastGround::new(&Surface::TRAINING, 0.01, 0.7, 4, 0.001);
+        assert!((g.radius(Vector::X) - 0.01).abs() < 1e-6);
+        assert!((g.radius(Vector::Y) - 3.0).abs() < 1e-5);
+        let iso = FastGround::new(&Surface::TRAINING, 3.0, 0.7, 4, 0.001);
+        assert!((iso.radius(Vector::new(0.6, 0.8, 0.0)) - 3.0).abs() < 1e-5);
+        let none = FastGround::new(&Surface::TRAINING, 0.0, 0.7, 4, 0.001);
+        assert_eq!(none.radius(Vector::X), 0.0);
+        assert!((none.radius(Vector::Y) - 3.0).abs() < 1e-6);
     }
 
     #[test]

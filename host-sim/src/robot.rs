@@ -7,11 +7,19 @@ use rapier3d::prelude::*;
 use crate::spec::{GroundModel, RobotSpec};
 use crate::surface::Surface;
 
-/// Where a module's wheels touch the ground, in the module frame.
+/// Where a module's wheels touch the ground, in the module frame: front left, front right, rear
+/// left, rear right.
 pub fn wheel_contacts(spec: &RobotSpec) -> [Vector; 4] {
     let (a, w, z) =
         (spec.axle_spacing / 2.0, spec.wheel_track / 2.0, -spec.diameter / 2.0 - spec.wheel_radius);
     [Vector::new(a, w, z), Vector::new(a, -w, z), Vector::new(-a, w, z), Vector::new(-a, -w, z)]
+}
+
+/// The middle of each axle's two contact points (front, rear), in the module frame: where the fast
+/// model's friction acts on the pair.
+pub fn axle_contacts(spec: &RobotSpec) -> [Vector; 2] {
+    let (a, z) = (spec.axle_spacing / 2.0, -spec.diameter / 2.0 - spec.wheel_radius);
+    [Vector::new(a, 0.0, z), Vector::new(-a, 0.0, z)]
 }
 
 /// Handles of the built robot.

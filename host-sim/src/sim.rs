@@ -7,7 +7,7 @@ use rapier3d::prelude::*;
 use snake_protocol::Axis;
 
 use crate::ground::FastGround;
-use crate::robot::{self, AxisSetup, Body, wheel_contacts};
+use crate::robot::{self, AxisSetup, Body, axle_contacts, wheel_contacts};
 use crate::spec::{FaultSpec, GroundModel, RobotSpec, SpecError};
 use crate::surface::Surface;
 
@@ -161,7 +161,7 @@ impl Sim {
                 body.modules
                     .iter()
                     .map(|&m| {
-                        wheel_contacts(&spec)
+                        axle_contacts(&spec)
                             .iter()
                             .map(|p| world.insert_impulse_joint(m, ground, FastGround::friction_joint(*p)))
                             .collect()
@@ -314,22 +314,30 @@ impl Sim {
         }
     }
 
+    /// Normal forces at each wheel, friction at each axle from its two wheels' load.
     fn apply_ground(&mut self, ground: &FastGround) {
-        let points = wheel_contacts(&self.spec);
+        let (wheels, axles) = (wheel_contacts(&self.spec), axle_contacts(&self.spec));
         for (i, (h, joints)) in self.body.modules.iter().zip(&self.friction).enumerate() {
             let Some(b) = self.world.bodies.get_mut(*h) else { continue };
             let pose = *b.position();
             let mut touching = false;
-            for (p, joint) in points.iter().zip(joints) {
+            let mut load = [0.0f32; 2];
+            for (k, p) in wheels.iter().enumerate() {
                 let world_point = pose * *p;
                 let (normal, depth) = ground.normal(world_point, b.velocity_at_point(world_point));
                 if normal > 0.0 {
                     touching = true;
                     self.max_depth = self.max_depth.max(depth);
                     b.add_force_at_point(Vector::Z * normal, world_point, true);
+                    if let Some(l) = load.get_mut(k / 2) {
+                        *l += normal;
+                    }
                 }
+            }
+            let velocities = axles.map(|p| pose.rotation.inverse() * b.velocity_at_point(pose * p));
+            for (((p, joint), normal), v) in axles.iter().zip(joints).zip(load).zip(velocities) {
                 if let Some(j) = self.world.impulse_joints.get_mut(*joint, false) {
-                    ground.update_friction(&mut j.data, normal, world_point);
+                    ground.update_friction(&mut j.data, *p, normal, pose * *p, v);
                 }
             }
             if let Some(slot) = self.contacts.get_mut(i) {
