@@ -4,6 +4,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::blob::BlobError;
+use crate::kernel::Kernel;
 use crate::requant::Requant;
 use crate::tanh::tanh_q15;
 
@@ -61,29 +62,41 @@ impl Layer<'_> {
     }
 }
 
+/// Row length of a layer in the weight store: the inputs rounded up to even, so that with a 4-byte
+/// aligned store every row is too (the zero padding adds nothing to the sums).
+pub(crate) const fn stride(inputs: usize) -> usize {
+    inputs.next_multiple_of(2)
+}
+
 /// A checked layer as inference runs it: the int8 weights widened to int16 once, at load, so the
-/// inner loop multiplies 16-bit pairs (on a Cortex-M4, LLVM turns it into `SMLAD`, two MACs per
-/// instruction, as CMSIS-NN's kernels do).
+/// inner loop multiplies 16-bit pairs (two MACs per `SMLAD` on a Cortex-M4, as CMSIS-NN's kernels
+/// do), in rows of [`stride`].
 #[derive(Clone, Debug, PartialEq)]
 pub(crate) struct Dense<'w> {
-    inputs: usize,
+    stride: usize,
     weights: &'w [i16],
     bias: heapless::Vec<i32, MAX_HIDDEN>,
     scale: heapless::Vec<Requant, MAX_HIDDEN>,
 }
 
 impl<'w> Dense<'w> {
-    /// `layer` (already checked) with its weights widened into `store`, which has exactly their count.
+    /// Store entries `layer` needs.
+    pub(crate) fn store_len(layer: &Layer<'_>) -> usize {
+        stride(layer.inputs.into()) * usize::from(layer.outputs)
+    }
+
+    /// `layer` (already checked) with its weights widened into `store`, of [`Dense::store_len`].
     pub(crate) fn widen(layer: &Layer<'_>, store: &'w mut [i16]) -> Self {
-        for (w, &b) in store.iter_mut().zip(layer.weights) {
-            *w = i16::from(b as i8);
+        let inputs = usize::from(layer.inputs);
+        let stride = stride(inputs);
+        for (row, bytes) in store.chunks_exact_mut(stride).zip(layer.weights.chunks_exact(inputs)) {
+            let (values, pad) = row.split_at_mut(inputs);
+            for (w, &b) in values.iter_mut().zip(bytes) {
+                *w = i16::from(b as i8);
+            }
+            pad.fill(0);
         }
-        Self {
-            inputs: usize::from(layer.inputs),
-            weights: store,
-            bias: layer.bias.clone(),
-            scale: layer.scale.clone(),
-        }
+        Self { stride, weights: store, bias: layer.bias.clone(), scale: layer.scale.clone() }
     }
 
     /// Output width.
@@ -91,19 +104,26 @@ impl<'w> Dense<'w> {
         self.bias.len()
     }
 
-    /// Weights, i.e. multiply-accumulates per inference.
-    pub(crate) fn macs(&self) -> usize {
+    /// Store entries in use.
+    pub(crate) fn store_used(&self) -> usize {
         self.weights.len()
     }
 
     /// `y = activation(requant(bias + W x))` for the first `outputs` entries of `y`; `x` holds at
-    /// least `inputs` values (the caller's shapes are checked). The accumulators go through `acc` so
-    /// that the multiply-accumulate loop and the requantisation loop each keep their values in
-    /// registers.
-    pub(crate) fn forward(&self, x: &[i16], acc: &mut [i32], y: &mut [i16], activation: Activation) {
-        let Some(x) = x.get(..self.inputs) else { return };
-        for ((a, row), &bias) in acc.iter_mut().zip(self.weights.chunks_exact(self.inputs)).zip(&self.bias) {
-            *a = dot(bias, row, x);
+    /// least [`stride`] values (the caller's shapes are checked), those past the inputs meet zero
+    /// weights. The accumulators go through `acc` so that the multiply-accumulate loop and the
+    /// requantisation loop each keep their values in registers.
+    pub(crate) fn forward(
+        &self,
+        kernel: &impl Kernel,
+        x: &[i16],
+        acc: &mut [i32],
+        y: &mut [i16],
+        activation: Activation,
+    ) {
+        let Some(x) = x.get(..self.stride) else { return };
+        for ((a, row), &bias) in acc.iter_mut().zip(self.weights.chunks_exact(self.stride)).zip(&self.bias) {
+            *a = kernel.dot(bias, row, x);
         }
         for ((out, &a), &scale) in y.iter_mut().zip(acc.iter()).zip(&self.scale) {
             let q = scale.apply(a);
@@ -113,16 +133,4 @@ impl<'w> Dense<'w> {
             };
         }
     }
-}
-
-/// `acc + sum(w * x)` over equal lengths, in pairs (the shape LLVM's ARM parallel-DSP pass turns
-/// into `SMLAD`). Wrapping adds only to keep the loop free of overflow checks: [`BIAS_LIMIT`] and
-/// the bounded widths make overflow impossible.
-fn dot(acc: i32, w: &[i16], x: &[i16]) -> i32 {
-    let (w_pairs, w_last) = w.as_chunks::<2>();
-    let (x_pairs, x_last) = x.as_chunks::<2>();
-    let mac = |acc: i32, w: i16, x: i16| acc.wrapping_add(i32::from(w) * i32::from(x));
-    let acc =
-        w_pairs.iter().zip(x_pairs).fold(acc, |acc, (&[w0, w1], &[x0, x1])| mac(mac(acc, w0, x0), w1, x1));
-    w_last.iter().zip(x_last).fold(acc, |acc, (&w, &x)| mac(acc, w, x))
 }

@@ -1,15 +1,16 @@
 //! The actor: observation -> hidden (ReLU) -> hidden (ReLU) -> actions (tanh), in integers.
 
 use crate::blob::BlobError;
-use crate::layer::{Activation, Dense, Layer, MAX_HIDDEN};
+use crate::kernel::{Kernel, Portable};
+use crate::layer::{Activation, Dense, Layer, MAX_HIDDEN, stride};
 use crate::obs::{Layout, MAX_ACTIONS, MAX_OBSERVATION};
 
 /// Layers of the actor: two hidden and the output.
 pub const LAYERS: usize = 3;
 
-/// Most weights of any policy: what a [`Policy`]'s weight store needs at most (22 KiB).
+/// Weight-store entries that every policy fits in (22 KiB): rows padded to even length.
 pub const MAX_WEIGHTS: usize =
-    MAX_HIDDEN * MAX_OBSERVATION + MAX_HIDDEN * MAX_HIDDEN + MAX_HIDDEN * MAX_ACTIONS;
+    MAX_HIDDEN * stride(MAX_OBSERVATION) + MAX_HIDDEN * MAX_HIDDEN + MAX_ACTIONS * MAX_HIDDEN;
 
 /// Actions in Q15 (1.0 = 32768), one per yaw joint; scale by the torque limit with
 /// [`crate::action::torque`].
@@ -19,10 +20,12 @@ pub type Actions = heapless::Vec<i16, MAX_ACTIONS>;
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct ObservationLength;
 
-/// Activation buffers the caller owns, so the policy itself stays immutable.
+/// Activation buffers the caller owns, so the policy itself stays immutable. Every field's size is a
+/// multiple of 4 bytes and the i32 field aligns the struct, so each buffer starts 4-byte aligned.
 #[derive(Clone, Debug)]
 pub struct Scratch {
     acc: [i32; MAX_HIDDEN],
+    input: [i16; stride(MAX_OBSERVATION)],
     a: [i16; MAX_HIDDEN],
     b: [i16; MAX_HIDDEN],
 }
@@ -30,7 +33,12 @@ pub struct Scratch {
 impl Scratch {
     /// Zeroed buffers.
     pub const fn new() -> Self {
-        Self { acc: [0; MAX_HIDDEN], a: [0; MAX_HIDDEN], b: [0; MAX_HIDDEN] }
+        Self {
+            acc: [0; MAX_HIDDEN],
+            input: [0; stride(MAX_OBSERVATION)],
+            a: [0; MAX_HIDDEN],
+            b: [0; MAX_HIDDEN],
+        }
     }
 }
 
@@ -52,7 +60,8 @@ impl<'w> Policy<'w> {
     /// The actor of an N-module snake from its layers, with the checks a loaded blob gets: the
     /// first layer takes 6N-3 inputs, each layer takes the previous one's outputs, the last gives
     /// N-1, and every width, scale and bias is in range. The weights are widened into `store`,
-    /// which needs at least as many entries as the layers have weights ([`MAX_WEIGHTS`] always do).
+    /// which needs one entry per weight plus one per row of odd length ([`MAX_WEIGHTS`] always do);
+    /// inference runs fastest with a 4-byte aligned store.
     pub fn new(modules: u8, layers: &[Layer<'_>; LAYERS], store: &'w mut [i16]) -> Result<Self, BlobError> {
         let layout = Layout::new(modules).map_err(|_| BlobError::ModulesOutOfRange)?;
         let mut inputs = layout.observation_len();
@@ -64,9 +73,9 @@ impl<'w> Policy<'w> {
             return Err(BlobError::BadShape);
         }
         let [l1, l2, l3] = layers;
-        let (s1, rest) = store.split_at_mut_checked(l1.weights.len()).ok_or(BlobError::NoRoom)?;
-        let (s2, rest) = rest.split_at_mut_checked(l2.weights.len()).ok_or(BlobError::NoRoom)?;
-        let (s3, _) = rest.split_at_mut_checked(l3.weights.len()).ok_or(BlobError::NoRoom)?;
+        let (s1, rest) = store.split_at_mut_checked(Dense::store_len(l1)).ok_or(BlobError::NoRoom)?;
+        let (s2, rest) = rest.split_at_mut_checked(Dense::store_len(l2)).ok_or(BlobError::NoRoom)?;
+        let (s3, _) = rest.split_at_mut_checked(Dense::store_len(l3)).ok_or(BlobError::NoRoom)?;
         let layers = [Dense::widen(l1, s1), Dense::widen(l2, s2), Dense::widen(l3, s3)];
         Ok(Self { layout, layers })
     }
@@ -76,21 +85,40 @@ impl<'w> Policy<'w> {
         self.layout
     }
 
-    /// Multiply-accumulates of one inference (also the weight store it uses).
+    /// Multiply-accumulates of one inference: the weights of the network.
     pub fn macs(&self) -> usize {
-        self.layers.iter().map(Dense::macs).sum()
+        let mut inputs = self.layout.observation_len();
+        self.layers.iter().map(|l| core::mem::replace(&mut inputs, l.outputs()) * l.outputs()).sum()
     }
 
-    /// The actions for a Q15 observation (from [`Layout::observe`]).
+    /// Weight-store entries in use.
+    pub fn store_len(&self) -> usize {
+        self.layers.iter().map(Dense::store_used).sum()
+    }
+
+    /// The actions for a Q15 observation (from [`Layout::observe`]), with the portable kernel.
     pub fn act(&self, observation: &[i16], scratch: &mut Scratch) -> Result<Actions, ObservationLength> {
+        self.act_with(&Portable, observation, scratch)
+    }
+
+    /// [`Policy::act`] with a port's own multiply-accumulate kernel.
+    pub fn act_with(
+        &self,
+        kernel: &impl Kernel,
+        observation: &[i16],
+        scratch: &mut Scratch,
+    ) -> Result<Actions, ObservationLength> {
         if observation.len() != self.layout.observation_len() {
             return Err(ObservationLength);
         }
         let [hidden1, hidden2, output] = &self.layers;
-        let Scratch { acc, a, b } = scratch;
-        hidden1.forward(observation, acc, a, Activation::Relu);
-        hidden2.forward(a, acc, b, Activation::Relu);
-        output.forward(b, acc, a, Activation::Tanh);
+        let Scratch { acc, input, a, b } = scratch;
+        // Copied so that the first layer, like the others, reads an aligned buffer; the one value of
+        // padding an odd length needs is the zero after the observation.
+        input.iter_mut().zip(observation.iter().chain(&[0])).for_each(|(i, &o)| *i = o);
+        hidden1.forward(kernel, input, acc, a, Activation::Relu);
+        hidden2.forward(kernel, a, acc, b, Activation::Relu);
+        output.forward(kernel, b, acc, a, Activation::Tanh);
         Ok(a.iter().take(output.outputs()).copied().collect())
     }
 }

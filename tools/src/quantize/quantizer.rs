@@ -3,7 +3,7 @@
 
 use snake_policy::blob::encode;
 use snake_policy::requant::{MANTISSA_MIN, SHIFT_MAX, SHIFT_MIN};
-use snake_policy::{BIAS_LIMIT, LAYERS, Layer, Policy, Requant, Scratch};
+use snake_policy::{BIAS_LIMIT, LAYERS, Layer, MAX_WEIGHTS, Policy, Requant, Scratch};
 
 use super::actor::FloatActor;
 
@@ -161,7 +161,7 @@ impl Quantized {
         let mut buf = vec![0; macs + 16 * self.layers.iter().map(|l| l.outputs).sum::<usize>() + 64];
         let len = encode(self.modules, &layers, &mut buf).map_err(|_| "blob buffer too small".to_string())?;
         buf.truncate(len);
-        Policy::load(&buf, self.modules, &mut vec![0; macs])
+        Policy::load(&buf, self.modules, &mut vec![0; MAX_WEIGHTS])
             .map_err(|e| format!("the blob does not load: {e:?}"))?;
         Ok(buf)
     }

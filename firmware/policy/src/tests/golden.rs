@@ -34,6 +34,22 @@ fn encode_reproduces_the_blob() {
     assert!(encode(modules, &layers, &mut buf[..len - 1]).is_err());
 }
 
+/// A kernel that skips alignment and pairs must give the same bits as the portable one.
+#[test]
+fn any_exact_kernel_gives_the_golden_bits() {
+    struct Naive;
+    impl crate::Kernel for Naive {
+        fn dot(&self, acc: i32, w: &[i16], x: &[i16]) -> i32 {
+            w.iter().zip(x).fold(acc, |a, (&w, &x)| a + i32::from(w) * i32::from(x))
+        }
+    }
+    let mut store = vec![0; MAX_WEIGHTS];
+    let policy = Policy::load(N9, 9, &mut store).unwrap();
+    let obs: Vec<i16> = N9_OBS[..2 * 51].chunks_exact(2).map(|b| i16::from_le_bytes([b[0], b[1]])).collect();
+    let mut scratch = Scratch::new();
+    assert_eq!(policy.act_with(&Naive, &obs, &mut scratch), policy.act(&obs, &mut scratch));
+}
+
 #[test]
 fn a_short_observation_is_refused() {
     let mut store = vec![0; MAX_WEIGHTS];
@@ -46,7 +62,10 @@ fn a_short_observation_is_refused() {
 fn the_store_must_hold_the_weights() {
     let (_, layers) = decode(N5).unwrap();
     let macs: usize = layers.iter().map(|l| l.weights.len()).sum();
-    let mut store = vec![0; macs];
-    assert_eq!(Policy::load(N5, 5, &mut store).unwrap().macs(), macs);
-    assert_eq!(Policy::load(N5, 5, &mut store[..macs - 1]), Err(crate::BlobError::NoRoom));
+    // 16 rows of 27 observations are padded to 28; the hidden rows are even already.
+    let needed = macs + 16;
+    let mut store = vec![0; needed];
+    let policy = Policy::load(N5, 5, &mut store).unwrap();
+    assert_eq!((policy.macs(), policy.store_len()), (macs, needed));
+    assert_eq!(Policy::load(N5, 5, &mut store[..needed - 1]), Err(crate::BlobError::NoRoom));
 }
