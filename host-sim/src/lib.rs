@@ -12,6 +12,7 @@ pub mod report;
 mod robot;
 pub mod run;
 mod sim;
+pub mod soak;
 pub mod spec;
 mod surface;
 

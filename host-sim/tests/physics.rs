@@ -164,3 +164,12 @@ fn every_surface_runs_and_penetration_is_small() {
         }
     }
 }
+
+#[test]
+fn the_shipped_scenarios_load() {
+    for entry in std::fs::read_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios")).unwrap() {
+        let path = entry.unwrap().path();
+        let spec = RobotSpec::load(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        Sim::new(spec).unwrap();
+    }
+}

@@ -8,6 +8,28 @@ use indicatif::{ProgressBar, ProgressStyle};
 use snake_sim::gait::{GaitDriver, Serpenoid};
 use snake_sim::{GroundModel, RobotSpec, Sim, SurfaceChoice, report, run};
 
+fn soak(spec: &RobotSpec, episodes: usize, seconds: f64) -> Result<(), Box<dyn std::error::Error>> {
+    if !(seconds.is_finite() && seconds > 0.0) {
+        return Err(format!("--episode-seconds {seconds}: must be positive").into());
+    }
+    let bar = ProgressBar::new(episodes as u64);
+    bar.set_style(ProgressStyle::with_template(
+        "{bar:40} {pos}/{len} episodes, {elapsed} elapsed, eta {eta}",
+    )?);
+    let wall = std::time::Instant::now();
+    let report = snake_sim::soak::soak(spec, episodes, seconds, |done| bar.set_position(done as u64))?;
+    bar.finish_and_clear();
+    println!(
+        "soak: {} modules, {:?} ground, dt {} ms, {seconds} s episodes, {:.0} s wall",
+        spec.modules,
+        spec.ground,
+        spec.dt * 1e3,
+        wall.elapsed().as_secs_f64()
+    );
+    println!("{report}");
+    if report.passed() { Ok(()) } else { Err("the soak found unphysical episodes".into()) }
+}
+
 /// Run the simulated snake robot under the built-in serpenoid gait and report how it crawled.
 #[derive(Debug, Parser)]
 #[command(name = "host-sim", version)]
@@ -45,6 +67,13 @@ struct Args {
     /// Where the CSV and plots go.
     #[arg(long, default_value = "target/host-sim")]
     out: PathBuf,
+    /// Instead of one run: this many random episodes (random gait and initial joint angles) of
+    /// `--episode-seconds` each, checked for NaN, joint separation and tunnelling.
+    #[arg(long)]
+    soak: Option<usize>,
+    /// Length of one soak episode, s.
+    #[arg(long, default_value_t = 2.0)]
+    episode_seconds: f64,
 }
 
 fn main() -> ExitCode {
@@ -83,6 +112,9 @@ fn run_main(args: Args) -> Result<(), Box<dyn std::error::Error>> {
         phase_lag_deg: args.phase_lag,
         offset_deg: args.offset,
     };
+    if let Some(episodes) = args.soak {
+        return soak(&spec, episodes, args.episode_seconds);
+    }
     gait.validate(spec.joint_range_deg, spec.speed_limit_deg_s)?;
     let mut sim = Sim::new(spec)?;
     let bar = ProgressBar::new(1000);
