@@ -23,4 +23,4 @@ if ! grep '^golden ' "$out" | diff -u firmware/policy/golden/expected.txt -; the
   exit 1
 fi
 echo "bit-exact: $(grep -c '^golden ' "$out") golden inferences identical on x86 and Cortex-M4"
-grep -E '^(clock|cost|memory) ' "$out"
+grep -E '^(clock|calls|load|cost|memory) ' "$out"

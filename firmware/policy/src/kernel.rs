@@ -1,22 +1,27 @@
 //! The multiply-accumulate kernel, the one place where a port may bring its own code: the portable
-//! one here, or an MCU port's assembly (`firmware/ports/qemu` has `SMLAD` with `LDM`, as CMSIS-NN's
+//! one here, or an MCU port's assembly (`firmware/ports/qemu` has one with `SMLAD`, as CMSIS-NN's
 //! kernels do). Integer sums are exact, so every correct kernel gives the same bits; the golden
 //! vectors check that on each target.
 
-/// `acc + sum(w[i] * x[i])`.
+/// Row lengths are multiples of this many values (16 bytes), so a kernel can take 8 at a time.
+pub const ROW_ALIGN: usize = 8;
+
+/// Matrix-vector multiply-accumulate.
 pub trait Kernel {
-    /// The exact sum over `w` and `x`, which have the same even length; the caller guarantees
-    /// (through `BIAS_LIMIT` and the width bounds) that it fits an i32. Rows and activations start
-    /// 4-byte aligned when the weight store does.
-    fn dot(&self, acc: i32, w: &[i16], x: &[i16]) -> i32;
+    /// `acc[j] += sum(w[j * stride + i] * x[i] for i < stride)` for every `j < acc.len()`. The caller
+    /// guarantees: `stride` is a non-zero multiple of [`ROW_ALIGN`], `w` holds `acc.len()` rows of it,
+    /// `x` at least `stride` values, and (through `BIAS_LIMIT` and the width bounds) every sum fits
+    /// an i32. `w` and `x` start 4-byte aligned when the weight store does.
+    fn accumulate(&self, w: &[i16], stride: usize, x: &[i16], acc: &mut [i32]);
 }
 
 /// The kernel in plain Rust, for every target. On a Cortex-M4 LLVM turns its pairs into `SMLAD`.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct Portable;
 
-impl Kernel for Portable {
-    fn dot(&self, acc: i32, w: &[i16], x: &[i16]) -> i32 {
+impl Portable {
+    /// `acc + sum(w[i] * x[i])` over the shorter of the two.
+    pub fn dot(acc: i32, w: &[i16], x: &[i16]) -> i32 {
         // Wrapping only to keep overflow checks out of the loop: the caller rules overflow out.
         let mac = |acc: i32, w: i16, x: i16| acc.wrapping_add(i32::from(w) * i32::from(x));
         let (w_pairs, w_last) = w.as_chunks::<2>();
@@ -29,6 +34,15 @@ impl Kernel for Portable {
     }
 }
 
+impl Kernel for Portable {
+    fn accumulate(&self, w: &[i16], stride: usize, x: &[i16], acc: &mut [i32]) {
+        let x = x.get(..stride).unwrap_or(x);
+        for (a, row) in acc.iter_mut().zip(w.chunks_exact(stride.max(1))) {
+            *a = Self::dot(*a, row, x);
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -36,10 +50,22 @@ mod tests {
 
     proptest! {
         #[test]
-        fn portable_is_the_exact_sum(pairs in proptest::collection::vec((-128i16..128, any::<i16>()), 0..96), acc in -(1i32 << 30)..(1 << 30)) {
-            let (w, x): (Vec<i16>, Vec<i16>) = pairs.into_iter().unzip();
-            let exact = i64::from(acc) + w.iter().zip(&x).map(|(&w, &x)| i64::from(w) * i64::from(x)).sum::<i64>();
-            prop_assert_eq!(i64::from(Portable.dot(acc, &w, &x)), exact);
+        fn portable_is_the_exact_sum(
+            rows in 1usize..5,
+            blocks in 1usize..5,
+            values in proptest::collection::vec((-128i16..128, any::<i16>()), 4 * 5 * ROW_ALIGN),
+            bias in -(1i32 << 30)..(1 << 30),
+        ) {
+            let stride = blocks * ROW_ALIGN;
+            let w: Vec<i16> = values.iter().take(rows * stride).map(|v| v.0).collect();
+            let x: Vec<i16> = values.iter().take(stride).map(|v| v.1).collect();
+            let mut acc = vec![bias; rows];
+            Portable.accumulate(&w, stride, &x, &mut acc);
+            for (j, a) in acc.iter().enumerate() {
+                let row = &w[j * stride..(j + 1) * stride];
+                let exact = i64::from(bias) + row.iter().zip(&x).map(|(&w, &x)| i64::from(w) * i64::from(x)).sum::<i64>();
+                prop_assert_eq!(i64::from(*a), exact);
+            }
         }
     }
 }

@@ -4,8 +4,8 @@
 use serde::{Deserialize, Serialize};
 
 use crate::blob::BlobError;
-use crate::kernel::Kernel;
-use crate::requant::Requant;
+use crate::kernel::{Kernel, ROW_ALIGN};
+use crate::requant::{Prepared, Requant};
 use crate::tanh::tanh_q15;
 
 /// Widest hidden layer the firmware's buffers hold.
@@ -62,10 +62,11 @@ impl Layer<'_> {
     }
 }
 
-/// Row length of a layer in the weight store: the inputs rounded up to even, so that with a 4-byte
-/// aligned store every row is too (the zero padding adds nothing to the sums).
+/// Row length of a layer in the weight store: the inputs rounded up to [`ROW_ALIGN`], so that with a
+/// 4-byte aligned store every row is too, and kernels take whole blocks (the zero padding adds
+/// nothing to the sums, whatever the activations it meets).
 pub(crate) const fn stride(inputs: usize) -> usize {
-    inputs.next_multiple_of(2)
+    inputs.next_multiple_of(ROW_ALIGN)
 }
 
 /// A checked layer as inference runs it: the int8 weights widened to int16 once, at load, so the
@@ -76,7 +77,7 @@ pub(crate) struct Dense<'w> {
     stride: usize,
     weights: &'w [i16],
     bias: heapless::Vec<i32, MAX_HIDDEN>,
-    scale: heapless::Vec<Requant, MAX_HIDDEN>,
+    scale: heapless::Vec<Prepared, MAX_HIDDEN>,
 }
 
 impl<'w> Dense<'w> {
@@ -96,7 +97,8 @@ impl<'w> Dense<'w> {
             }
             pad.fill(0);
         }
-        Self { stride, weights: store, bias: layer.bias.clone(), scale: layer.scale.clone() }
+        let scale = layer.scale.iter().map(|&r| Prepared::new(r)).collect();
+        Self { stride, weights: store, bias: layer.bias.clone(), scale }
     }
 
     /// Output width.
@@ -121,10 +123,9 @@ impl<'w> Dense<'w> {
         y: &mut [i16],
         activation: Activation,
     ) {
-        let Some(x) = x.get(..self.stride) else { return };
-        for ((a, row), &bias) in acc.iter_mut().zip(self.weights.chunks_exact(self.stride)).zip(&self.bias) {
-            *a = kernel.dot(bias, row, x);
-        }
+        let (Some(x), Some(acc)) = (x.get(..self.stride), acc.get_mut(..self.bias.len())) else { return };
+        acc.copy_from_slice(&self.bias);
+        kernel.accumulate(self.weights, self.stride, x, acc);
         for ((out, &a), &scale) in y.iter_mut().zip(acc.iter()).zip(&self.scale) {
             let q = scale.apply(a);
             *out = match activation {

@@ -33,7 +33,7 @@ pub mod tanh;
 mod tests;
 
 pub use blob::{BlobError, BufferTooSmall};
-pub use kernel::{Kernel, Portable};
+pub use kernel::{Kernel, Portable, ROW_ALIGN};
 pub use layer::{BIAS_LIMIT, Layer, MAX_HIDDEN};
 pub use obs::{Layout, MAX_ACTIONS, MAX_MODULES, MAX_OBSERVATION, MIN_MODULES, Observation, Signal};
 pub use policy::{Actions, LAYERS, MAX_WEIGHTS, ObservationLength, Policy, Scratch};

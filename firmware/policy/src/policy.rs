@@ -8,7 +8,7 @@ use crate::obs::{Layout, MAX_ACTIONS, MAX_OBSERVATION};
 /// Layers of the actor: two hidden and the output.
 pub const LAYERS: usize = 3;
 
-/// Weight-store entries that every policy fits in (22 KiB): rows padded to even length.
+/// Weight-store entries that every policy fits in (22.5 KiB): rows padded to `ROW_ALIGN`.
 pub const MAX_WEIGHTS: usize =
     MAX_HIDDEN * stride(MAX_OBSERVATION) + MAX_HIDDEN * MAX_HIDDEN + MAX_ACTIONS * MAX_HIDDEN;
 
@@ -60,8 +60,8 @@ impl<'w> Policy<'w> {
     /// The actor of an N-module snake from its layers, with the checks a loaded blob gets: the
     /// first layer takes 6N-3 inputs, each layer takes the previous one's outputs, the last gives
     /// N-1, and every width, scale and bias is in range. The weights are widened into `store`,
-    /// which needs one entry per weight plus one per row of odd length ([`MAX_WEIGHTS`] always do);
-    /// inference runs fastest with a 4-byte aligned store.
+    /// which needs one entry per weight plus the padding of each row to a multiple of `ROW_ALIGN` values
+    /// ([`MAX_WEIGHTS`] always do); inference runs fastest with a 4-byte aligned store.
     pub fn new(modules: u8, layers: &[Layer<'_>; LAYERS], store: &'w mut [i16]) -> Result<Self, BlobError> {
         let layout = Layout::new(modules).map_err(|_| BlobError::ModulesOutOfRange)?;
         let mut inputs = layout.observation_len();
@@ -113,9 +113,8 @@ impl<'w> Policy<'w> {
         }
         let [hidden1, hidden2, output] = &self.layers;
         let Scratch { acc, input, a, b } = scratch;
-        // Copied so that the first layer, like the others, reads an aligned buffer; the one value of
-        // padding an odd length needs is the zero after the observation.
-        input.iter_mut().zip(observation.iter().chain(&[0])).for_each(|(i, &o)| *i = o);
+        // Copied so that the first layer, like the others, reads an aligned buffer of whole blocks.
+        input.iter_mut().zip(observation).for_each(|(i, &o)| *i = o);
         hidden1.forward(kernel, input, acc, a, Activation::Relu);
         hidden2.forward(kernel, a, acc, b, Activation::Relu);
         output.forward(kernel, b, acc, a, Activation::Tanh);

@@ -42,6 +42,32 @@ impl Requant {
     }
 }
 
+/// A valid [`Requant`] with the constants of its shift worked out once, for the per-output loop.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) struct Prepared {
+    multiplier: i32,
+    exponent: u32,
+    mask: i32,
+}
+
+impl Prepared {
+    /// The constants of `r` (valid: checked by the caller).
+    pub(crate) fn new(r: Requant) -> Self {
+        let exponent = r.right_shift().min(31);
+        Self { multiplier: r.multiplier, exponent, mask: ((1i64 << exponent) - 1) as i32 }
+    }
+
+    /// The same as [`Requant::apply`] (test): a valid multiplier is never `i32::MIN`, so the
+    /// saturating case of the high multiply cannot arise and is not tested for.
+    pub(crate) fn apply(self, x: i32) -> i32 {
+        let ab = i64::from(x) * i64::from(self.multiplier);
+        let nudge = if ab >= 0 { 1i64 << 30 } else { 1 - (1i64 << 30) };
+        let high = ((ab + nudge) / (1i64 << 31)) as i32;
+        let threshold = (self.mask >> 1) + i32::from(high < 0);
+        (high >> self.exponent) + i32::from(high & self.mask > threshold)
+    }
+}
+
 /// gemmlowp's `SaturatingRoundingDoublingHighMul`: `round(a * b / 2^31)`, ties upwards, with the
 /// one overflowing case (`MIN * MIN`) saturated.
 pub fn saturating_rounding_doubling_high_mul(a: i32, b: i32) -> i32 {
@@ -108,6 +134,12 @@ mod tests {
         fn within_one_of_exact(x in -(1i32 << 30)..(1 << 30), m in MANTISSA_MIN..=i32::MAX, shift in SHIFT_MIN..=0i8) {
             let r = Requant { multiplier: m, shift };
             prop_assert!((i64::from(r.apply(x)) - exact(x, r)).abs() <= 1);
+        }
+
+        #[test]
+        fn prepared_is_the_same(x in any::<i32>(), m in MANTISSA_MIN..=i32::MAX, shift in SHIFT_MIN..=0i8, zero in any::<bool>()) {
+            let r = Requant { multiplier: if zero { 0 } else { m }, shift };
+            prop_assert_eq!(Prepared::new(r).apply(x), r.apply(x));
         }
 
         #[test]

@@ -39,8 +39,10 @@ fn encode_reproduces_the_blob() {
 fn any_exact_kernel_gives_the_golden_bits() {
     struct Naive;
     impl crate::Kernel for Naive {
-        fn dot(&self, acc: i32, w: &[i16], x: &[i16]) -> i32 {
-            w.iter().zip(x).fold(acc, |a, (&w, &x)| a + i32::from(w) * i32::from(x))
+        fn accumulate(&self, w: &[i16], stride: usize, x: &[i16], acc: &mut [i32]) {
+            for (j, a) in acc.iter_mut().enumerate() {
+                *a += (0..stride).map(|i| i32::from(w[j * stride + i]) * i32::from(x[i])).sum::<i32>();
+            }
         }
     }
     let mut store = vec![0; MAX_WEIGHTS];
@@ -62,8 +64,8 @@ fn a_short_observation_is_refused() {
 fn the_store_must_hold_the_weights() {
     let (_, layers) = decode(N5).unwrap();
     let macs: usize = layers.iter().map(|l| l.weights.len()).sum();
-    // 16 rows of 27 observations are padded to 28; the hidden rows are even already.
-    let needed = macs + 16;
+    // 16 rows of 27 observations are padded to 32; the hidden rows are whole blocks already.
+    let needed = macs + 16 * 5;
     let mut store = vec![0; needed];
     let policy = Policy::load(N5, 5, &mut store).unwrap();
     assert_eq!((policy.macs(), policy.store_len()), (macs, needed));

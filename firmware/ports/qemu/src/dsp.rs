@@ -1,75 +1,105 @@
-//! The Cortex-M4 multiply-accumulate kernel: `LDM` four weight pairs, `LDRD` the activation pairs,
-//! `SMLAD` two MACs at a time, sixteen MACs per loop iteration and a pair loop for the rest, as
-//! CMSIS-NN's int16 kernels do. The result is the exact integer sum, as from the portable kernel,
-//! so the golden vectors come out the same (checked by `main`).
+//! The Cortex-M4 multiply-accumulate kernel: the whole matrix-vector product in one assembly loop,
+//! `LDRD` two weight pairs and two activation pairs, `SMLAD` two MACs at a time, sixteen MACs per
+//! inner iteration and one block of eight after it where the row length asks, as CMSIS-NN's int16
+//! kernels do. The result is the exact integer sum, as from the portable kernel, so the golden
+//! vectors come out the same (checked by `main`).
 
-use snake_policy::{Kernel, Portable};
-
-/// Values per iteration of the main loop: two loads of four words of weights.
-const BLOCK: usize = 16;
+use snake_policy::{Kernel, Portable, ROW_ALIGN};
 
 /// The DSP-extension kernel.
 pub struct Dsp;
 
+/// The product for `rows` accumulators at `o`; each row reads from `w` on and from `x` to `xe`, the
+/// end of its whole 16-value blocks, then runs the extra `tail` lines. Operands as in [`Dsp`]'s
+/// safety comment.
+macro_rules! rows {
+    ($w:expr, $x:expr, $xe:expr, $o:expr, $oe:expr $(, $tail:literal)*) => {
+        core::arch::asm!(
+            "2:",
+            "ldr {acc}, [{o}]",
+            "mov {xc}, {xb}",
+            "3:",
+            "ldrd {a}, {b}, [{w}], #8",
+            "ldrd {c}, {d}, [{xc}], #8",
+            "smlad {acc}, {a}, {c}, {acc}",
+            "smlad {acc}, {b}, {d}, {acc}",
+            "ldrd {a}, {b}, [{w}], #8",
+            "ldrd {c}, {d}, [{xc}], #8",
+            "smlad {acc}, {a}, {c}, {acc}",
+            "smlad {acc}, {b}, {d}, {acc}",
+            "ldrd {a}, {b}, [{w}], #8",
+            "ldrd {c}, {d}, [{xc}], #8",
+            "smlad {acc}, {a}, {c}, {acc}",
+            "smlad {acc}, {b}, {d}, {acc}",
+            "ldrd {a}, {b}, [{w}], #8",
+            "ldrd {c}, {d}, [{xc}], #8",
+            "smlad {acc}, {a}, {c}, {acc}",
+            "smlad {acc}, {b}, {d}, {acc}",
+            "cmp {xc}, {xe}",
+            "bne 3b",
+            $($tail,)*
+            "str {acc}, [{o}], #4",
+            "cmp {o}, {oe}",
+            "bne 2b",
+            w = inout(reg) $w => _,
+            xb = in(reg) $x,
+            xe = in(reg) $xe,
+            o = inout(reg) $o => _,
+            oe = in(reg) $oe,
+            xc = out(reg) _,
+            acc = out(reg) _,
+            a = out(reg) _,
+            b = out(reg) _,
+            c = out(reg) _,
+            d = out(reg) _,
+            options(nostack),
+        )
+    };
+}
+
 impl Kernel for Dsp {
-    fn dot(&self, acc: i32, w: &[i16], x: &[i16]) -> i32 {
-        let n = w.len().min(x.len());
-        // LDM and LDRD fault on unaligned addresses; the policy keeps rows aligned when the store is.
-        if !(w.as_ptr() as usize | x.as_ptr() as usize).is_multiple_of(4) {
-            return Portable.dot(acc, w, x);
+    fn accumulate(&self, w: &[i16], stride: usize, x: &[i16], acc: &mut [i32]) {
+        let rows = acc.len();
+        let blocks = stride / 16;
+        // LDRD faults on unaligned addresses; the policy keeps rows aligned when the store is.
+        let aligned = (w.as_ptr() as usize | x.as_ptr() as usize).is_multiple_of(4);
+        if rows == 0
+            || blocks == 0
+            || !stride.is_multiple_of(ROW_ALIGN)
+            || x.len() < stride
+            || w.len() < rows * stride
+            || !aligned
+        {
+            return Portable.accumulate(w, stride, x, acc);
         }
-        let (blocks, pairs) = (n / BLOCK, n % BLOCK / 2);
-        let mut acc = acc;
-        // SAFETY: the loops read `2 * (blocks * BLOCK / 2 + pairs) <= n` i16 from each of `w` and `x`,
-        // within both slices, the block loop from 4-byte aligned addresses (checked above, and each
-        // iteration advances by 32 bytes), and write only the registers declared here; no stack.
+        let x_blocks_end = x.as_ptr().wrapping_add(16 * blocks);
+        let o = acc.as_mut_ptr_range();
+        // SAFETY: the outer loop visits each of the `rows` accumulators once (`acc` is exclusively
+        // borrowed); for each, the inner loop reads the first `16 * blocks` i16 of `x` and the tail
+        // the next 8 when `stride` has them (`16 * blocks + 8 == stride <= x.len()`, checked), and
+        // the same number of `w`'s next values (`w.len() >= rows * stride`, checked), from 4-byte
+        // aligned addresses (checked above; every step is a multiple of 8 bytes). It writes only the
+        // registers declared, and uses no stack.
         unsafe {
-            core::arch::asm!(
-                "cmp {n}, #0",
-                "beq 3f",
-                "2:",
-                "ldm {w}!, {{r2, r3, r4, r5}}",
-                "ldrd {e}, {f}, [{x}], #8",
-                "smlad {acc}, r2, {e}, {acc}",
-                "smlad {acc}, r3, {f}, {acc}",
-                "ldrd {e}, {f}, [{x}], #8",
-                "smlad {acc}, r4, {e}, {acc}",
-                "smlad {acc}, r5, {f}, {acc}",
-                "ldm {w}!, {{r2, r3, r4, r5}}",
-                "ldrd {e}, {f}, [{x}], #8",
-                "smlad {acc}, r2, {e}, {acc}",
-                "smlad {acc}, r3, {f}, {acc}",
-                "ldrd {e}, {f}, [{x}], #8",
-                "smlad {acc}, r4, {e}, {acc}",
-                "smlad {acc}, r5, {f}, {acc}",
-                "subs {n}, {n}, #1",
-                "bne 2b",
-                "3:",
-                "cmp {p}, #0",
-                "beq 5f",
-                "4:",
-                "ldr {e}, [{w}], #4",
-                "ldr {f}, [{x}], #4",
-                "smlad {acc}, {e}, {f}, {acc}",
-                "subs {p}, {p}, #1",
-                "bne 4b",
-                "5:",
-                w = inout(reg) w.as_ptr() => _,
-                x = inout(reg) x.as_ptr() => _,
-                n = inout(reg) blocks => _,
-                p = inout(reg) pairs => _,
-                acc = inout(reg) acc,
-                e = out(reg) _,
-                f = out(reg) _,
-                out("r2") _,
-                out("r3") _,
-                out("r4") _,
-                out("r5") _,
-                options(readonly, nostack),
-            );
+            if stride.is_multiple_of(16) {
+                rows!(w.as_ptr(), x.as_ptr(), x_blocks_end, o.start, o.end);
+            } else {
+                rows!(
+                    w.as_ptr(),
+                    x.as_ptr(),
+                    x_blocks_end,
+                    o.start,
+                    o.end,
+                    "ldrd {a}, {b}, [{w}], #8",
+                    "ldrd {c}, {d}, [{xc}], #8",
+                    "smlad {acc}, {a}, {c}, {acc}",
+                    "smlad {acc}, {b}, {d}, {acc}",
+                    "ldrd {a}, {b}, [{w}], #8",
+                    "ldrd {c}, {d}, [{xc}], #8",
+                    "smlad {acc}, {a}, {c}, {acc}",
+                    "smlad {acc}, {b}, {d}, {acc}"
+                );
+            }
         }
-        // An odd last value, which the policy's even strides never leave.
-        let done = n - n % 2;
-        Portable.dot(acc, w.get(done..n).unwrap_or(&[]), x.get(done..n).unwrap_or(&[]))
     }
 }
