@@ -21,7 +21,7 @@ pub struct Portable;
 
 impl Portable {
     /// `acc + sum(w[i] * x[i])` over the shorter of the two.
-    pub fn dot(acc: i32, w: &[i16], x: &[i16]) -> i32 {
+    fn dot(acc: i32, w: &[i16], x: &[i16]) -> i32 {
         // Wrapping only to keep overflow checks out of the loop: the caller rules overflow out.
         let mac = |acc: i32, w: i16, x: i16| acc.wrapping_add(i32::from(w) * i32::from(x));
         let (w_pairs, w_last) = w.as_chunks::<2>();

@@ -97,6 +97,7 @@ impl<'w> Dense<'w> {
             }
             pad.fill(0);
         }
+        // Both vectors have the capacity MAX_HIDDEN, so the collect cannot run out of room.
         let scale = layer.scale.iter().map(|&r| Prepared::new(r)).collect();
         Self { stride, weights: store, bias: layer.bias.clone(), scale }
     }
