@@ -66,7 +66,7 @@ pub fn quantize_multiplier(m: f64) -> Option<Requant> {
         .then_some(Requant { multiplier: mantissa as i32, shift: exponent as i8 })
 }
 
-/// Largest weight scale of each row: `max |w| / 127`, or 1 for an all-zero row.
+/// The weight scale of one output channel: `max |w| / 127`, or 1 for an all-zero row.
 fn weight_scale(row: &[f32]) -> f64 {
     let max = row.iter().fold(0f64, |m, &w| m.max(f64::from(w.abs())));
     if max > 0.0 { max / 127.0 } else { 1.0 }
