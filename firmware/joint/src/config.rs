@@ -123,9 +123,10 @@ params! {
     22 watchdog_s: "s", 0.0, 10.0, 0.03;
     /// Stuck detection: torque above this ...
     23 stuck_torque: "N m", 0.0, 10.0, 1.0;
-    /// ... with speed below this ...
-    24 stuck_speed: "rad/s", 0.0, 1.0, 0.02;
-    /// ... with position error above this (Position mode) ...
+    /// ... with the joint travelling less than this ...
+    24 stuck_travel: "rad", 0.0, 0.2, 0.5 * DEG;
+    /// ... while the Position-mode error is above this or the reference moves faster than
+    /// `stuck_speed` ...
     25 stuck_error: "rad", 0.0, 1.0, 2.0 * DEG;
     /// ... for this long.
     26 stuck_s: "s", 0.001, 5.0, 0.04;
@@ -151,6 +152,8 @@ params! {
     /// of speed towards the ceiling (like a motor's torque-speed line). Keep it below J/dt for a
     /// smooth limit: the default suits J >= 0.05 kg m² at 200 Hz.
     36 governor_gain: "N m s/rad", 0.1, 1000.0, 10.0;
+    /// Stuck detection: the reference speed that counts as wanting motion.
+    37 stuck_speed: "rad/s", 0.0, 1.0, 0.02;
 }
 
 const DEG: f32 = core::f32::consts::PI / 180.0;

@@ -28,6 +28,8 @@ pub struct Evidence {
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Detector {
     stuck_s: f32,
+    /// Angle when the current stretch of pushing began.
+    stuck_from: f32,
     unpowered_s: f32,
     invalid_ticks: u32,
 }

@@ -1,0 +1,459 @@
+//! Lockstep on the in-process buses: host-sim owns time. Each physics step it sends every joint
+//! node its sensor frame with the step's sequence number; a node runs one control tick per sensor
+//! frame and answers with its actuator frame; the simulator steps once every node has answered or
+//! the deadline passed, applying zero torque for a node that did not (and counting it).
+
+use std::cell::RefCell;
+use std::rc::Rc;
+use std::time::Duration;
+
+use snake_brain::{Brain, BrainConfig};
+use snake_joint::{JointConfig, Node, NodeConfig};
+use snake_protocol::plant::{JointSensor, PlantMessage, SensorFrame};
+use snake_protocol::units::{Fixed16, Fixed32};
+use snake_protocol::{BodyState, Message, ModuleId};
+use snake_sim::gait::Serpenoid;
+use snake_sim::run::{Sample, Summary, summarise};
+use snake_sim::{JointReading, RobotSpec, Sim, SpecError};
+
+use crate::bus::{BusError, CanBus};
+use crate::frame::BusFrame;
+use crate::hub::{Clock, Hub, HubPort, HubStats, LinkFaults};
+use crate::runner::{BrainRunner, JointRunner};
+
+/// A node that floods the robot bus with a high-priority identifier.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Babbler {
+    /// The identifier it sends.
+    pub id: u16,
+    /// From when, s.
+    pub from_s: f64,
+    /// Until when, s.
+    pub until_s: f64,
+}
+
+/// A joint node that stops, and maybe comes back as a fresh boot.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Crash {
+    /// The module.
+    pub module: u8,
+    /// When it stops, s.
+    pub at_s: f64,
+    /// When it boots again, s.
+    pub restart_s: Option<f64>,
+}
+
+/// Everything a software-in-the-loop run needs.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SilConfig {
+    /// The simulated robot.
+    pub spec: RobotSpec,
+    /// The brain's gait.
+    pub gait: Serpenoid,
+    /// Brain and robot-bus state rate, Hz.
+    pub control_hz: u32,
+    /// Robot-bus bit rate, bit/s.
+    pub robot_bitrate: u32,
+    /// Plant-link bit rate, bit/s.
+    pub plant_bitrate: u32,
+    /// Faults of the robot bus.
+    pub robot_faults: LinkFaults,
+    /// A babbling node, if any.
+    pub babbler: Option<Babbler>,
+    /// Nodes that crash.
+    pub crashes: Vec<Crash>,
+    /// The joints' firmware parameters.
+    pub joint: JointConfig,
+    /// Keep every frame of both buses for logs.
+    pub record: bool,
+}
+
+/// The joints' parameters for the simulated robot, found by measurement (`docs/sil.md`): a
+/// module's joint drives a body held sideways by its wheels, a stick-slip load whose sliding inertia
+/// is far below the firmware defaults' test plant, so the speed loop is softer (P 2, I 20, no D) and
+/// the governor gain matches it; releases from sticking whip joints to several times the speed limit
+/// for an instant (the built-in PD gait shows the same), so the over-speed fault waits for 5 times
+/// the limit, and the stuck fault for half the torque limit.
+pub fn robot_joint_config() -> JointConfig {
+    JointConfig {
+        spd_kp_min: 1.0,
+        spd_kp_max: 2.0,
+        spd_ki_min: 5.0,
+        spd_ki_max: 20.0,
+        spd_kd: 0.0,
+        pos_kp_min: 7.5,
+        pos_kp_max: 15.0,
+        pos_ki_max: 0.0,
+        governor_gain: 4.0,
+        stuck_torque: 3.0,
+        overspeed_factor: 5.0,
+        ..JointConfig::default()
+    }
+}
+
+impl SilConfig {
+    /// The thesis robot with `modules` modules, the serpenoid gait at 0.25 Hz (peak joint speed
+    /// 47 deg/s, below the 65 deg/s limit with room for the loops), on clean 1 Mbit/s buses.
+    pub fn new(modules: usize) -> Self {
+        Self {
+            spec: RobotSpec { modules, ..RobotSpec::default() },
+            gait: Serpenoid { frequency_hz: 0.25, ..Serpenoid::default() },
+            control_hz: 100,
+            robot_bitrate: 1_000_000,
+            plant_bitrate: 8_000_000,
+            robot_faults: LinkFaults::default(),
+            babbler: None,
+            crashes: Vec::new(),
+            joint: robot_joint_config(),
+            record: false,
+        }
+    }
+}
+
+/// What a run measured beyond the simulator's summary.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct SilStats {
+    /// Node-steps in which a live node's actuator frame missed the deadline.
+    pub late: u64,
+    /// Node-steps of a crashed node (zero torque applied).
+    pub dead: u64,
+    /// Largest joint angle reached, rad.
+    pub max_angle: f32,
+    /// Largest joint speed reached, rad/s.
+    pub max_speed: f32,
+    /// Largest torque applied, N m.
+    pub max_torque: f32,
+}
+
+/// What a run produced.
+#[derive(Clone, Debug)]
+pub struct SilReport {
+    /// The simulator's summary.
+    pub summary: Summary,
+    /// Lockstep and safety figures.
+    pub stats: SilStats,
+    /// The robot bus.
+    pub robot: HubStats,
+    /// Robot-bus load, 0 to 1.
+    pub robot_load: f64,
+    /// The plant link.
+    pub plant: HubStats,
+    /// Samples every 20 ms for plots.
+    pub samples: Vec<Sample>,
+}
+
+struct Slot {
+    runner: JointRunner<HubPort, HubPort>,
+    alive: bool,
+}
+
+/// A run in progress.
+pub struct Sil {
+    cfg: SilConfig,
+    sim: Sim,
+    clock: Clock,
+    robot: Rc<RefCell<Hub>>,
+    plant: Rc<RefCell<Hub>>,
+    joints: Vec<Slot>,
+    brain: BrainRunner<HubPort>,
+    estimator: HubPort,
+    sim_plant: HubPort,
+    babbler: HubPort,
+    stats: SilStats,
+    start: rapier3d::math::Vector,
+}
+
+impl std::fmt::Debug for Sil {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Sil").field("modules", &self.cfg.spec.modules).finish_non_exhaustive()
+    }
+}
+
+/// Why a run could not be set up or continue.
+#[derive(Debug)]
+pub enum SilError {
+    /// The robot spec or gait is invalid.
+    Spec(SpecError),
+    /// A bus failed.
+    Bus(BusError),
+}
+
+impl std::fmt::Display for SilError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            SilError::Spec(e) => e.fmt(f),
+            SilError::Bus(e) => e.fmt(f),
+        }
+    }
+}
+
+impl std::error::Error for SilError {}
+
+impl From<BusError> for SilError {
+    fn from(e: BusError) -> Self {
+        SilError::Bus(e)
+    }
+}
+
+fn node(module: u8, cfg: &SilConfig) -> Option<Node> {
+    let id = ModuleId::new(module)?;
+    Some(Node::new(NodeConfig { id, dt: cfg.spec.dt, heartbeat_s: 0.1 }, cfg.joint))
+}
+
+impl Sil {
+    /// Builds the robot, the buses, the nodes and the brain.
+    pub fn new(cfg: SilConfig) -> Result<Self, SilError> {
+        cfg.gait
+            .validate(cfg.spec.joint_range_deg, cfg.spec.speed_limit_deg_s)
+            .map_err(|e| SilError::Spec(SpecError::Invalid(e)))?;
+        let sim = Sim::new(cfg.spec.clone()).map_err(SilError::Spec)?;
+        let clock = Clock::default();
+        let robot =
+            Rc::new(RefCell::new(Hub::new("vcan0", cfg.robot_bitrate, cfg.robot_faults, cfg.spec.seed)));
+        let plant = Rc::new(RefCell::new(Hub::new("vcan1", cfg.plant_bitrate, LinkFaults::default(), 0)));
+        if cfg.record {
+            robot.borrow_mut().record();
+            plant.borrow_mut().record();
+        }
+        let joints = (1..cfg.spec.modules as u8)
+            .filter_map(|m| {
+                let runner = JointRunner::new(
+                    node(m, &cfg)?,
+                    HubPort::attach(&robot, &clock),
+                    HubPort::attach(&plant, &clock),
+                );
+                Some(Slot { runner, alive: true })
+            })
+            .collect();
+        let g = cfg.gait;
+        let brain_gait = snake_brain::Serpenoid {
+            amplitude: g.amplitude_deg.to_radians(),
+            omega: std::f32::consts::TAU * g.frequency_hz,
+            phase_lag: g.phase_lag_deg.to_radians(),
+            offset: g.offset_deg.to_radians(),
+        };
+        let brain =
+            Brain::new(BrainConfig { modules: cfg.spec.modules as u8, gait: brain_gait, lost_after: 5 });
+        let brain = BrainRunner::new(brain, HubPort::attach(&robot, &clock));
+        let estimator = HubPort::attach(&robot, &clock);
+        let babbler = HubPort::attach(&robot, &clock);
+        let sim_plant = HubPort::attach(&plant, &clock);
+        let start = sim.centre_of_mass();
+        Ok(Self {
+            cfg,
+            sim,
+            clock,
+            robot,
+            plant,
+            joints,
+            brain,
+            estimator,
+            sim_plant,
+            babbler,
+            stats: SilStats::default(),
+            start,
+        })
+    }
+
+    /// The simulator.
+    pub fn sim(&self) -> &Sim {
+        &self.sim
+    }
+
+    /// The joint nodes, module 1 first.
+    pub fn nodes(&self) -> impl Iterator<Item = &Node> {
+        self.joints.iter().map(|s| &s.runner.node)
+    }
+
+    /// The brain.
+    pub fn brain(&self) -> &Brain {
+        &self.brain.brain
+    }
+
+    /// The robot bus.
+    pub fn robot_bus(&self) -> std::cell::Ref<'_, Hub> {
+        self.robot.borrow()
+    }
+
+    /// The plant link.
+    pub fn plant_link(&self) -> std::cell::Ref<'_, Hub> {
+        self.plant.borrow()
+    }
+
+    /// Lockstep and safety figures so far.
+    pub fn stats(&self) -> SilStats {
+        self.stats
+    }
+
+    fn steps_per_period(&self) -> u64 {
+        ((1.0 / (f64::from(self.cfg.control_hz.max(1)) * f64::from(self.sim.dt()))).round() as u64).max(1)
+    }
+
+    /// One physics step in lockstep.
+    pub fn step(&mut self) -> Result<(), SilError> {
+        let k = self.sim.steps();
+        let dt = f64::from(self.sim.dt());
+        let t = self.sim.time();
+        let window = Duration::from_secs_f64(0.9 * dt);
+        self.clock.set(t, t + window.as_secs_f64());
+        self.crashes(t);
+        if k.is_multiple_of(self.steps_per_period()) {
+            self.publish_body_states()?;
+            self.brain.period(t as f32)?;
+        }
+        self.babble(t, dt)?;
+        self.send_sensors(k)?;
+        // Nodes answer within the step; what is still in flight at the deadline arrives later.
+        loop {
+            let mut handled = 0;
+            for slot in self.joints.iter_mut().filter(|s| s.alive) {
+                handled += slot.runner.pump(window)?;
+            }
+            handled += self.brain.pump(window)?;
+            if handled == 0 {
+                break;
+            }
+        }
+        let torques = self.collect_actuators(k, window)?;
+        for (j, t) in torques.iter().enumerate() {
+            let (angles, speeds) = self.sim.joint_state(j);
+            self.stats.max_angle = self.stats.max_angle.max(angles[0].abs()).max(angles[1].abs());
+            self.stats.max_speed = self.stats.max_speed.max(speeds[0].abs()).max(speeds[1].abs());
+            self.stats.max_torque = self.stats.max_torque.max(t[0].abs()).max(t[1].abs());
+        }
+        self.sim.step(&torques);
+        Ok(())
+    }
+
+    fn crashes(&mut self, t: f64) {
+        let dt = f64::from(self.sim.dt());
+        for c in &self.cfg.crashes {
+            let Some(slot) = self.joints.get_mut(usize::from(c.module).saturating_sub(1)) else { continue };
+            if slot.alive && (t - c.at_s).abs() < dt / 2.0 {
+                slot.alive = false;
+            }
+            if let Some(r) = c.restart_s
+                && !slot.alive
+                && (t - r).abs() < dt / 2.0
+                && let Some(fresh) = node(c.module, &self.cfg)
+            {
+                let (robot, plant) = slot.runner.ports_mut();
+                robot.flush();
+                plant.flush();
+                slot.runner.node = fresh;
+                slot.alive = true;
+            }
+        }
+    }
+
+    fn publish_body_states(&mut self) -> Result<(), SilError> {
+        for (i, m) in self.sim.modules().iter().enumerate() {
+            let Some(module) = ModuleId::new(i as u8 + 1) else { continue };
+            let msg = Message::BodyState(BodyState {
+                module,
+                lateral: Fixed16::saturating_from_si(m.position.y).value,
+                vx: Fixed16::saturating_from_si(m.velocity.x).value,
+                vy: Fixed16::saturating_from_si(m.velocity.y).value,
+                contact: m.contact,
+            });
+            self.estimator.send(&BusFrame::Classic(msg.encode()))?;
+        }
+        Ok(())
+    }
+
+    fn babble(&mut self, t: f64, dt: f64) -> Result<(), SilError> {
+        let Some(b) = self.cfg.babbler else { return Ok(()) };
+        if t < b.from_s {
+            return Ok(());
+        }
+        if t >= b.until_s {
+            // It stopped: what it had queued goes with it.
+            self.babbler.flush();
+            return Ok(());
+        }
+        let Ok(id) = snake_protocol::CanId::from_raw(b.id) else { return Ok(()) };
+        let frame = BusFrame::Classic(
+            snake_protocol::ClassicFrame::new(id, &[0xFF; 8]).map_err(|_| BusError::BadFrame)?,
+        );
+        // More frames than the step can carry: the babbler always has one waiting.
+        let n = (dt * f64::from(self.cfg.robot_bitrate) / f64::from(frame.bits())).ceil() as usize + 1;
+        for _ in 0..n {
+            self.babbler.send(&frame)?;
+        }
+        // Nobody reads the babbler's port.
+        self.babbler.flush_inbox();
+        Ok(())
+    }
+
+    fn send_sensors(&mut self, k: u64) -> Result<(), SilError> {
+        for j in 0..self.sim.spec().joints() {
+            let Some(module) = ModuleId::new(j as u8 + 1) else { continue };
+            let joints = self.sim.read_joint(j).map(|r| r.map(encode_reading));
+            let msg = PlantMessage::Sensor(SensorFrame { module, seq: k as u32, joints });
+            self.sim_plant.send(&BusFrame::Fd(msg.encode()))?;
+        }
+        Ok(())
+    }
+
+    fn collect_actuators(&mut self, k: u64, window: Duration) -> Result<Vec<[f32; 2]>, SilError> {
+        let n = self.sim.spec().joints();
+        let mut torques = vec![None; n];
+        while let Some(frame) = self.sim_plant.recv(window)? {
+            if let Ok(PlantMessage::Actuator(a)) = PlantMessage::decode(frame.id().raw(), frame.data())
+                && a.seq == k as u32
+                && let Some(slot) = torques.get_mut(usize::from(a.module.get()) - 1)
+            {
+                *slot = Some(a.torques.map(|t| t.to_si()));
+            }
+        }
+        for (slot, t) in self.joints.iter().zip(&torques) {
+            match (slot.alive, t) {
+                (false, _) => self.stats.dead += 1,
+                (true, None) => self.stats.late += 1,
+                (true, Some(_)) => {}
+            }
+        }
+        Ok(torques.into_iter().map(|t| t.unwrap_or([0.0; 2])).collect())
+    }
+
+    /// Runs for `seconds`, sampling every 20 ms and calling `progress` with the fraction done.
+    pub fn run(&mut self, seconds: f64, mut progress: impl FnMut(f64)) -> Result<SilReport, SilError> {
+        let dt = f64::from(self.sim.dt());
+        let steps = (seconds / dt).round() as u64;
+        let every = ((0.02 / dt).round() as u64).max(1);
+        let mut samples = vec![self.sample()];
+        for i in 1..=steps {
+            self.step()?;
+            if i % every == 0 {
+                samples.push(self.sample());
+            }
+            if i % 500 == 0 {
+                progress(i as f64 / steps as f64);
+            }
+        }
+        let robot = self.robot.borrow().stats();
+        let elapsed = self.sim.time().max(1e-9);
+        Ok(SilReport {
+            summary: summarise(&self.sim, self.start),
+            stats: self.stats,
+            robot,
+            robot_load: robot.busy_s / elapsed,
+            plant: self.plant.borrow().stats(),
+            samples,
+        })
+    }
+
+    fn sample(&self) -> Sample {
+        let joints = (0..self.sim.spec().joints()).map(|j| self.sim.joint_state(j).0).collect();
+        Sample { time: self.sim.time(), modules: self.sim.modules(), joints }
+    }
+}
+
+fn encode_reading(r: JointReading) -> JointSensor {
+    // Angles within ±2147 rad, speeds and currents far inside the 32-bit fields.
+    JointSensor {
+        angle: Fixed32::saturating_from_si(r.angle).value,
+        speed: Fixed32::saturating_from_si(r.speed).value,
+        current: Fixed32::saturating_from_si(r.current).value,
+    }
+}

@@ -1,0 +1,145 @@
+//! The ports' loops: they only move frames between the buses and the sans-IO firmware.
+
+use std::time::Duration;
+
+use snake_brain::Brain;
+use snake_joint::Node;
+use snake_protocol::plant::PlantMessage;
+
+use crate::bus::{BusError, CanBus};
+use crate::frame::BusFrame;
+
+/// What a runner could not hand to its firmware.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct PortCounters {
+    /// Error frames and bus-off reports.
+    pub bus_errors: u64,
+    /// Frames of the wrong kind or that do not decode on this bus.
+    pub foreign: u64,
+}
+
+/// A joint node between the robot bus and its plant link.
+#[derive(Debug)]
+pub struct JointRunner<R, P> {
+    /// The firmware.
+    pub node: Node,
+    robot: R,
+    plant: P,
+    counters: PortCounters,
+}
+
+impl<R: CanBus, P: CanBus> JointRunner<R, P> {
+    /// A runner for `node` on the two buses.
+    pub fn new(node: Node, robot: R, plant: P) -> Self {
+        Self { node, robot, plant, counters: PortCounters::default() }
+    }
+
+    /// What the runner could not deliver.
+    pub fn counters(&self) -> PortCounters {
+        self.counters
+    }
+
+    /// The two ports, for a node that crashed and lost its receive buffers.
+    pub fn ports_mut(&mut self) -> (&mut R, &mut P) {
+        (&mut self.robot, &mut self.plant)
+    }
+
+    /// Hands the firmware every robot-bus frame waiting now, then every sensor frame arriving
+    /// within `timeout`, answering each with its actuator frame; returns the frames handled.
+    pub fn pump(&mut self, timeout: Duration) -> Result<usize, BusError> {
+        let mut handled = 0;
+        while let Some(frame) = self.recv_robot(Duration::ZERO)? {
+            match frame {
+                BusFrame::Classic(f) => self.node.on_frame(&f),
+                BusFrame::Fd(_) => self.counters.foreign += 1,
+            }
+            handled += 1;
+        }
+        loop {
+            let frame = match self.plant.recv(timeout) {
+                Ok(Some(f)) => f,
+                Ok(None) => break,
+                Err(BusError::ErrorFrame) => {
+                    self.counters.bus_errors += 1;
+                    continue;
+                }
+                Err(e) => return Err(e),
+            };
+            handled += 1;
+            match PlantMessage::decode(frame.id().raw(), frame.data()) {
+                Ok(PlantMessage::Sensor(s)) if s.module == self.node.id() => {
+                    if let Some(out) = self.node.on_sensor(&s) {
+                        self.plant.send(&BusFrame::Fd(PlantMessage::Actuator(out).encode()))?;
+                    }
+                }
+                // Other modules' sensor frames and actuator frames are not for this node.
+                Ok(_) => {}
+                Err(_) => self.counters.foreign += 1,
+            }
+            self.flush()?;
+        }
+        self.flush()?;
+        Ok(handled)
+    }
+
+    fn recv_robot(&mut self, timeout: Duration) -> Result<Option<BusFrame>, BusError> {
+        loop {
+            match self.robot.recv(timeout) {
+                Err(BusError::ErrorFrame) => self.counters.bus_errors += 1,
+                other => return other,
+            }
+        }
+    }
+
+    fn flush(&mut self) -> Result<(), BusError> {
+        while let Some(f) = self.node.poll_transmit() {
+            self.robot.send(&BusFrame::Classic(f))?;
+        }
+        Ok(())
+    }
+}
+
+/// The brain on the robot bus.
+#[derive(Debug)]
+pub struct BrainRunner<R> {
+    /// The firmware.
+    pub brain: Brain,
+    robot: R,
+    counters: PortCounters,
+}
+
+impl<R: CanBus> BrainRunner<R> {
+    /// A runner for `brain` on `robot`.
+    pub fn new(brain: Brain, robot: R) -> Self {
+        Self { brain, robot, counters: PortCounters::default() }
+    }
+
+    /// What the runner could not deliver.
+    pub fn counters(&self) -> PortCounters {
+        self.counters
+    }
+
+    /// Hands the brain every frame arriving within `timeout`; returns how many.
+    pub fn pump(&mut self, timeout: Duration) -> Result<usize, BusError> {
+        let mut handled = 0;
+        loop {
+            match self.robot.recv(timeout) {
+                Ok(Some(BusFrame::Classic(f))) => self.brain.on_frame(&f),
+                Ok(Some(BusFrame::Fd(_))) => self.counters.foreign += 1,
+                Ok(None) => return Ok(handled),
+                Err(BusError::ErrorFrame) => self.counters.bus_errors += 1,
+                Err(e) => return Err(e),
+            }
+            handled += 1;
+        }
+    }
+
+    /// Starts a control period at `t` seconds and sends what the brain queued.
+    pub fn period(&mut self, t: f32) -> Result<(), BusError> {
+        self.brain.on_period(t);
+        while let Some(f) = self.brain.poll_transmit() {
+            self.robot.send(&BusFrame::Classic(f))?;
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,119 @@
+//! The firmware in the loop against the simulated robot, on the in-process buses.
+
+use snake_protocol::{Axis, Fault, Mode};
+use snake_sil::hub::LinkFaults;
+use snake_sil::record::write_candump;
+use snake_sil::{Babbler, Crash, Sil, SilConfig};
+use snake_sim::Sim;
+use snake_sim::gait::GaitDriver;
+use snake_sim::run::run_gait;
+
+/// The robot's limits with the margins its own transients need (the built-in gait shows them too).
+fn assert_safe(sil: &Sil) {
+    let spec = sil.sim().spec();
+    let stats = sil.stats();
+    assert!(stats.max_angle <= spec.range() + 0.01, "angle {} beyond the range", stats.max_angle);
+    assert!(stats.max_torque <= spec.torque_limit, "torque {}", stats.max_torque);
+    assert!(sil.sim().is_finite());
+}
+
+#[test]
+fn nine_modules_crawl_against_the_firmware() {
+    let cfg = SilConfig::new(9);
+    let mut builtin = Sim::new(cfg.spec.clone()).unwrap();
+    let (reference, _) = run_gait(&mut builtin, &GaitDriver::new(cfg.gait), 20.0, 1.0, |_| {});
+    let mut sil = Sil::new(cfg).unwrap();
+    let report = sil.run(20.0, |_| {}).unwrap();
+    let ratio = report.summary.distance / reference.distance;
+    println!(
+        "built-in gait {:.3} m, firmware in the loop {:.3} m ({:.0} %), robot bus {:.1} %, max latency {:.2} ms",
+        reference.distance,
+        report.summary.distance,
+        ratio * 100.0,
+        report.robot_load * 100.0,
+        report.robot.max_latency_s * 1e3,
+    );
+    assert_eq!(report.stats.late, 0, "every node answered every sensor frame in time");
+    for n in sil.nodes() {
+        assert!(n.joint(Axis::Yaw).faults().is_empty() && n.joint(Axis::Pitch).faults().is_empty());
+        assert_eq!(n.counters().rejected, 0);
+    }
+    assert_safe(&sil);
+    // The open goal is 95 %: see docs/sil.md for what holds it back.
+    assert!(ratio > 0.7, "SIL {} m vs built-in {} m", report.summary.distance, reference.distance);
+    assert!(report.robot_load < 0.5);
+}
+
+fn log(seed: u64) -> Vec<u8> {
+    let mut cfg = SilConfig::new(5);
+    cfg.spec.seed = seed;
+    cfg.record = true;
+    cfg.robot_faults = LinkFaults { drop: 0.01, corrupt: 0.01, ..LinkFaults::default() };
+    let mut sil = Sil::new(cfg).unwrap();
+    sil.run(1.0, |_| {}).unwrap();
+    let mut out = Vec::new();
+    write_candump(&mut out, "vcan0", sil.robot_bus().recording()).unwrap();
+    out
+}
+
+#[test]
+fn same_seed_gives_byte_identical_candump_logs() {
+    let (a, b) = (log(1), log(1));
+    assert!(a.len() > 10_000);
+    assert_eq!(a, b);
+    assert_ne!(a, log(2), "the seed reaches the bus faults");
+}
+
+/// Runs 5 modules for `seconds` with `f` applied to the config.
+fn faulty(seconds: f64, f: impl FnOnce(&mut SilConfig)) -> Sil {
+    let mut cfg = SilConfig::new(5);
+    f(&mut cfg);
+    let mut sil = Sil::new(cfg).unwrap();
+    sil.run(seconds, |_| {}).unwrap();
+    sil
+}
+
+#[test]
+fn dropped_duplicated_delayed_and_corrupted_frames_leave_the_robot_safe() {
+    for faults in [
+        LinkFaults { drop: 0.05, ..LinkFaults::default() },
+        LinkFaults { duplicate: 0.05, ..LinkFaults::default() },
+        LinkFaults { delay: 0.05, delay_s: 0.004, ..LinkFaults::default() },
+        LinkFaults { corrupt: 0.05, ..LinkFaults::default() },
+    ] {
+        let sil = faulty(3.0, |c| c.robot_faults = faults);
+        assert_safe(&sil);
+        let bus = sil.robot_bus().stats();
+        assert!(
+            bus.dropped + bus.duplicated + bus.delayed + bus.error_frames > 0,
+            "{faults:?} injected nothing"
+        );
+        // A frame lost now and then never starves a joint for the watchdog's three periods.
+        for n in sil.nodes() {
+            assert!(!n.joint(Axis::Yaw).faults().contains(Fault::CommandTimeout), "{faults:?}");
+        }
+    }
+}
+
+#[test]
+fn a_babbling_node_starves_the_bus_and_every_joint_stops() {
+    let sil = faulty(2.0, |c| c.babbler = Some(Babbler { id: 0x07F, from_s: 1.0, until_s: 2.0 }));
+    assert_safe(&sil);
+    for n in sil.nodes() {
+        for axis in [Axis::Yaw, Axis::Pitch] {
+            let j = n.joint(axis);
+            assert_eq!(j.mode(), Mode::Off, "module {} {axis:?} still on", n.id().get());
+            assert!(j.faults().contains(Fault::CommandTimeout));
+        }
+    }
+}
+
+#[test]
+fn a_crashed_node_gets_zero_torque_and_a_restarted_one_follows_again() {
+    let sil = faulty(3.0, |c| c.crashes = vec![Crash { module: 2, at_s: 1.0, restart_s: Some(1.5) }]);
+    assert_safe(&sil);
+    let stats = sil.stats();
+    assert_eq!(stats.dead, 500, "0.5 s of a dead node at 1 kHz");
+    let n = sil.nodes().nth(1).unwrap();
+    assert_eq!(n.joint(Axis::Yaw).mode(), Mode::Position, "the brain's next setpoint re-engaged it");
+}
