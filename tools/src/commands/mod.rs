@@ -2,6 +2,7 @@
 
 mod budget;
 mod quantize;
+mod run;
 
 use clap::{Parser, Subcommand};
 
@@ -15,6 +16,8 @@ pub struct Cli {
 
 #[derive(Debug, Subcommand)]
 pub enum Command {
+    /// Run the snake: the joint and brain firmware against the simulated robot, in lockstep.
+    Run(run::Args),
     /// Robot-bus load of a running snake, with worst-case bit stuffing.
     Budget(budget::Args),
     /// Float actor weights (safetensors) -> policy blob, with the quantization report.
@@ -24,6 +27,7 @@ pub enum Command {
 impl Command {
     pub fn exec(self) -> Result<(), String> {
         match self {
+            Command::Run(args) => run::exec(&args),
             Command::Budget(args) => budget::exec(&args),
             Command::Quantize(args) => quantize::exec(&args),
         }

@@ -64,8 +64,10 @@ pub struct SilConfig {
     pub crashes: Vec<Crash>,
     /// The joints' firmware parameters.
     pub joint: JointConfig,
-    /// Keep every frame of both buses for logs.
+    /// Keep every robot-bus frame for logs.
     pub record: bool,
+    /// Keep every plant-link frame for logs.
+    pub record_plant: bool,
 }
 
 /// The joints' parameters for the simulated robot, found by measurement (`docs/sil.md`): a
@@ -106,6 +108,7 @@ impl SilConfig {
             crashes: Vec::new(),
             joint: robot_joint_config(),
             record: false,
+            record_plant: false,
         }
     }
 }
@@ -213,6 +216,8 @@ impl Sil {
         let plant = Rc::new(RefCell::new(Hub::new("vcan1", cfg.plant_bitrate, LinkFaults::default(), 0)));
         if cfg.record {
             robot.borrow_mut().record();
+        }
+        if cfg.record_plant {
             plant.borrow_mut().record();
         }
         let joints = (1..cfg.spec.modules as u8)

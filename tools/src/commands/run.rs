@@ -1,0 +1,205 @@
+//! `snake run`: the firmware in the loop with the simulated robot, on the in-process buses.
+
+use std::fs::File;
+use std::io::BufWriter;
+use std::path::PathBuf;
+
+use indicatif::{ProgressBar, ProgressStyle};
+use snake_sil::hub::LinkFaults;
+use snake_sil::record::{write_candump, write_pcap};
+use snake_sil::{Babbler, Crash, Sil, SilConfig};
+use snake_sim::{GroundModel, RobotSpec, SurfaceChoice, report};
+
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Modules in the robot.
+    #[arg(long, default_value_t = 9, value_parser = clap::value_parser!(u8).range(4..=63))]
+    modules: u8,
+    /// Simulated seconds.
+    #[arg(long, default_value_t = 20.0)]
+    seconds: f64,
+    /// Robot spec (TOML) instead of the thesis robot; --modules then only overrides its count.
+    #[arg(long)]
+    spec: Option<PathBuf>,
+    /// Surface (training, unseen-1, unseen-2, unseen-3).
+    #[arg(long)]
+    surface: Option<String>,
+    /// Ground model.
+    #[arg(long, value_parser = ["fast", "wheels"])]
+    ground: Option<String>,
+    /// Robot bus: `inproc` (deterministic, virtual time). SocketCAN interfaces come with the vcan
+    /// work of issue 5.
+    #[arg(long, default_value = "inproc")]
+    bus: String,
+    /// Plant link: `inproc`.
+    #[arg(long, default_value = "inproc")]
+    plant: String,
+    /// Brain control rate, Hz.
+    #[arg(long, default_value_t = 100, value_parser = clap::value_parser!(u32).range(1..=1000))]
+    control_hz: u32,
+    /// Seed of the run (sensor noise, bus faults).
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Robot-bus frames lost, per frame.
+    #[arg(long, default_value_t = 0.0)]
+    drop: f64,
+    /// Robot-bus frames delivered twice, per frame.
+    #[arg(long, default_value_t = 0.0)]
+    duplicate: f64,
+    /// Robot-bus frames delivered 4 ms late, per frame.
+    #[arg(long, default_value_t = 0.0)]
+    delay: f64,
+    /// Robot-bus transmissions corrupted (error frame and retransmission), per frame.
+    #[arg(long, default_value_t = 0.0)]
+    corrupt: f64,
+    /// A node flooding identifier 0x07F from this second on.
+    #[arg(long)]
+    babble_from: Option<f64>,
+    /// Crash a module's node: MODULE@SECONDS, or MODULE@SECONDS-RESTART.
+    #[arg(long)]
+    crash: Vec<String>,
+    /// Also log the plant link (16 frames per module per millisecond: large).
+    #[arg(long)]
+    plant_log: bool,
+    /// Where the summary's CSV, plots and bus logs go.
+    #[arg(long, default_value = "target/snake-run")]
+    out: PathBuf,
+}
+
+fn rate(name: &str, v: f64) -> Result<f64, String> {
+    if (0.0..=1.0).contains(&v) { Ok(v) } else { Err(format!("--{name} {v}: a rate is between 0 and 1")) }
+}
+
+fn crash(text: &str) -> Result<Crash, String> {
+    let bad = || format!("--crash {text:?}: expected MODULE@SECONDS or MODULE@SECONDS-RESTART");
+    let (module, when) = text.split_once('@').ok_or_else(bad)?;
+    let module: u8 = module.parse().map_err(|_| bad())?;
+    let (at, restart) = match when.split_once('-') {
+        Some((a, r)) => (a, Some(r.parse::<f64>().map_err(|_| bad())?)),
+        None => (when, None),
+    };
+    Ok(Crash { module, at_s: at.parse().map_err(|_| bad())?, restart_s: restart })
+}
+
+pub fn exec(args: &Args) -> Result<(), String> {
+    if args.bus != "inproc" || args.plant != "inproc" {
+        return Err(format!(
+            "--bus {} --plant {}: only the in-process buses run so far; SocketCAN (vcan0/vcan1) is the open part of issue 5",
+            args.bus, args.plant
+        ));
+    }
+    if !(args.seconds.is_finite() && args.seconds > 0.0) {
+        return Err(format!("--seconds {}: must be positive", args.seconds));
+    }
+    let mut cfg = SilConfig::new(usize::from(args.modules));
+    if let Some(path) = &args.spec {
+        cfg.spec = RobotSpec::load(path).map_err(|e| e.to_string())?;
+        cfg.spec.modules = usize::from(args.modules);
+    }
+    if let Some(s) = &args.surface {
+        cfg.spec.surface = SurfaceChoice::Named(s.clone());
+    }
+    if let Some(g) = &args.ground {
+        cfg.spec.ground = if g == "wheels" { GroundModel::Wheels } else { GroundModel::Fast };
+    }
+    cfg.spec.seed = args.seed;
+    cfg.control_hz = args.control_hz;
+    cfg.robot_faults = LinkFaults {
+        drop: rate("drop", args.drop)?,
+        duplicate: rate("duplicate", args.duplicate)?,
+        delay: rate("delay", args.delay)?,
+        delay_s: 0.004,
+        corrupt: rate("corrupt", args.corrupt)?,
+    };
+    cfg.babbler = args.babble_from.map(|from_s| Babbler { id: 0x07F, from_s, until_s: f64::INFINITY });
+    cfg.crashes = args.crash.iter().map(|c| crash(c)).collect::<Result<_, _>>()?;
+    cfg.record = true;
+    cfg.record_plant = args.plant_log;
+    let mut sil = Sil::new(cfg).map_err(|e| e.to_string())?;
+    let bar = ProgressBar::new(1000);
+    if let Ok(style) =
+        ProgressStyle::with_template("{bar:40} {percent:>3}% simulated, {elapsed} elapsed, eta {eta}")
+    {
+        bar.set_style(style);
+    }
+    let wall = std::time::Instant::now();
+    let report =
+        sil.run(args.seconds, |f| bar.set_position((f * 1000.0) as u64)).map_err(|e| e.to_string())?;
+    bar.finish_and_clear();
+    let realtime = args.seconds / wall.elapsed().as_secs_f64();
+    write_outputs(args, &sil, &report).map_err(|e| format!("writing {}: {e}", args.out.display()))?;
+
+    println!(
+        "{} modules, joint firmware at {:.0} Hz, brain at {} Hz, in lockstep",
+        args.modules,
+        1.0 / sil.sim().dt(),
+        args.control_hz
+    );
+    println!("{}", report.summary);
+    let r = &report.robot;
+    println!(
+        "robot bus        {:.1} % of 1 Mbit/s, {} frames, max latency {:.2} ms, {} error frames, {} dropped, {} duplicated, {} delayed",
+        report.robot_load * 100.0,
+        r.frames,
+        r.max_latency_s * 1e3,
+        r.error_frames,
+        r.dropped,
+        r.duplicated,
+        r.delayed
+    );
+    println!(
+        "lockstep         {} late answers, {} node-steps of crashed nodes",
+        report.stats.late, report.stats.dead
+    );
+    let brain = sil.brain().observed();
+    println!(
+        "brain            {} fault reports, {} nodes lost, {} undecodable frames",
+        brain.fault_reports, brain.lost, brain.undecodable
+    );
+    for n in sil.nodes() {
+        let (yaw, pitch) = (n.joint(snake_protocol::Axis::Yaw), n.joint(snake_protocol::Axis::Pitch));
+        if !yaw.faults().is_empty() || !pitch.faults().is_empty() || n.counters().rejected > 0 {
+            let names = |f: snake_protocol::FaultSet| {
+                f.iter().map(|x| format!("{x:?}")).collect::<Vec<_>>().join("+")
+            };
+            println!(
+                "module {:>2}        yaw {:?} [{}], pitch {:?} [{}], {} frames refused",
+                n.id().get(),
+                yaw.mode(),
+                names(yaw.faults()),
+                pitch.mode(),
+                names(pitch.faults()),
+                n.counters().rejected
+            );
+        }
+    }
+    println!("realtime factor  {realtime:.1}x");
+    println!(
+        "wrote trajectories.csv, positions.svg, velocities.svg, paths.svg, robot-bus.log (candump), robot-bus.pcap{} in {}",
+        if args.plant_log { ", plant-link.log" } else { "" },
+        args.out.display()
+    );
+    Ok(())
+}
+
+fn write_outputs(
+    args: &Args,
+    sil: &Sil,
+    report: &snake_sil::SilReport,
+) -> Result<(), Box<dyn std::error::Error>> {
+    std::fs::create_dir_all(&args.out)?;
+    report::write_csv(&args.out.join("trajectories.csv"), &report.samples)?;
+    report::write_plots(&args.out, &report.samples)?;
+    let robot = sil.robot_bus();
+    write_candump(BufWriter::new(File::create(args.out.join("robot-bus.log"))?), "vcan0", robot.recording())?;
+    write_pcap(BufWriter::new(File::create(args.out.join("robot-bus.pcap"))?), robot.recording())?;
+    if args.plant_log {
+        let plant = sil.plant_link();
+        write_candump(
+            BufWriter::new(File::create(args.out.join("plant-link.log"))?),
+            "vcan1",
+            plant.recording(),
+        )?;
+    }
+    Ok(())
+}
