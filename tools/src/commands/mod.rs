@@ -1,6 +1,8 @@
 //! The subcommands.
 
+mod bench;
 mod budget;
+mod decode;
 mod quantize;
 mod run;
 
@@ -18,8 +20,12 @@ pub struct Cli {
 pub enum Command {
     /// Run the snake: the joint and brain firmware against the simulated robot, in lockstep.
     Run(run::Args),
+    /// Speed figures measured side by side (`snake bench sil`).
+    Bench(bench::Args),
     /// Robot-bus load of a running snake, with worst-case bit stuffing.
     Budget(budget::Args),
+    /// A candump log decoded into protocol messages.
+    Decode(decode::Args),
     /// Float actor weights (safetensors) -> policy blob, with the quantization report.
     Quantize(quantize::Args),
 }
@@ -28,7 +34,9 @@ impl Command {
     pub fn exec(self) -> Result<(), String> {
         match self {
             Command::Run(args) => run::exec(&args),
+            Command::Bench(args) => bench::exec(&args),
             Command::Budget(args) => budget::exec(&args),
+            Command::Decode(args) => decode::exec(&args),
             Command::Quantize(args) => quantize::exec(&args),
         }
     }

@@ -89,6 +89,8 @@ pub struct Hub {
     queue: Vec<Pending>,
     order: u64,
     inboxes: Vec<VecDeque<Delivery>>,
+    /// Acceptance filter of each port, `(id, mask)`, as CAN controllers have.
+    filters: Vec<Option<(u16, u16)>>,
     stats: HubStats,
     faults: LinkFaults,
     rng: ChaCha8Rng,
@@ -105,6 +107,7 @@ impl Hub {
             queue: Vec::new(),
             order: 0,
             inboxes: Vec::new(),
+            filters: Vec::new(),
             stats: HubStats::default(),
             faults,
             rng: ChaCha8Rng::seed_from_u64(seed),
@@ -135,7 +138,15 @@ impl Hub {
     /// Adds a port and returns its index.
     pub fn attach(&mut self) -> usize {
         self.inboxes.push(VecDeque::new());
+        self.filters.push(None);
         self.inboxes.len() - 1
+    }
+
+    /// Port `port` receives only frames whose identifier matches `id` on the bits of `mask`.
+    pub fn set_filter(&mut self, port: usize, id: u16, mask: u16) {
+        if let Some(f) = self.filters.get_mut(port) {
+            *f = Some((id, mask));
+        }
     }
 
     /// Submits `frame` from port `from` at time `at`.
@@ -195,8 +206,10 @@ impl Hub {
                 if let Some(r) = &mut self.record {
                     r.push(d);
                 }
-                for (i, inbox) in self.inboxes.iter_mut().enumerate() {
-                    if i != p.from {
+                let id = p.frame.id().raw();
+                for (i, (inbox, filter)) in self.inboxes.iter_mut().zip(&self.filters).enumerate() {
+                    let accepted = filter.is_none_or(|(want, mask)| id & mask == want & mask);
+                    if i != p.from && accepted {
                         // Delayed frames are rare: insert them in time order.
                         let pos = inbox.iter().rposition(|q| q.at <= at).map_or(0, |k| k + 1);
                         inbox.insert(pos, d);
@@ -277,6 +290,11 @@ impl HubPort {
         self.hub.borrow_mut().flush(self.port);
     }
 
+    /// Receives only frames whose identifier matches `id` on the bits of `mask`.
+    pub fn set_filter(&mut self, id: u16, mask: u16) {
+        self.hub.borrow_mut().set_filter(self.port, id, mask);
+    }
+
     /// Drops what was delivered to this port, keeping what it queued.
     pub fn flush_inbox(&mut self) {
         if let Some(inbox) = self.hub.borrow_mut().inboxes.get_mut(self.port) {
@@ -351,6 +369,22 @@ mod tests {
         let early = Duration::from_secs_f64(f64::from(bits) / 500_000.0 * 0.99);
         assert!(b.recv(early).unwrap().is_none());
         assert!(b.recv(Duration::from_millis(1)).unwrap().is_some());
+    }
+
+    #[test]
+    fn filters_pass_only_matching_identifiers() {
+        let hub = Rc::new(RefCell::new(Hub::new("test", 1_000_000, LinkFaults::default(), 0)));
+        let clock = Clock::default();
+        clock.set(0.0, 10.0);
+        let mut a = HubPort::attach(&hub, &clock);
+        let mut b = HubPort::attach(&hub, &clock);
+        b.set_filter(0x140, 0x7C0);
+        for id in [0x141, 0x181, 0x17F] {
+            a.send(&frame(id)).unwrap();
+        }
+        let got: Vec<u16> =
+            std::iter::from_fn(|| b.recv(Duration::from_millis(1)).unwrap()).map(|f| f.id().raw()).collect();
+        assert_eq!(got, [0x141, 0x17F]);
     }
 
     #[test]

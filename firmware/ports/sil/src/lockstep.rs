@@ -11,7 +11,7 @@ use snake_brain::{Brain, BrainConfig};
 use snake_joint::{JointConfig, Node, NodeConfig};
 use snake_protocol::plant::{JointSensor, PlantMessage, SensorFrame};
 use snake_protocol::units::{Fixed16, Fixed32};
-use snake_protocol::{BodyState, Message, ModuleId};
+use snake_protocol::{BodyState, Function, ID_MAX, Message, ModuleId, NODE_MAX};
 use snake_sim::gait::Serpenoid;
 use snake_sim::run::{Sample, Summary, summarise};
 use snake_sim::{JointReading, RobotSpec, Sim, SpecError};
@@ -220,13 +220,18 @@ impl Sil {
         if cfg.record_plant {
             plant.borrow_mut().record();
         }
+        // The plant link is wiring inside each module: a node's controller accepts only its own
+        // sensor frames, the simulator only actuator frames.
+        let plant_port = |id: u16, mask: u16| {
+            let mut port = HubPort::attach(&plant, &clock);
+            port.set_filter(id, mask);
+            port
+        };
+        let sensor = (Function::PlantSensor as u16) << 6;
         let joints = (1..cfg.spec.modules as u8)
             .filter_map(|m| {
-                let runner = JointRunner::new(
-                    node(m, &cfg)?,
-                    HubPort::attach(&robot, &clock),
-                    HubPort::attach(&plant, &clock),
-                );
+                let plant = plant_port(sensor | u16::from(m), ID_MAX);
+                let runner = JointRunner::new(node(m, &cfg)?, HubPort::attach(&robot, &clock), plant);
                 Some(Slot { runner, alive: true })
             })
             .collect();
@@ -242,7 +247,7 @@ impl Sil {
         let brain = BrainRunner::new(brain, HubPort::attach(&robot, &clock));
         let estimator = HubPort::attach(&robot, &clock);
         let babbler = HubPort::attach(&robot, &clock);
-        let sim_plant = HubPort::attach(&plant, &clock);
+        let sim_plant = plant_port((Function::PlantActuator as u16) << 6, ID_MAX & !u16::from(NODE_MAX));
         let start = sim.centre_of_mass();
         Ok(Self {
             cfg,
