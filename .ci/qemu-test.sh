@@ -10,8 +10,10 @@ if ! command -v qemu-system-arm >/dev/null; then
   apt-get install -y -qq qemu-system-arm >/dev/null
 fi
 
-# The x86 side: snake-policy's host build reproduces firmware/policy/golden/expected.txt.
+# The x86 side: the host builds reproduce firmware/policy/golden/expected.txt and
+# firmware/joint/golden/tick.txt.
 cargo test --quiet -p snake-policy --lib goldens_give_the_expected_bits
+cargo test --quiet -p snake-joint --lib the_tick_gives_the_golden_bits
 
 out=$(mktemp)
 trap 'rm -f "$out"' EXIT
@@ -23,4 +25,9 @@ if ! grep '^golden ' "$out" | diff -u firmware/policy/golden/expected.txt -; the
   exit 1
 fi
 echo "bit-exact: $(grep -c '^golden ' "$out") golden inferences identical on x86 and Cortex-M4"
+if ! grep '^joint ' "$out" | diff -u firmware/joint/golden/tick.txt -; then
+  echo "FAIL: the Cortex-M4 joint torques differ from the x86 build's (diff above)" >&2
+  exit 1
+fi
+echo "bit-exact: $(grep -c '^joint ' "$out") joint control ticks identical on x86 and Cortex-M4"
 grep -E '^(clock|calls|load|cost|memory) ' "$out"

@@ -33,6 +33,8 @@
 pub mod config;
 mod detect;
 pub mod filter;
+#[cfg(any(test, feature = "golden"))]
+pub mod golden;
 mod joint;
 mod limiter;
 mod math;

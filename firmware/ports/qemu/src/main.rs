@@ -1,7 +1,9 @@
 //! The policy on a Cortex-M4 under QEMU (mps2-an386): runs every golden vector and prints its output
 //! bits in the format of `firmware/policy/golden/expected.txt` (`.ci/qemu-test.sh` compares them with
 //! the x86 build's), then the instruction count of one inference for N = 9 and N = 11 with 64x64
-//! hidden layers, and the memory the N = 11 policy needs. Exits 0 through semihosting; a panic
+//! hidden layers, and the memory the N = 11 policy needs; then the joint firmware's golden scenario
+//! (`snake_joint::golden`), its torque bits and the instructions of one full control tick. Exits 0
+//! through semihosting; a panic
 //! exits 1 (panic-semihosting's `exit` feature), so CI sees any failure.
 #![no_std]
 #![no_main]
@@ -118,6 +120,28 @@ fn cost(clock: &Clock, modules: u8, store: &mut [i16]) {
     }
 }
 
+/// The joint's golden scenario: torque bits like `firmware/joint/golden/tick.txt`, and the cost of
+/// `Joint::tick` (shaper, both loops, schedules, notch, limiter, fault checks) alone.
+fn joint_tick(clock: &Clock) {
+    use snake_joint::golden::{EVERY, GoldenRun, TICKS};
+    let mut run = GoldenRun::default();
+    let (mut total, mut max) = (0u64, 0u64);
+    for i in 0..TICKS {
+        if let Some(c) = run.command() {
+            let _ = run.joint.command(c);
+        }
+        let sensor = run.sensor();
+        let (out, instructions) = clock.instructions(|| run.joint.tick(core::hint::black_box(Some(sensor))));
+        total += instructions;
+        max = max.max(instructions);
+        if i % EVERY == 0 {
+            hprintln!("joint {} {:08x}", i, out.torque.to_bits());
+        }
+        run.advance(out.torque);
+    }
+    hprintln!("cost joint tick instructions mean={} max={} over {} ticks", total / TICKS as u64, max, TICKS);
+}
+
 #[entry]
 fn main() -> ! {
     let peripherals = cortex_m::Peripherals::take().expect("taken once, at entry");
@@ -129,6 +153,7 @@ fn main() -> ! {
     goldens(&clock, &mut store.0);
     cost(&clock, 9, &mut store.0);
     cost(&clock, 11, &mut store.0);
+    joint_tick(&clock);
     debug::exit(debug::EXIT_SUCCESS);
     loop {
         cortex_m::asm::wfi();
