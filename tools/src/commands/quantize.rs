@@ -4,12 +4,9 @@ use std::path::PathBuf;
 
 use snake_policy::{Layout, MAX_WEIGHTS};
 
-#[path = "../quantize/mod.rs"]
-mod engine;
-
-use engine::actor::FloatActor;
-use engine::quantizer::{QuantLayer, action_error, quantize};
-use engine::random_observations;
+use crate::quantize::actor::FloatActor;
+use crate::quantize::quantizer::{QuantLayer, action_error, quantize};
+use crate::quantize::random_observations;
 
 #[derive(Debug, clap::Args)]
 #[command(group = clap::ArgGroup::new("source").required(true))]
