@@ -69,28 +69,26 @@ fn panel(
 /// paths seen from above.
 pub fn write_plots(dir: &Path, samples: &[Sample]) -> Result<(), Box<dyn std::error::Error>> {
     std::fs::create_dir_all(dir)?;
-    let positions = dir.join("positions.svg");
-    let root = SVGBackend::new(&positions, (1000, 700)).into_drawing_area();
-    root.fill(&WHITE)?;
-    let halves = root.split_evenly((2, 1));
-    panel(&halves[0], samples, "Module positions along the commanded direction", "x (m)", |s, i| {
-        s.modules[i].position.x
-    })?;
-    panel(&halves[1], samples, "Module positions across the commanded direction", "y (m)", |s, i| {
-        s.modules[i].position.y
-    })?;
-    root.present()?;
-    let velocities = dir.join("velocities.svg");
-    let root = SVGBackend::new(&velocities, (1000, 700)).into_drawing_area();
-    root.fill(&WHITE)?;
-    let halves = root.split_evenly((2, 1));
-    panel(&halves[0], samples, "Module velocities along the commanded direction", "vx (m/s)", |s, i| {
-        s.modules[i].velocity.x
-    })?;
-    panel(&halves[1], samples, "Module velocities across the commanded direction", "vy (m/s)", |s, i| {
-        s.modules[i].velocity.y
-    })?;
-    root.present()?;
+    type Pick = fn(&crate::sim::ModuleState) -> rapier3d::math::Vector;
+    let figures: [(&str, &str, &str, Pick); 2] = [
+        ("positions.svg", "positions", "m", |m| m.position),
+        ("velocities.svg", "velocities", "m/s", |m| m.velocity),
+    ];
+    for (file, what, unit, pick) in figures {
+        let path = dir.join(file);
+        let root = SVGBackend::new(&path, (1000, 700)).into_drawing_area();
+        root.fill(&WHITE)?;
+        let halves = root.split_evenly((2, 1));
+        for (area, (side, axis)) in halves.iter().zip([("along", 'x'), ("across", 'y')]) {
+            let title = format!("Module {what} {side} the commanded direction");
+            let label = format!("{axis} ({unit})");
+            panel(area, samples, &title, &label, |s, i| {
+                let v = pick(&s.modules[i]);
+                if axis == 'x' { v.x } else { v.y }
+            })?;
+        }
+        root.present()?;
+    }
     write_paths(&dir.join("paths.svg"), samples)
 }
 
