@@ -27,11 +27,12 @@ pub struct Args {
     /// Ground model.
     #[arg(long, value_parser = ["fast", "wheels"])]
     ground: Option<String>,
-    /// Robot bus: `inproc` (deterministic, virtual time). SocketCAN interfaces come with the vcan
-    /// work of issue 5.
+    /// Robot bus: `inproc` (deterministic, virtual time) or a SocketCAN interface (`vcan0`): then
+    /// every joint node and the brain run as separate processes (`joint-node`, `brain-node`, built
+    /// by `cargo build --release -p snake-sil`).
     #[arg(long, default_value = "inproc")]
     bus: String,
-    /// Plant link: `inproc`.
+    /// Plant link: `inproc`, or a SocketCAN interface (`vcan1`) with a SocketCAN robot bus.
     #[arg(long, default_value = "inproc")]
     plant: String,
     /// Brain control rate, Hz.
@@ -82,12 +83,11 @@ fn crash(text: &str) -> Result<Crash, String> {
 }
 
 pub fn exec(args: &Args) -> Result<(), String> {
-    if args.bus != "inproc" || args.plant != "inproc" {
-        return Err(format!(
-            "--bus {} --plant {}: only the in-process buses run so far; SocketCAN (vcan0/vcan1) is the open part of issue 5",
-            args.bus, args.plant
-        ));
-    }
+    let sockets = match (args.bus.as_str(), args.plant.as_str()) {
+        ("inproc", "inproc") => false,
+        (bus, plant) if bus != "inproc" && plant != "inproc" => true,
+        _ => return Err("--bus and --plant: both in-process or both SocketCAN interfaces".into()),
+    };
     if !(args.seconds.is_finite() && args.seconds > 0.0) {
         return Err(format!("--seconds {}: must be positive", args.seconds));
     }
@@ -113,6 +113,9 @@ pub fn exec(args: &Args) -> Result<(), String> {
     };
     cfg.babbler = args.babble_from.map(|from_s| Babbler { id: 0x07F, from_s, until_s: f64::INFINITY });
     cfg.crashes = args.crash.iter().map(|c| crash(c)).collect::<Result<_, _>>()?;
+    if sockets {
+        return sockets::run(args, cfg);
+    }
     cfg.record = true;
     cfg.record_plant = args.plant_log;
     let mut sil = Sil::new(cfg).map_err(|e| e.to_string())?;
@@ -180,6 +183,84 @@ pub fn exec(args: &Args) -> Result<(), String> {
         args.out.display()
     );
     Ok(())
+}
+
+/// A run whose nodes are processes on SocketCAN interfaces.
+mod sockets {
+    use std::path::Path;
+    use std::process::{Child, Command};
+    use std::time::Duration;
+
+    use snake_sil::SilConfig;
+    use snake_sil::sockets::SocketSil;
+
+    use super::Args;
+
+    /// The node processes, killed when the run ends however it ends.
+    struct Nodes(Vec<Child>);
+
+    impl Drop for Nodes {
+        fn drop(&mut self) {
+            for child in &mut self.0 {
+                let _ = child.kill();
+                let _ = child.wait();
+            }
+        }
+    }
+
+    fn binary(name: &str) -> Result<std::path::PathBuf, String> {
+        let exe = std::env::current_exe().map_err(|e| format!("cannot find this program: {e}"))?;
+        let path = exe.parent().unwrap_or(Path::new(".")).join(name);
+        if path.exists() {
+            Ok(path)
+        } else {
+            Err(format!(
+                "{} not found: build the nodes with `cargo build --release -p snake-sil`",
+                path.display()
+            ))
+        }
+    }
+
+    pub fn run(args: &Args, cfg: SilConfig) -> Result<(), String> {
+        let dt = cfg.spec.dt.to_string();
+        let mut nodes = Nodes(Vec::new());
+        for m in 1..cfg.spec.modules {
+            let child = Command::new(binary("joint-node")?)
+                .args(["--id", &m.to_string(), "--bus", &args.bus, "--plant", &args.plant, "--dt", &dt])
+                .spawn()
+                .map_err(|e| format!("cannot start joint-node {m}: {e}"))?;
+            nodes.0.push(child);
+        }
+        let child = Command::new(binary("brain-node")?)
+            .args([
+                "--modules",
+                &cfg.spec.modules.to_string(),
+                "--bus",
+                &args.bus,
+                "--hz",
+                &cfg.control_hz.to_string(),
+            ])
+            .spawn()
+            .map_err(|e| format!("cannot start brain-node: {e}"))?;
+        nodes.0.push(child);
+        let mut sil = SocketSil::new(cfg, &args.bus, &args.plant, Duration::from_millis(50))
+            .map_err(|e| e.to_string())?;
+        sil.wait_for_nodes(Duration::from_secs(20)).map_err(|e| e.to_string())?;
+        let report = sil.run(args.seconds, |_| {}).map_err(|e| e.to_string())?;
+        drop(nodes);
+        println!("{} processes on {} and {}, in lockstep", args.modules, args.bus, args.plant);
+        println!("{}", report.summary);
+        println!(
+            "robot bus        {:.1} % of 1 Mbit/s, as the simulator's socket saw it",
+            report.robot_load * 100.0
+        );
+        println!("lockstep         {} late answers", report.stats.late);
+        std::fs::create_dir_all(&args.out).map_err(|e| e.to_string())?;
+        snake_sim::report::write_csv(&args.out.join("trajectories.csv"), &report.samples)
+            .map_err(|e| e.to_string())?;
+        snake_sim::report::write_plots(&args.out, &report.samples).map_err(|e| e.to_string())?;
+        Ok(())
+    }
 }
 
 fn write_outputs(

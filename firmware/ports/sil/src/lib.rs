@@ -12,6 +12,10 @@ pub mod hub;
 pub mod lockstep;
 pub mod record;
 pub mod runner;
+#[cfg(target_os = "linux")]
+pub mod socketcan_bus;
+#[cfg(target_os = "linux")]
+pub mod sockets;
 
 pub use bus::{BusError, CanBus};
 pub use frame::BusFrame;

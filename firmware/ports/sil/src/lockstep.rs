@@ -235,15 +235,11 @@ impl Sil {
                 Some(Slot { runner, alive: true })
             })
             .collect();
-        let g = cfg.gait;
-        let brain_gait = snake_brain::Serpenoid {
-            amplitude: g.amplitude_deg.to_radians(),
-            omega: std::f32::consts::TAU * g.frequency_hz,
-            phase_lag: g.phase_lag_deg.to_radians(),
-            offset: g.offset_deg.to_radians(),
-        };
-        let brain =
-            Brain::new(BrainConfig { modules: cfg.spec.modules as u8, gait: brain_gait, lost_after: 5 });
+        let brain = Brain::new(BrainConfig {
+            modules: cfg.spec.modules as u8,
+            gait: brain_gait(&cfg.gait),
+            lost_after: 5,
+        });
         let brain = BrainRunner::new(brain, HubPort::attach(&robot, &clock));
         let estimator = HubPort::attach(&robot, &clock);
         let babbler = HubPort::attach(&robot, &clock);
@@ -357,18 +353,7 @@ impl Sil {
     }
 
     fn publish_body_states(&mut self) -> Result<(), SilError> {
-        for (i, m) in self.sim.modules().iter().enumerate() {
-            let Some(module) = ModuleId::new(i as u8 + 1) else { continue };
-            let msg = Message::BodyState(BodyState {
-                module,
-                lateral: Fixed16::saturating_from_si(m.position.y).value,
-                vx: Fixed16::saturating_from_si(m.velocity.x).value,
-                vy: Fixed16::saturating_from_si(m.velocity.y).value,
-                contact: m.contact,
-            });
-            self.estimator.send(&BusFrame::Classic(msg.encode()))?;
-        }
-        Ok(())
+        Ok(publish_body_states(&self.sim, &mut self.estimator)?)
     }
 
     fn babble(&mut self, t: f64, dt: f64) -> Result<(), SilError> {
@@ -396,26 +381,11 @@ impl Sil {
     }
 
     fn send_sensors(&mut self, k: u64) -> Result<(), SilError> {
-        for j in 0..self.sim.spec().joints() {
-            let Some(module) = ModuleId::new(j as u8 + 1) else { continue };
-            let joints = self.sim.read_joint(j).map(|r| r.map(encode_reading));
-            let msg = PlantMessage::Sensor(SensorFrame { module, seq: k as u32, joints });
-            self.sim_plant.send(&BusFrame::Fd(msg.encode()))?;
-        }
-        Ok(())
+        Ok(send_sensors(&mut self.sim, k, &mut self.sim_plant)?)
     }
 
     fn collect_actuators(&mut self, k: u64, window: Duration) -> Result<Vec<[f32; 2]>, SilError> {
-        let n = self.sim.spec().joints();
-        let mut torques = vec![None; n];
-        while let Some(frame) = self.sim_plant.recv(window)? {
-            if let Ok(PlantMessage::Actuator(a)) = PlantMessage::decode(frame.id().raw(), frame.data())
-                && a.seq == k as u32
-                && let Some(slot) = torques.get_mut(usize::from(a.module.get()) - 1)
-            {
-                *slot = Some(a.torques.map(|t| t.to_si()));
-            }
-        }
+        let torques = collect_actuators(self.sim.spec().joints(), k, &mut self.sim_plant, || window)?;
         for (slot, t) in self.joints.iter().zip(&torques) {
             match (slot.alive, t) {
                 (false, _) => self.stats.dead += 1,
@@ -454,9 +424,76 @@ impl Sil {
     }
 
     fn sample(&self) -> Sample {
-        let joints = (0..self.sim.spec().joints()).map(|j| self.sim.joint_state(j).0).collect();
-        Sample { time: self.sim.time(), modules: self.sim.modules(), joints }
+        sample(&self.sim)
     }
+}
+
+/// The simulator's state for plots.
+pub(crate) fn sample(sim: &Sim) -> Sample {
+    let joints = (0..sim.spec().joints()).map(|j| sim.joint_state(j).0).collect();
+    Sample { time: sim.time(), modules: sim.modules(), joints }
+}
+
+/// The brain's form of a gait: SI units, angular frequency.
+pub fn brain_gait(g: &Serpenoid) -> snake_brain::Serpenoid {
+    snake_brain::Serpenoid {
+        amplitude: g.amplitude_deg.to_radians(),
+        omega: std::f32::consts::TAU * g.frequency_hz,
+        phase_lag: g.phase_lag_deg.to_radians(),
+        offset: g.offset_deg.to_radians(),
+    }
+}
+
+/// Sends the estimator's body state of every module (the robot's motion-capture feed) on `bus`.
+pub fn publish_body_states(sim: &Sim, bus: &mut impl CanBus) -> Result<(), BusError> {
+    for (i, m) in sim.modules().iter().enumerate() {
+        let Some(module) = ModuleId::new(i as u8 + 1) else { continue };
+        let msg = Message::BodyState(BodyState {
+            module,
+            lateral: Fixed16::saturating_from_si(m.position.y).value,
+            vx: Fixed16::saturating_from_si(m.velocity.x).value,
+            vy: Fixed16::saturating_from_si(m.velocity.y).value,
+            contact: m.contact,
+        });
+        bus.send(&BusFrame::Classic(msg.encode()))?;
+    }
+    Ok(())
+}
+
+/// Sends every joint module its sensor frame for step `k` on the plant link `bus`.
+pub fn send_sensors(sim: &mut Sim, k: u64, bus: &mut impl CanBus) -> Result<(), BusError> {
+    for j in 0..sim.spec().joints() {
+        let Some(module) = ModuleId::new(j as u8 + 1) else { continue };
+        let joints = sim.read_joint(j).map(|r| r.map(encode_reading));
+        let msg = PlantMessage::Sensor(SensorFrame { module, seq: k as u32, joints });
+        bus.send(&BusFrame::Fd(msg.encode()))?;
+    }
+    Ok(())
+}
+
+/// The torques of the actuator frames answering step `k` from `joints` modules, read from `bus`
+/// until every module answered or a read waiting `remaining()` got nothing; `None` where a module
+/// did not answer.
+pub fn collect_actuators(
+    joints: usize,
+    k: u64,
+    bus: &mut impl CanBus,
+    mut remaining: impl FnMut() -> Duration,
+) -> Result<Vec<Option<[f32; 2]>>, BusError> {
+    let mut torques = vec![None; joints];
+    let mut missing = joints;
+    while missing > 0 {
+        let Some(frame) = bus.recv(remaining())? else { break };
+        if let Ok(PlantMessage::Actuator(a)) = PlantMessage::decode(frame.id().raw(), frame.data())
+            && a.seq == k as u32
+            && let Some(slot) = torques.get_mut(usize::from(a.module.get()) - 1)
+            && slot.is_none()
+        {
+            *slot = Some(a.torques.map(|t| t.to_si()));
+            missing -= 1;
+        }
+    }
+    Ok(torques)
 }
 
 fn encode_reading(r: JointReading) -> JointSensor {

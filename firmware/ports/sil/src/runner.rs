@@ -5,6 +5,7 @@ use std::time::Duration;
 use snake_brain::Brain;
 use snake_joint::Node;
 use snake_protocol::plant::PlantMessage;
+use snake_protocol::{Message, ModuleId};
 
 use crate::bus::{BusError, CanBus};
 use crate::frame::BusFrame;
@@ -131,6 +132,30 @@ impl<R: CanBus> BrainRunner<R> {
                 Err(e) => return Err(e),
             }
             handled += 1;
+        }
+    }
+
+    /// Hands the brain the frames arriving within `timeout` until the estimator's body state of
+    /// module 1 (the start of a control period on a robot paced by its state feed); returns whether
+    /// that frame came.
+    pub fn pump_until_period(&mut self, timeout: Duration) -> Result<bool, BusError> {
+        loop {
+            match self.robot.recv(timeout) {
+                Ok(Some(BusFrame::Classic(f))) => {
+                    self.brain.on_frame(&f);
+                    let first_body_state = matches!(
+                        Message::decode(f.id().raw(), f.data()),
+                        Ok(Message::BodyState(b)) if b.module == ModuleId::HEAD
+                    );
+                    if first_body_state {
+                        return Ok(true);
+                    }
+                }
+                Ok(Some(BusFrame::Fd(_))) => self.counters.foreign += 1,
+                Ok(None) => return Ok(false),
+                Err(BusError::ErrorFrame) => self.counters.bus_errors += 1,
+                Err(e) => return Err(e),
+            }
         }
     }
 

@@ -1,0 +1,118 @@
+//! Lockstep on SocketCAN: the simulator's side of a run whose joint nodes and brain are separate
+//! processes (`joint-node`, `brain-node`) on real interfaces (`vcan0`, `vcan1`, or a real `can0`).
+//!
+//! The same lockstep as in-process: each step the simulator sends the sensor frames, waits for the
+//! actuator frames of that step's sequence number until a wall-clock deadline, applies zero torque
+//! for a node that missed it, and steps. Body states go out at the control rate; the brain paces
+//! its periods on them.
+
+use std::time::{Duration, Instant};
+
+use snake_protocol::{Function, ID_MAX, NODE_MAX};
+use snake_sim::run::summarise;
+use snake_sim::{Sim, SpecError};
+
+use crate::bus::CanBus;
+use crate::lockstep::{
+    SilConfig, SilError, SilReport, SilStats, collect_actuators, publish_body_states, sample, send_sensors,
+};
+use crate::socketcan_bus::SocketCanBus;
+
+/// The simulator on two SocketCAN interfaces.
+#[derive(Debug)]
+pub struct SocketSil {
+    cfg: SilConfig,
+    sim: Sim,
+    robot: SocketCanBus,
+    plant: SocketCanBus,
+    deadline: Duration,
+    stats: SilStats,
+    robot_bits: u64,
+}
+
+impl SocketSil {
+    /// Opens `bus` (robot) and `plant`; a node that has not answered a sensor frame within
+    /// `deadline` gets zero torque for that step.
+    pub fn new(cfg: SilConfig, bus: &str, plant: &str, deadline: Duration) -> Result<Self, SilError> {
+        let sim = Sim::new(cfg.spec.clone()).map_err(SilError::Spec)?;
+        if cfg.babbler.is_some() || !cfg.crashes.is_empty() || cfg.robot_faults.any() {
+            return Err(SilError::Spec(SpecError::Invalid(
+                "on SocketCAN, faults are injected by the processes themselves (kill a node, cangen a flood)"
+                    .into(),
+            )));
+        }
+        let robot = SocketCanBus::open(bus)?;
+        let plant = SocketCanBus::open(plant)?;
+        plant.set_filter((Function::PlantActuator as u16) << 6, ID_MAX & !u16::from(NODE_MAX))?;
+        Ok(Self { cfg, sim, robot, plant, deadline, stats: SilStats::default(), robot_bits: 0 })
+    }
+
+    /// Waits until every joint node answers a sensor frame (the processes are starting), at most
+    /// `patience`.
+    pub fn wait_for_nodes(&mut self, patience: Duration) -> Result<(), SilError> {
+        let start = Instant::now();
+        let joints = self.sim.spec().joints();
+        while start.elapsed() < patience {
+            // Step numbers from the top of the range never collide with the run's.
+            let probe = u64::from(u32::MAX);
+            send_sensors(&mut self.sim, probe, &mut self.plant)?;
+            let answers = collect_actuators(joints, probe, &mut self.plant, || Duration::from_millis(100))?;
+            if answers.iter().all(Option::is_some) {
+                return Ok(());
+            }
+        }
+        Err(SilError::Spec(SpecError::Invalid(format!(
+            "the joint nodes did not all answer within {patience:?}"
+        ))))
+    }
+
+    /// Runs for `seconds` of simulated time.
+    pub fn run(&mut self, seconds: f64, mut progress: impl FnMut(f64)) -> Result<SilReport, SilError> {
+        let dt = f64::from(self.sim.dt());
+        let steps = (seconds / dt).round() as u64;
+        let per_period = ((1.0 / (f64::from(self.cfg.control_hz.max(1)) * dt)).round() as u64).max(1);
+        let every = ((0.02 / dt).round() as u64).max(1);
+        let start = self.sim.centre_of_mass();
+        let mut samples = vec![sample(&self.sim)];
+        let joints = self.sim.spec().joints();
+        for k in 0..steps {
+            if k.is_multiple_of(per_period) {
+                publish_body_states(&self.sim, &mut self.robot)?;
+            }
+            send_sensors(&mut self.sim, k, &mut self.plant)?;
+            let until = Instant::now() + self.deadline;
+            let answers = collect_actuators(joints, k, &mut self.plant, || {
+                until.saturating_duration_since(Instant::now())
+            })?;
+            self.stats.late += answers.iter().filter(|a| a.is_none()).count() as u64;
+            let torques: Vec<[f32; 2]> = answers.into_iter().map(|t| t.unwrap_or([0.0; 2])).collect();
+            self.stats.max_torque =
+                torques.iter().flatten().fold(self.stats.max_torque, |m, t| m.max(t.abs()));
+            self.sim.step(&torques);
+            for j in 0..joints {
+                let (a, s) = self.sim.joint_state(j);
+                self.stats.max_angle = self.stats.max_angle.max(a[0].abs()).max(a[1].abs());
+                self.stats.max_speed = self.stats.max_speed.max(s[0].abs()).max(s[1].abs());
+            }
+            // The robot-bus traffic the simulator's socket sees: everything but its own frames.
+            while let Some(f) = self.robot.recv(Duration::ZERO)? {
+                self.robot_bits += u64::from(f.bits());
+            }
+            if (k + 1) % every == 0 {
+                samples.push(sample(&self.sim));
+            }
+            if (k + 1) % 500 == 0 {
+                progress((k + 1) as f64 / steps as f64);
+            }
+        }
+        let elapsed = self.sim.time().max(1e-9);
+        Ok(SilReport {
+            summary: summarise(&self.sim, start),
+            stats: self.stats,
+            robot: Default::default(),
+            robot_load: self.robot_bits as f64 / f64::from(self.cfg.robot_bitrate) / elapsed,
+            plant: Default::default(),
+            samples,
+        })
+    }
+}
