@@ -56,8 +56,11 @@ impl Limits {
         // Work in the frame where the joint moves (or, at rest, pushes) towards +.
         let dir = if speed > 0.0 || (speed == 0.0 && torque >= 0.0) { 1.0 } else { -1.0 };
         let (x, v, room) = (dir * torque, dir * speed, self.range - dir * angle);
-        let stop_speed = sqrt(2.0 * abs(self.range_decel) * room.max(0.0));
-        let ceiling = stop_speed.min(abs(self.speed));
+        // The speed from which the joint stops at the range end, where it is below the limit (the
+        // square root is only needed near a range end).
+        let vmax = abs(self.speed);
+        let stop_sq = 2.0 * abs(self.range_decel) * room.max(0.0);
+        let ceiling = if stop_sq >= vmax * vmax { vmax } else { sqrt(stop_sq) };
         let mut bound = self.damping * v + self.gain * (ceiling - v);
         if room <= 0.0 {
             bound = bound.min(0.0);

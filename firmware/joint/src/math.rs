@@ -15,8 +15,26 @@ pub(crate) fn sqrt(x: f32) -> f32 {
     0.5 * (y + x / y)
 }
 
-pub(crate) fn exp(x: f32) -> f32 {
-    F32Ext::exp(x)
+/// `e^-p` for `p >= 0`: `2^-(p log2 e)` split into the nearest integer power of two, set in the
+/// exponent bits, and a fraction in [-1/2, 1/2] from a degree-6 Taylor polynomial (relative error
+/// about 1e-7). Plain f32 arithmetic and bit operations: the same bits on every target, and a
+/// fraction of micromath's `exp` on a Cortex-M4.
+pub(crate) fn exp_neg(p: f32) -> f32 {
+    let x = p * core::f32::consts::LOG2_E;
+    if x.is_nan() {
+        return f32::NAN;
+    }
+    if x >= 126.0 {
+        return 0.0;
+    }
+    let x = x.max(0.0);
+    let n = (x + 0.5) as i32; // nearest: x >= 0
+    let f = x - n as f32; // in [-1/2, 1/2]
+    // 2^-f = e^(-f ln 2).
+    let y = -f * core::f32::consts::LN_2;
+    let poly = 1.0
+        + y * (1.0 + y * (0.5 + y * (1.0 / 6.0 + y * (1.0 / 24.0 + y * (1.0 / 120.0 + y * (1.0 / 720.0))))));
+    poly * f32::from_bits(((127 - n) as u32) << 23)
 }
 
 pub(crate) fn sin(x: f32) -> f32 {
@@ -63,6 +81,22 @@ mod tests {
             let y = super::sqrt(x);
             prop_assert!((y - x.sqrt()).abs() <= 2.0 * f32::EPSILON * x.sqrt(), "sqrt({}) = {}", x, y);
         }
+    }
+
+    proptest! {
+        #[test]
+        fn exp_neg_is_accurate(p in 0.0f32..20.0) {
+            let (got, want) = (super::exp_neg(p), (-p).exp());
+            prop_assert!((got - want).abs() <= 2e-6 * want + 1e-30, "e^-{} = {} not {}", p, got, want);
+        }
+    }
+
+    #[test]
+    fn exp_neg_edges() {
+        assert_eq!(super::exp_neg(0.0), 1.0);
+        assert_eq!(super::exp_neg(1000.0), 0.0);
+        assert_eq!(super::exp_neg(f32::INFINITY), 0.0);
+        assert!(super::exp_neg(f32::NAN).is_nan());
     }
 
     #[test]

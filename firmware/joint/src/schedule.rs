@@ -3,7 +3,7 @@
 //! `Gmin + (Gmax - Gmin) e^-c` as the error grows, so large steps are driven softly and the last
 //! stretch stiffly.
 
-use crate::math::{abs, clamp, exp};
+use crate::math::{abs, clamp, exp_neg};
 
 /// One scheduled gain.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -47,7 +47,7 @@ pub fn weight(k: f32, c: f32, error: f32) -> f32 {
     if !p.is_finite() {
         return 0.0;
     }
-    1.0 / exp(clamp(p, 0.0, c))
+    exp_neg(clamp(p, 0.0, c))
 }
 
 #[cfg(test)]

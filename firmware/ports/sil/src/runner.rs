@@ -45,18 +45,19 @@ impl<R: CanBus, P: CanBus> JointRunner<R, P> {
         (&mut self.robot, &mut self.plant)
     }
 
-    /// Hands the firmware every robot-bus frame waiting now, then every sensor frame arriving
-    /// within `timeout`, answering each with its actuator frame; returns the frames handled.
+    /// Hands the firmware every sensor frame arriving within `timeout` of the last, each preceded
+    /// by the robot-bus frames waiting by then (commands act on the tick they precede), and answers
+    /// each sensor frame with its actuator frame; returns the frames handled.
     pub fn pump(&mut self, timeout: Duration) -> Result<usize, BusError> {
         let mut handled = 0;
-        while let Some(frame) = self.recv_robot(Duration::ZERO)? {
-            match frame {
-                BusFrame::Classic(f) => self.node.on_frame(&f),
-                BusFrame::Fd(_) => self.counters.foreign += 1,
-            }
-            handled += 1;
-        }
         loop {
+            while let Some(frame) = self.recv_robot(Duration::ZERO)? {
+                match frame {
+                    BusFrame::Classic(f) => self.node.on_frame(&f),
+                    BusFrame::Fd(_) => self.counters.foreign += 1,
+                }
+                handled += 1;
+            }
             let frame = match self.plant.recv(timeout) {
                 Ok(Some(f)) => f,
                 Ok(None) => break,

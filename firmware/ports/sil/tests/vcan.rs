@@ -47,7 +47,8 @@ fn nine_processes_on_vcan_crawl_like_the_in_process_run() {
     let mut inproc = Sil::new(cfg.clone()).unwrap();
     let reference = inproc.run(20.0, |_| {}).unwrap();
     let _nodes = start_nodes(9);
-    let mut sil = SocketSil::new(cfg, "vcan0", "vcan1", Duration::from_millis(200)).unwrap();
+    // Generous: the VM runs ten processes on one emulated core, and a late answer costs a step.
+    let mut sil = SocketSil::new(cfg, "vcan0", "vcan1", Duration::from_secs(2)).unwrap();
     sil.wait_for_nodes(Duration::from_secs(30)).unwrap();
     let report = sil.run(20.0, |_| {}).unwrap();
     let ratio = report.summary.distance / reference.summary.distance;
@@ -58,7 +59,13 @@ fn nine_processes_on_vcan_crawl_like_the_in_process_run() {
         ratio * 100.0,
         report.stats.late
     );
-    assert!((ratio - 1.0).abs() < 0.05);
+    assert!(
+        (ratio - 1.0).abs() < 0.05,
+        "vcan {} m against {} m, {} late",
+        report.summary.distance,
+        reference.summary.distance,
+        report.stats.late
+    );
 }
 
 #[test]

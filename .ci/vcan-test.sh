@@ -1,0 +1,25 @@
+#!/usr/bin/env bash
+# The firmware in the loop on real SocketCAN, inside a VM (this kernel has no CAN): every joint node and
+# the brain a separate process on vcan0/vcan1, candump capturing the robot bus, an emergency stop sent with
+# cansend obeyed.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+cargo build --quiet --release -p snake-sil
+test_bin=$(cargo test --release -p snake-sil --test vcan --no-run 2>&1 | grep -o 'target/release/deps/vcan-[0-9a-f]*' | head -n 1)
+[[ -x $test_bin ]] || { echo "vcan test binary not found" >&2; exit 1; }
+
+run_in_vm() {
+  bash .ci/vm-test.sh -- sh -c "
+  candump -L vcan0 > /tmp/robot-bus.log & dump=\$!
+  $test_bin --ignored --test-threads 1 --nocapture; status=\$?
+  kill \$dump
+  frames=\$(wc -l < /tmp/robot-bus.log)
+  echo \"candump captured \$frames robot-bus frames\"
+  [ \"\$frames\" -gt 10000 ] || { echo 'candump captured too little' >&2; exit 1; }
+  exit \$status
+"
+}
+# One retry: ten processes share one emulated core, and a scheduling stall of the VM has been seen to
+# cost a run (once in four); a real failure fails twice.
+run_in_vm || { echo "vcan run failed; retrying once" >&2; run_in_vm; }
