@@ -11,7 +11,7 @@
 
 use snake_protocol::{Limit, LimitSet};
 
-use crate::math::{abs, clamp, sqrt};
+use crate::math::{abs, clamp, max, min, sqrt};
 
 /// The joint's hard limits (thesis table 3.1) and the governor that enforces them.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -59,13 +59,13 @@ impl Limits {
         // The speed from which the joint stops at the range end, where it is below the limit (the
         // square root is only needed near a range end).
         let vmax = abs(self.speed);
-        let stop_sq = 2.0 * abs(self.range_decel) * room.max(0.0);
+        let stop_sq = 2.0 * abs(self.range_decel) * max(room, 0.0);
         let ceiling = if stop_sq >= vmax * vmax { vmax } else { sqrt(stop_sq) };
         let mut bound = self.damping * v + self.gain * (ceiling - v);
         if room <= 0.0 {
-            bound = bound.min(0.0);
+            bound = min(bound, 0.0);
         }
-        let out = x.min(bound);
+        let out = min(x, bound);
         if out < x {
             limits.insert(if ceiling < abs(self.speed) { Limit::Range } else { Limit::Speed });
         }

@@ -27,7 +27,7 @@ pub(crate) fn exp_neg(p: f32) -> f32 {
     if x >= 126.0 {
         return 0.0;
     }
-    let x = x.max(0.0);
+    let x = max(x, 0.0);
     let n = (x + 0.5) as i32; // nearest: x >= 0
     let f = x - n as f32; // in [-1/2, 1/2]
     // 2^-f = e^(-f ln 2).
@@ -47,6 +47,17 @@ pub(crate) fn cos(x: f32) -> f32 {
 
 pub(crate) fn abs(x: f32) -> f32 {
     F32Ext::abs(x)
+}
+
+/// The larger of `a` and `b`, by one comparison: `f32::max` is a library call (`fmaxf`) on a
+/// Cortex-M4, whose FPU has no max instruction. Callers pass finite values.
+pub(crate) fn max(a: f32, b: f32) -> f32 {
+    if a > b { a } else { b }
+}
+
+/// The smaller of `a` and `b`, by one comparison (see [`max`]).
+pub(crate) fn min(a: f32, b: f32) -> f32 {
+    if a < b { a } else { b }
 }
 
 /// `x` clamped into `[lo, hi]`; NaN stays NaN, so callers check finiteness first.

@@ -8,7 +8,7 @@
 //! little as physics allows and comes back. Because the profile is closed-form, the shaper knows
 //! exactly when it will arrive; [`Shaper::settle_time`] is what the planner sequences on.
 
-use crate::math::{abs, sign, sqrt};
+use crate::math::{abs, max, min, sign, sqrt};
 
 /// The shaper's limits.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -79,11 +79,11 @@ impl Shaper {
         // Work in the frame where the final approach is positive.
         let dir = if distance - stopping >= 0.0 { 1.0 } else { -1.0 };
         let (v0, d) = (dir * speed, dir * distance);
-        let peak = if v0 > vmax { vmax } else { sqrt((a * d + 0.5 * v0 * v0).max(0.0)).min(vmax) };
+        let peak = if v0 > vmax { vmax } else { min(sqrt(max(a * d + 0.5 * v0 * v0, 0.0)), vmax) };
         let a1 = if peak >= v0 { a } else { -a };
         let d1 = (peak * peak - v0 * v0) / (2.0 * a1);
         let d3 = peak * peak / (2.0 * a);
-        let cruise = (d - d1 - d3).max(0.0);
+        let cruise = max(d - d1 - d3, 0.0);
         let segments = [
             Segment { duration: abs(peak - v0) / a, accel: dir * a1 },
             Segment { duration: if peak > 0.0 { cruise / peak } else { 0.0 }, accel: 0.0 },
@@ -121,7 +121,7 @@ impl Shaper {
         let mut t = self.elapsed;
         let (mut p, mut v) = (self.start.position, self.start.speed);
         for seg in &self.segments {
-            let dt = t.min(seg.duration);
+            let dt = min(t, seg.duration);
             p += v * dt + 0.5 * seg.accel * dt * dt;
             v += seg.accel * dt;
             if t <= seg.duration {
@@ -152,7 +152,7 @@ impl Shaper {
                 .filter_map(|g| first_root(0.5 * alpha, -u, g - r_end, dur))
                 .reduce(f32::min);
             if let Some(tau) = crossing {
-                return (end - tau - self.elapsed).max(0.0);
+                return max(end - tau - self.elapsed, 0.0);
             }
             r_end += u * dur - 0.5 * alpha * dur * dur;
             u -= alpha * dur;
