@@ -4,7 +4,6 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 use rapier3d::prelude::*;
-use snake_protocol::Axis;
 
 use crate::ground::FastGround;
 use crate::robot::{self, AxisSetup, Body, axle_contacts, wheel_contacts};
@@ -444,11 +443,6 @@ impl Sim {
             .filter_map(|h| self.world.bodies.get(*h))
             .map(|b| b.translation().z)
             .fold(f32::MAX, f32::min)
-    }
-
-    /// The encoder's axis index for an [`Axis`].
-    pub fn axis_index(axis: Axis) -> usize {
-        axis.index()
     }
 }
 

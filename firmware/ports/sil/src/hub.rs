@@ -232,11 +232,6 @@ impl Hub {
         }
         self.queue.retain(|p| p.from != port);
     }
-
-    /// Frames submitted but not yet transmitted.
-    pub fn backlog(&self) -> usize {
-        self.queue.len()
-    }
 }
 
 /// The virtual time of an in-process run: the current step's start, and the horizon no port may
