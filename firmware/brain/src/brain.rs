@@ -3,14 +3,16 @@
 use heapless::{Deque, Vec};
 use snake_protocol::units::Fixed16;
 use snake_protocol::{
-    Axis, AxisMask, ClassicFrame, Command, Destination, FaultSet, Message, Mode, ModuleId, NodeCommand,
-    NodeState, Setpoint, Sync,
+    Axis, AxisMask, ClassicFrame, Command, Destination, FaultSet, Heartbeat, Message, Mode, ModuleId,
+    NodeCommand, NodeState, Setpoint, Source, Sync,
 };
 
 use crate::serpenoid::Serpenoid;
 
-/// Most joint modules a brain drives (an 64-module robot).
+/// Most joint modules a brain drives (a 63-module robot).
 pub const MAX_JOINTS: usize = 62;
+/// Control periods between the brain's heartbeats (10 Hz at a 100 Hz control rate).
+const HEARTBEAT_PERIODS: u32 = 10;
 /// Frames the brain can hold for sending: a full period of setpoints and more.
 const TX_QUEUE: usize = 80;
 
@@ -111,7 +113,7 @@ impl Brain {
                 }
             }
             Message::Heartbeat(h) => {
-                if let snake_protocol::Source::Module(m) = h.source
+                if let Source::Module(m) = h.source
                     && let Some(v) = self.view(m)
                 {
                     v.state = Some(h.state);
@@ -138,6 +140,9 @@ impl Brain {
             }
         }
         self.send(Message::Sync(Sync { counter: self.period as u8 }));
+        if self.period.is_multiple_of(HEARTBEAT_PERIODS) {
+            self.heartbeat();
+        }
         for (j, m) in self.modules().enumerate() {
             let target = self.config.gait.angle(j, t);
             self.send(position(m, Axis::Yaw, target));
@@ -156,6 +161,20 @@ impl Brain {
 
     fn modules(&self) -> impl Iterator<Item = ModuleId> + use<> {
         (1..=self.joints.len() as u8).filter_map(ModuleId::new)
+    }
+
+    /// Queues the brain's heartbeat: Boot until its first control period, Operational after.
+    pub fn heartbeat(&mut self) {
+        let state = if self.period == 0 { NodeState::Boot } else { NodeState::Operational };
+        let saturate = |n: u32| u16::try_from(n).unwrap_or(u16::MAX);
+        self.send(Message::Heartbeat(Heartbeat {
+            source: Source::Brain,
+            state,
+            modes: [Mode::Off; 2],
+            uptime_s: 0,
+            rejected: saturate(self.observed.undecodable),
+            bus_errors: saturate(self.observed.tx_dropped),
+        }));
     }
 
     /// The next frame to send.
@@ -205,9 +224,14 @@ mod tests {
         b.on_period(0.0);
         let first = drain(&mut b);
         assert!(matches!(first[0], Message::NodeCommand(_)));
-        assert_eq!(first.len(), 1 + 4 + 1 + 4);
+        assert!(matches!(
+            first[6],
+            Message::Heartbeat(Heartbeat { source: Source::Brain, state: NodeState::Boot, .. })
+        ));
+        assert_eq!(first.len(), 1 + 4 + 1 + 1 + 4);
         b.on_period(0.25);
         let msgs = drain(&mut b);
+        assert_eq!(msgs.len(), 1 + 4, "no heartbeat until the tenth period");
         assert!(matches!(msgs[0], Message::Sync(Sync { counter: 1 })));
         for (j, m) in msgs[1..].iter().enumerate() {
             let Message::Setpoint(s) = m else { panic!("{m:?}") };

@@ -160,12 +160,22 @@ impl<R: CanBus> BrainRunner<R> {
         }
     }
 
-    /// Starts a control period at `t` seconds and sends what the brain queued.
-    pub fn period(&mut self, t: f32) -> Result<(), BusError> {
-        self.brain.on_period(t);
+    /// Sends the brain's heartbeat (a process waiting for its first period says it is there).
+    pub fn heartbeat(&mut self) -> Result<(), BusError> {
+        self.brain.heartbeat();
+        self.flush()
+    }
+
+    fn flush(&mut self) -> Result<(), BusError> {
         while let Some(f) = self.brain.poll_transmit() {
             self.robot.send(&BusFrame::Classic(f))?;
         }
         Ok(())
+    }
+
+    /// Starts a control period at `t` seconds and sends what the brain queued.
+    pub fn period(&mut self, t: f32) -> Result<(), BusError> {
+        self.brain.on_period(t);
+        self.flush()
     }
 }

@@ -47,12 +47,23 @@ impl SocketSil {
         Ok(Self { cfg, sim, robot, plant, deadline, stats: SilStats::default(), robot_bits: 0 })
     }
 
-    /// Waits until every joint node answers a sensor frame (the processes are starting), at most
-    /// `patience`.
+    /// Waits until the brain's heartbeat is heard and every joint node answers a sensor frame (the
+    /// processes are starting), at most `patience`.
     pub fn wait_for_nodes(&mut self, patience: Duration) -> Result<(), SilError> {
         let start = Instant::now();
         let joints = self.sim.spec().joints();
+        let mut brain = false;
         while start.elapsed() < patience {
+            while let Some(f) = self.robot.recv(Duration::ZERO)? {
+                brain |= matches!(
+                    snake_protocol::Message::decode(f.id().raw(), f.data()),
+                    Ok(snake_protocol::Message::Heartbeat(h)) if h.source == snake_protocol::Source::Brain
+                );
+            }
+            if !brain {
+                std::thread::sleep(Duration::from_millis(20));
+                continue;
+            }
             // Step numbers from the top of the range never collide with the run's.
             let probe = u64::from(u32::MAX);
             send_sensors(&mut self.sim, probe, &mut self.plant)?;

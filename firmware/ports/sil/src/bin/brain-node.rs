@@ -48,6 +48,9 @@ fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
         if runner.pump_until_period(Duration::from_millis(50))? {
             runner.period(periods as f32 * period)?;
             periods += 1;
+        } else if periods == 0 {
+            // Waiting for the simulator: say the brain is there.
+            runner.heartbeat()?;
         }
     }
 }
