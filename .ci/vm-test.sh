@@ -106,7 +106,7 @@ done
 /bin/busybox mkdir -p /newroot/dev/pts /newroot/dev/shm
 /bin/busybox mount -t devpts devpts /newroot/dev/pts
 /bin/busybox mount -t tmpfs tmp /newroot/dev/shm
-/bin/busybox mount -t tmpfs tmp /newroot/tmp
+# /tmp stays the overlay's: a repository (or CI clone) under the host's /tmp must stay visible.
 /bin/busybox mount -t tmpfs run /newroot/run
 for i in vcan0 vcan1; do
   /bin/busybox chroot /newroot /usr/sbin/ip link add dev $i type vcan || fail "cannot add $i"
