@@ -73,7 +73,12 @@ impl Limits {
         let clamped = clamp(out, -max, max);
         if clamped != out {
             limits.insert(Limit::Torque);
-        } // Beyond a range end nothing pushes further out, not even over-speed braking.
+        }
+        // Absurd but finite inputs (a speed of 1e38) overflow the governor's bound: no torque.
+        if !clamped.is_finite() {
+            return Limited { torque: 0.0, limits, non_finite: true };
+        }
+        // Beyond a range end nothing pushes further out, not even over-speed braking.
         let mut out = dir * clamped;
         if (angle >= self.range && out > 0.0) || (angle <= -self.range && out < 0.0) {
             out = 0.0;

@@ -188,25 +188,13 @@ pub fn exec(args: &Args) -> Result<(), String> {
 /// A run whose nodes are processes on SocketCAN interfaces.
 mod sockets {
     use std::path::Path;
-    use std::process::{Child, Command};
     use std::time::Duration;
 
     use snake_sil::SilConfig;
+    use snake_sil::processes::NodeProcesses;
     use snake_sil::sockets::SocketSil;
 
     use super::Args;
-
-    /// The node processes, killed when the run ends however it ends.
-    struct Nodes(Vec<Child>);
-
-    impl Drop for Nodes {
-        fn drop(&mut self) {
-            for child in &mut self.0 {
-                let _ = child.kill();
-                let _ = child.wait();
-            }
-        }
-    }
 
     fn binary(name: &str) -> Result<std::path::PathBuf, String> {
         let exe = std::env::current_exe().map_err(|e| format!("cannot find this program: {e}"))?;
@@ -222,27 +210,17 @@ mod sockets {
     }
 
     pub fn run(args: &Args, cfg: SilConfig) -> Result<(), String> {
-        let dt = cfg.spec.dt.to_string();
-        let mut nodes = Nodes(Vec::new());
-        for m in 1..cfg.spec.modules {
-            let child = Command::new(binary("joint-node")?)
-                .args(["--id", &m.to_string(), "--bus", &args.bus, "--plant", &args.plant, "--dt", &dt])
-                .spawn()
-                .map_err(|e| format!("cannot start joint-node {m}: {e}"))?;
-            nodes.0.push(child);
-        }
-        let child = Command::new(binary("brain-node")?)
-            .args([
-                "--modules",
-                &cfg.spec.modules.to_string(),
-                "--bus",
-                &args.bus,
-                "--hz",
-                &cfg.control_hz.to_string(),
-            ])
-            .spawn()
-            .map_err(|e| format!("cannot start brain-node: {e}"))?;
-        nodes.0.push(child);
+        let (joint_node, brain_node) = (binary("joint-node")?, binary("brain-node")?);
+        let buses = (args.bus.as_str(), args.plant.as_str());
+        let nodes = NodeProcesses::start(
+            &joint_node,
+            &brain_node,
+            cfg.spec.modules,
+            buses,
+            cfg.spec.dt,
+            cfg.control_hz,
+        )
+        .map_err(|e| format!("cannot start the node processes: {e}"))?;
         let mut sil = SocketSil::new(cfg, &args.bus, &args.plant, Duration::from_millis(50))
             .map_err(|e| e.to_string())?;
         sil.wait_for_nodes(Duration::from_secs(20)).map_err(|e| e.to_string())?;

@@ -3,41 +3,19 @@
 //! --ignored`.
 #![cfg(target_os = "linux")]
 
-use std::process::{Child, Command};
+use std::path::Path;
+use std::process::Command;
 use std::time::Duration;
 
 use snake_protocol::{Message, Mode, Source};
+use snake_sil::processes::NodeProcesses;
 use snake_sil::socketcan_bus::SocketCanBus;
 use snake_sil::sockets::SocketSil;
 use snake_sil::{CanBus, Sil, SilConfig};
 
-struct Nodes(Vec<Child>);
-
-impl Drop for Nodes {
-    fn drop(&mut self) {
-        for c in &mut self.0 {
-            let _ = c.kill();
-            let _ = c.wait();
-        }
-    }
-}
-
-fn start_nodes(modules: usize) -> Nodes {
-    let mut nodes: Vec<Child> = (1..modules)
-        .map(|m| {
-            Command::new(env!("CARGO_BIN_EXE_joint-node"))
-                .args(["--id", &m.to_string(), "--bus", "vcan0", "--plant", "vcan1"])
-                .spawn()
-                .unwrap()
-        })
-        .collect();
-    nodes.push(
-        Command::new(env!("CARGO_BIN_EXE_brain-node"))
-            .args(["--modules", &modules.to_string(), "--bus", "vcan0"])
-            .spawn()
-            .unwrap(),
-    );
-    Nodes(nodes)
+fn start_nodes(modules: usize) -> NodeProcesses {
+    let bins = (Path::new(env!("CARGO_BIN_EXE_joint-node")), Path::new(env!("CARGO_BIN_EXE_brain-node")));
+    NodeProcesses::start(bins.0, bins.1, modules, ("vcan0", "vcan1"), 0.001, 100).unwrap()
 }
 
 #[test]

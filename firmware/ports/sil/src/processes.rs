@@ -1,0 +1,41 @@
+//! The node processes of a SocketCAN run: every joint node and the brain, killed when dropped.
+
+use std::io;
+use std::path::Path;
+use std::process::{Child, Command};
+
+/// Running `joint-node` and `brain-node` processes.
+#[derive(Debug)]
+pub struct NodeProcesses(Vec<Child>);
+
+impl NodeProcesses {
+    /// Starts `joint_node` for modules 1..`modules` and `brain_node`, on `bus` and `plant`, with the
+    /// joints ticking every `dt` seconds and the brain at `hz`.
+    pub fn start(
+        joint_node: &Path,
+        brain_node: &Path,
+        modules: usize,
+        (bus, plant): (&str, &str),
+        dt: f32,
+        hz: u32,
+    ) -> io::Result<Self> {
+        let mut nodes = Self(Vec::new());
+        for m in 1..modules {
+            let args = ["--id", &m.to_string(), "--bus", bus, "--plant", plant, "--dt", &dt.to_string()];
+            nodes.0.push(Command::new(joint_node).args(args).spawn()?);
+        }
+        let args = ["--modules", &modules.to_string(), "--bus", bus, "--hz", &hz.to_string()];
+        nodes.0.push(Command::new(brain_node).args(args).spawn()?);
+        Ok(nodes)
+    }
+}
+
+impl Drop for NodeProcesses {
+    fn drop(&mut self) {
+        for child in &mut self.0 {
+            // Already gone is fine: the point is that none outlives the run.
+            let _ = child.kill();
+            let _ = child.wait();
+        }
+    }
+}
