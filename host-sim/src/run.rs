@@ -65,7 +65,8 @@ pub fn run_gait(
     (summarise(sim, start), samples)
 }
 
-fn sample(sim: &Sim) -> Sample {
+/// The state of `sim` now, for plots.
+pub fn sample(sim: &Sim) -> Sample {
     let joints = (0..sim.spec().joints()).map(|j| sim.joint_state(j).0).collect();
     Sample { time: sim.time(), modules: sim.modules(), joints }
 }

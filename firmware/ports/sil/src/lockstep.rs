@@ -13,7 +13,7 @@ use snake_protocol::plant::{JointSensor, PlantMessage, SensorFrame};
 use snake_protocol::units::{Fixed16, Fixed32};
 use snake_protocol::{BodyState, Function, ID_MAX, Message, ModuleId, NODE_MAX};
 use snake_sim::gait::Serpenoid;
-use snake_sim::run::{Sample, Summary, summarise};
+use snake_sim::run::{Sample, Summary, sample, summarise};
 use snake_sim::{JointReading, RobotSpec, Sim, SpecError};
 
 use crate::bus::{BusError, CanBus};
@@ -126,6 +126,18 @@ pub struct SilStats {
     pub max_speed: f32,
     /// Largest torque applied, N m.
     pub max_torque: f32,
+}
+
+impl SilStats {
+    /// Takes the joints' state in `sim` and the `torques` about to be applied into the maxima.
+    pub(crate) fn observe(&mut self, sim: &Sim, torques: &[[f32; 2]]) {
+        for (j, t) in torques.iter().enumerate() {
+            let (angles, speeds) = sim.joint_state(j);
+            self.max_angle = self.max_angle.max(angles[0].abs()).max(angles[1].abs());
+            self.max_speed = self.max_speed.max(speeds[0].abs()).max(speeds[1].abs());
+            self.max_torque = self.max_torque.max(t[0].abs()).max(t[1].abs());
+        }
+    }
 }
 
 /// What a run produced.
@@ -321,12 +333,7 @@ impl Sil {
             }
         }
         let torques = self.collect_actuators(k, window)?;
-        for (j, t) in torques.iter().enumerate() {
-            let (angles, speeds) = self.sim.joint_state(j);
-            self.stats.max_angle = self.stats.max_angle.max(angles[0].abs()).max(angles[1].abs());
-            self.stats.max_speed = self.stats.max_speed.max(speeds[0].abs()).max(speeds[1].abs());
-            self.stats.max_torque = self.stats.max_torque.max(t[0].abs()).max(t[1].abs());
-        }
+        self.stats.observe(&self.sim, &torques);
         self.sim.step(&torques);
         Ok(())
     }
@@ -426,12 +433,6 @@ impl Sil {
     fn sample(&self) -> Sample {
         sample(&self.sim)
     }
-}
-
-/// The simulator's state for plots.
-pub(crate) fn sample(sim: &Sim) -> Sample {
-    let joints = (0..sim.spec().joints()).map(|j| sim.joint_state(j).0).collect();
-    Sample { time: sim.time(), modules: sim.modules(), joints }
 }
 
 /// The brain's form of a gait: SI units, angular frequency.

@@ -9,12 +9,12 @@
 use std::time::{Duration, Instant};
 
 use snake_protocol::{Function, ID_MAX, NODE_MAX};
-use snake_sim::run::summarise;
+use snake_sim::run::{sample, summarise};
 use snake_sim::{Sim, SpecError};
 
 use crate::bus::CanBus;
 use crate::lockstep::{
-    SilConfig, SilError, SilReport, SilStats, collect_actuators, publish_body_states, sample, send_sensors,
+    SilConfig, SilError, SilReport, SilStats, collect_actuators, publish_body_states, send_sensors,
 };
 use crate::socketcan_bus::SocketCanBus;
 
@@ -97,14 +97,8 @@ impl SocketSil {
             })?;
             self.stats.late += answers.iter().filter(|a| a.is_none()).count() as u64;
             let torques: Vec<[f32; 2]> = answers.into_iter().map(|t| t.unwrap_or([0.0; 2])).collect();
-            self.stats.max_torque =
-                torques.iter().flatten().fold(self.stats.max_torque, |m, t| m.max(t.abs()));
+            self.stats.observe(&self.sim, &torques);
             self.sim.step(&torques);
-            for j in 0..joints {
-                let (a, s) = self.sim.joint_state(j);
-                self.stats.max_angle = self.stats.max_angle.max(a[0].abs()).max(a[1].abs());
-                self.stats.max_speed = self.stats.max_speed.max(s[0].abs()).max(s[1].abs());
-            }
             // The robot-bus traffic the simulator's socket sees: everything but its own frames.
             while let Some(f) = self.robot.recv(Duration::ZERO)? {
                 self.robot_bits += u64::from(f.bits());
