@@ -1,0 +1,1 @@
+//! Off-policy actor-critic reinforcement learning for the snake trainer (work in progress).
