@@ -1,13 +1,17 @@
 //! The brain's state machine.
 
 use heapless::{Deque, Vec};
-use snake_protocol::units::Fixed16;
+use snake_policy::{Policy, Scratch};
+use snake_protocol::transfer::{Reassembler, TransferKind};
+use snake_protocol::units::{Fixed16, Torque};
 use snake_protocol::{
-    Axis, AxisMask, ClassicFrame, Command, Destination, FaultSet, Heartbeat, Message, Mode, ModuleId,
-    NodeCommand, NodeState, Setpoint, Source, Sync,
+    Axis, AxisMask, ClassicFrame, Command, Destination, Heartbeat, Message, Mode, ModuleId, NodeCommand,
+    NodeState, Setpoint, Source, Sync,
 };
 
+use crate::policy_gait::{Fallback, POLICY_BLOB_BYTES};
 use crate::serpenoid::Serpenoid;
+use crate::view::{BodyView, Heard, JointView};
 
 /// Most joint modules a brain drives (a 63-module robot).
 pub const MAX_JOINTS: usize = 62;
@@ -27,21 +31,6 @@ pub struct BrainConfig {
     pub lost_after: u32,
 }
 
-/// What the brain knows of one joint module.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct JointView {
-    /// Last yaw angle reported, rad.
-    pub yaw: f32,
-    /// Last pitch angle reported, rad.
-    pub pitch: f32,
-    /// Latched faults of yaw and pitch.
-    pub faults: [FaultSet; 2],
-    /// Node state from its last heartbeat.
-    pub state: Option<NodeState>,
-    /// Periods since its last joint state.
-    pub silent: u32,
-}
-
 /// What the brain has seen go wrong.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Observed {
@@ -53,28 +42,67 @@ pub struct Observed {
     pub lost: u32,
     /// Frames dropped because the transmit queue was full.
     pub tx_dropped: u32,
+    /// Policy blobs refused by [`Brain::load_policy`] or [`Brain::load_received`].
+    pub policy_refused: u32,
+    /// Why the last refused blob was refused.
+    pub last_refusal: Option<snake_policy::BlobError>,
+    /// Policy transfers the brain ended with an error acknowledgement (CRC, length, sequence, size).
+    pub transfers_failed: u32,
+    /// Periods that ran the serpenoid although a policy was given.
+    pub fallbacks: u32,
+    /// Why the last of those periods did.
+    pub last_fallback: Option<Fallback>,
 }
 
-/// The brain node.
+/// The brain node. `BLOB` is the largest policy blob it takes over the bus (0 on a brain that only
+/// loads one from flash: every transfer is then refused as too large).
 #[derive(Debug)]
-pub struct Brain {
-    config: BrainConfig,
-    joints: Vec<JointView, MAX_JOINTS>,
-    period: u32,
-    observed: Observed,
+pub struct Brain<const BLOB: usize = POLICY_BLOB_BYTES> {
+    pub(crate) config: BrainConfig,
+    pub(crate) joints: Vec<JointView, MAX_JOINTS>,
+    pub(crate) bodies: Vec<BodyView, { MAX_JOINTS + 1 }>,
+    pub(crate) period: u32,
+    pub(crate) observed: Observed,
     tx: Deque<ClassicFrame, TX_QUEUE>,
+    /// The yaw torques sent last period, the policy's previous-torque input (zero after a
+    /// serpenoid period: the brain then sent no torque).
+    pub(crate) sent: Vec<Torque, { snake_policy::MAX_ACTIONS }>,
+    /// Whether the last period's yaw commands were the policy's (the joints are in Torque mode).
+    pub(crate) torque_mode: bool,
+    pub(crate) scratch: Scratch,
+    pub(crate) inbox: Reassembler<BLOB>,
+    /// A policy blob arrived complete and waits for [`Brain::load_received`].
+    pub(crate) received: bool,
 }
 
 impl Brain {
-    /// A brain for `config`; the robot's joint modules are 1..modules-1 (clamped to [`MAX_JOINTS`]).
+    /// A brain for `config` that takes policy blobs of up to [`POLICY_BLOB_BYTES`] over the bus; the
+    /// robot's joint modules are 1..modules-1 (clamped to [`MAX_JOINTS`]).
     pub fn new(config: BrainConfig) -> Self {
+        Self::with_inbox(config)
+    }
+}
+
+impl<const BLOB: usize> Brain<BLOB> {
+    /// [`Brain::new`] with a bus inbox of `BLOB` bytes.
+    pub fn with_inbox(config: BrainConfig) -> Self {
         let n = usize::from(config.modules.saturating_sub(1)).min(MAX_JOINTS);
-        let mut joints = Vec::new();
-        for _ in 0..n {
-            // Capacity is MAX_JOINTS and n is at most that.
-            let _ = joints.push(JointView::default());
+        // Both capacities hold their n (joints) and n + 1 (modules).
+        let joints = core::iter::repeat_n(JointView::UNHEARD, n).collect();
+        let bodies = core::iter::repeat_n(BodyView::UNHEARD, n + 1).collect();
+        Self {
+            config,
+            joints,
+            bodies,
+            period: 0,
+            observed: Observed::default(),
+            tx: Deque::new(),
+            sent: Vec::new(),
+            torque_mode: false,
+            scratch: Scratch::new(),
+            inbox: Reassembler::new(Source::Brain, &[TransferKind::PolicyBlob]),
+            received: false,
         }
-        Self { config, joints, period: 0, observed: Observed::default(), tx: Deque::new() }
     }
 
     /// What the brain knows of each joint module, module 1 first.
@@ -95,10 +123,15 @@ impl Brain {
         };
         match msg {
             Message::JointState(s) => {
+                let period = self.period;
                 if let Some(v) = self.view(s.source) {
                     match s.axis {
-                        Axis::Yaw => v.yaw = s.angle.to_si(),
-                        Axis::Pitch => v.pitch = s.angle.to_si(),
+                        Axis::Yaw => {
+                            v.yaw = s.angle;
+                            v.yaw_speed = s.speed;
+                            v.yaw_heard = Heard::at(period);
+                        }
+                        Axis::Pitch => v.pitch = s.angle,
                     }
                     if let Some(f) = v.faults.get_mut(s.axis.index()) {
                         *f = s.faults;
@@ -117,8 +150,17 @@ impl Brain {
                     && let Some(v) = self.view(m)
                 {
                     v.state = Some(h.state);
+                    v.modes = h.modes;
                 }
             }
+            Message::BodyState(b) => {
+                let period = self.period;
+                if let Some(v) = self.bodies.get_mut(usize::from(b.module.get()).saturating_sub(1)) {
+                    v.update(&b, period);
+                }
+            }
+            Message::TransferControl(c) if c.dest() == Destination::All => self.on_transfer_control(&c),
+            Message::TransferData(d) if d.dest == Destination::All => self.on_transfer_data(&d),
             _ => {}
         }
     }
@@ -127,9 +169,17 @@ impl Brain {
         self.joints.get_mut(usize::from(module.get()).checked_sub(1)?)
     }
 
-    /// Starts a control period at `t` seconds: queues the Sync and the gait's setpoints. The first
-    /// period first clears faults everywhere and puts every pitch joint in Position mode at 0.
+    /// Starts a control period at `t` seconds: queues the Sync and the serpenoid's setpoints. The
+    /// first period first clears faults everywhere and puts every pitch joint in Position mode at 0.
     pub fn on_period(&mut self, t: f32) {
+        self.on_period_with(t, None);
+    }
+
+    /// [`Brain::on_period`] with the yaw joints driven by `policy` when one is given and its inputs
+    /// are fresh ([`Brain::observation`]): the policy's torques go out as Torque commands. Otherwise,
+    /// the period runs the serpenoid, the safe gait source, and a given policy's period is counted
+    /// as a fallback.
+    pub fn on_period_with(&mut self, t: f32, policy: Option<&Policy<'_>>) {
         if self.period == 0 {
             self.send(Message::NodeCommand(NodeCommand {
                 dest: Destination::All,
@@ -143,9 +193,14 @@ impl Brain {
         if self.period.is_multiple_of(HEARTBEAT_PERIODS) {
             self.heartbeat();
         }
-        for (j, m) in self.modules().enumerate() {
-            let target = self.config.gait.angle(j, t);
-            self.send(position(m, Axis::Yaw, target));
+        match policy.map(|p| self.policy_torques(p)) {
+            Some(Ok(torques)) => self.send_torques(&torques),
+            Some(Err(why)) => {
+                self.observed.fallbacks = self.observed.fallbacks.saturating_add(1);
+                self.observed.last_fallback = Some(why);
+                self.send_serpenoid(t);
+            }
+            None => self.send_serpenoid(t),
         }
         let lost_after = self.config.lost_after;
         let mut lost = 0;
@@ -159,7 +214,16 @@ impl Brain {
         self.period = self.period.wrapping_add(1);
     }
 
-    fn modules(&self) -> impl Iterator<Item = ModuleId> + use<> {
+    fn send_serpenoid(&mut self, t: f32) {
+        for (j, m) in self.modules().enumerate() {
+            let target = self.config.gait.angle(j, t);
+            self.send(position(m, Axis::Yaw, target));
+        }
+        self.sent.clear();
+        self.torque_mode = false;
+    }
+
+    pub(crate) fn modules(&self) -> impl Iterator<Item = ModuleId> + use<BLOB> {
         (1..=self.joints.len() as u8).filter_map(ModuleId::new)
     }
 
@@ -172,7 +236,13 @@ impl Brain {
             state,
             modes: [Mode::Off; 2],
             uptime_s: 0,
-            rejected: saturate(self.observed.undecodable),
+            // A refused policy blob or transfer is a refused frame sequence: the sender sees it here.
+            rejected: saturate(
+                self.observed
+                    .undecodable
+                    .saturating_add(self.observed.policy_refused)
+                    .saturating_add(self.observed.transfers_failed),
+            ),
             bus_errors: saturate(self.observed.tx_dropped),
         }));
     }
@@ -183,7 +253,7 @@ impl Brain {
         self.tx.pop_front()
     }
 
-    fn send(&mut self, msg: Message) {
+    pub(crate) fn send(&mut self, msg: Message) {
         if self.tx.push_back(msg.encode()).is_err() {
             self.observed.tx_dropped = self.observed.tx_dropped.saturating_add(1);
         }

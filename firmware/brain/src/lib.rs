@@ -1,16 +1,28 @@
 //! The brain node: the robot's supervisor and gait source, sans-IO like the joint nodes.
 //!
-//! Each control period the brain sends a Sync, then the gait's commands. Until a trained policy
-//! drives the yaw joints with torques, the gait is the serpenoid `θ_j(t) = A sin(2π f t - j β) + γ`
-//! sent as position setpoints, which the joints shape and follow; the pitch joints hold a posture
-//! (straight), kept alive by the Sync. The brain watches joint states, heartbeats and fault frames
-//! and counts what goes wrong.
+//! Each control period the brain sends a Sync, then the gait's commands. The yaw joints follow one
+//! of two gait sources:
+//! - the serpenoid `θ_j(t) = A sin(2π f t - j β) + γ`, sent as position setpoints that the joints
+//!   shape and follow: the default, and the safe source the brain falls back to;
+//! - a trained policy (`snake_policy`, integer inference), whose torques go out as Torque commands
+//!   (group torque frames), when the caller passes one to [`Brain::on_period_with`] and every input
+//!   it reads is fresh (see `policy_gait.rs`).
+//!
+//! The pitch joints hold a posture (straight), kept alive by the Sync. The brain watches joint
+//! states, body states, heartbeats and fault frames and counts what goes wrong.
 #![cfg_attr(not(test), no_std)]
 #![cfg_attr(test, allow(clippy::unwrap_used, clippy::expect_used, clippy::panic, clippy::indexing_slicing))]
 #![warn(missing_docs)]
 
 mod brain;
+mod policy_gait;
 mod serpenoid;
+mod view;
 
-pub use brain::{Brain, BrainConfig, JointView, MAX_JOINTS, Observed};
+#[cfg(test)]
+mod tests;
+
+pub use brain::{Brain, BrainConfig, MAX_JOINTS, Observed};
+pub use policy_gait::{Fallback, POLICY_BLOB_BYTES};
 pub use serpenoid::Serpenoid;
+pub use view::{BodyView, Heard, JointView, MAX_AGE};

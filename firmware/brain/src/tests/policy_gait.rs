@@ -1,0 +1,334 @@
+//! The policy gait source: its observation, its torque commands, blobs over the bus, and the
+//! fallback to the serpenoid on stale inputs.
+
+use snake_policy::{
+    BlobError, Layer, Layout, MAX_HIDDEN, MAX_MODULES, MAX_WEIGHTS, Policy, Requant, Scratch, action,
+};
+use snake_protocol::transfer::{AckStatus, TransferKind, segments};
+use snake_protocol::units::{Angle, Position, Speed, Torque, Velocity};
+use snake_protocol::{
+    Axis, BodyState, Destination, FaultSet, GroupTorque, Heartbeat, JointState, LimitSet, Message, Mode,
+    ModuleId, NodeState, Setpoint, Source,
+};
+
+use crate::{Brain, BrainConfig, Fallback, POLICY_BLOB_BYTES, Serpenoid};
+
+const N5: &[u8] = include_bytes!("../../../policy/golden/n5_h16.blob");
+const N9: &[u8] = include_bytes!("../../../policy/golden/n9_h32.blob");
+const MODULES: u8 = 5;
+const JOINTS: usize = MODULES as usize - 1;
+
+fn brain() -> Brain {
+    let gait = Serpenoid { amplitude: 0.5, omega: 2.0, phase_lag: 1.0, offset: 0.0 };
+    Brain::new(BrainConfig { modules: MODULES, gait, lost_after: 3 })
+}
+
+fn module(i: usize) -> ModuleId {
+    ModuleId::new(i as u8 + 1).unwrap()
+}
+
+/// One period of robot-bus inputs, in counts: body (lateral, vx, vy) per module, yaw (angle,
+/// speed) per joint. Spread past the observation limits, so clamping is covered.
+#[derive(Clone, Copy)]
+struct Inputs {
+    bodies: [[i16; 3]; MODULES as usize],
+    joints: [[i16; 2]; JOINTS],
+}
+
+impl Inputs {
+    fn nth(k: u32) -> Self {
+        let mut state = k.wrapping_mul(2_654_435_761).wrapping_add(1);
+        let mut next = |span: i32| {
+            state = state.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+            ((state >> 8) as i32 % (2 * span + 1) - span) as i16
+        };
+        Self {
+            bodies: core::array::from_fn(|_| [next(2000), next(1300), next(1300)]),
+            joints: core::array::from_fn(|_| [next(9000), next(1500)]),
+        }
+    }
+}
+
+/// Feeds `inputs` as the estimator's and the joints' frames, less the skipped ones.
+fn feed(b: &mut Brain, inputs: &Inputs, skip_joint: Option<usize>, skip_body: Option<usize>) {
+    for (i, &[lateral, vx, vy]) in inputs.bodies.iter().enumerate().filter(|(i, _)| Some(*i) != skip_body) {
+        let msg = Message::BodyState(BodyState {
+            module: module(i),
+            lateral: Position::from_raw(lateral),
+            vx: Velocity::from_raw(vx),
+            vy: Velocity::from_raw(vy),
+            contact: true,
+        });
+        b.on_frame(&msg.encode());
+    }
+    for (j, &[angle, speed]) in inputs.joints.iter().enumerate().filter(|(j, _)| Some(*j) != skip_joint) {
+        for axis in Axis::ALL {
+            let msg = Message::JointState(JointState {
+                source: module(j),
+                axis: *axis,
+                angle: Angle::from_raw(angle),
+                speed: Speed::from_raw(speed),
+                torque: Torque::ZERO,
+                faults: FaultSet::EMPTY,
+                limits: LimitSet::EMPTY,
+            });
+            b.on_frame(&msg.encode());
+        }
+    }
+}
+
+fn heartbeats(b: &mut Brain, modes: [Mode; 2]) {
+    for j in 0..JOINTS {
+        let msg = Message::Heartbeat(Heartbeat {
+            source: Source::Module(module(j)),
+            state: NodeState::Operational,
+            modes,
+            uptime_s: 1,
+            rejected: 0,
+            bus_errors: 0,
+        });
+        b.on_frame(&msg.encode());
+    }
+}
+
+fn drain(b: &mut Brain) -> Vec<Message> {
+    std::iter::from_fn(|| b.poll_transmit())
+        .map(|f| Message::decode(f.id().raw(), f.data()).unwrap())
+        .collect()
+}
+
+fn yaw_setpoints(msgs: &[Message]) -> Vec<Setpoint> {
+    msgs.iter()
+        .filter_map(|m| match m {
+            Message::Setpoint(s) if s.axis == Axis::Yaw => Some(*s),
+            _ => None,
+        })
+        .collect()
+}
+
+fn group_torques(msgs: &[Message]) -> Vec<GroupTorque> {
+    msgs.iter()
+        .filter_map(|m| match m {
+            Message::GroupTorque(g) => Some(*g),
+            _ => None,
+        })
+        .collect()
+}
+
+#[test]
+fn the_observation_from_frames_is_the_trainers_within_one_unit() {
+    let mut b = brain();
+    let mut store = vec![0; MAX_WEIGHTS];
+    let policy = b.load_policy(N5, &mut store).unwrap();
+    let layout = Layout::new(MODULES).unwrap();
+    for k in 0..50 {
+        let x = Inputs::nth(k);
+        feed(&mut b, &x, None, None);
+        let previous: Vec<f32> = b.sent.iter().map(|t| t.to_si()).collect();
+        let si = layout.observe_si(|signal, i| {
+            use snake_policy::Signal::*;
+            let [lateral, vx, vy] = x.bodies[i.min(JOINTS)];
+            let [angle, speed] = x.joints[i.min(JOINTS - 1)];
+            match signal {
+                VelocityX => Velocity::from_raw(vx).to_si(),
+                VelocityY => Velocity::from_raw(vy).to_si(),
+                LateralPosition => Position::from_raw(lateral).to_si(),
+                JointAngle => Angle::from_raw(angle).to_si(),
+                JointSpeed => Speed::from_raw(speed).to_si(),
+                PreviousTorque => previous.get(i).copied().unwrap_or(0.0),
+            }
+        });
+        let q15 = b.observation().unwrap();
+        assert_eq!(q15.len(), si.len());
+        for (n, (&q, &f)) in q15.iter().zip(&si).enumerate() {
+            assert!(
+                (f64::from(q) - f64::from(f) * 32768.0).abs() <= 1.0,
+                "period {k}, entry {n}: {q} vs {f}"
+            );
+        }
+        b.on_period_with(k as f32 * 0.01, Some(&policy));
+        drain(&mut b);
+    }
+    assert!(b.sent.iter().any(|t| *t != Torque::ZERO), "previous torques were fed back");
+}
+
+#[test]
+fn a_loaded_blob_drives_torque_commands_with_the_policys_actions() {
+    let mut b = brain();
+    let mut store = vec![0; MAX_WEIGHTS];
+    let policy = b.load_policy(N5, &mut store).unwrap();
+    for k in 0..3 {
+        let x = Inputs::nth(k);
+        feed(&mut b, &x, None, None);
+        if k == 2 {
+            heartbeats(&mut b, [Mode::Torque, Mode::Position]);
+        }
+        let actions = policy.act(&b.observation().unwrap(), &mut Scratch::new()).unwrap();
+        let expected: Vec<Torque> = actions.iter().map(|&a| action::torque(a)).collect();
+        b.on_period_with(k as f32 * 0.01, Some(&policy));
+        let msgs = drain(&mut b);
+        let groups = group_torques(&msgs);
+        assert_eq!(groups.len(), 1, "four joints fit one group frame");
+        let sent: Vec<Torque> = (0..JOINTS).map(|j| groups[0].torque_for(module(j)).unwrap()).collect();
+        assert_eq!(sent, expected);
+        let setpoints = yaw_setpoints(&msgs);
+        match k {
+            // The switch, then joints whose heartbeat still says Off, get a Torque-mode setpoint.
+            0 | 1 => {
+                assert_eq!(setpoints.len(), JOINTS);
+                for (s, t) in setpoints.iter().zip(&expected) {
+                    assert_eq!((s.mode, s.torque), (Mode::Torque, *t));
+                }
+            }
+            _ => assert!(setpoints.is_empty(), "joints in Torque mode get only the group frame"),
+        }
+        let pitch = msgs.iter().any(|m| matches!(m, Message::Setpoint(s) if s.axis == Axis::Pitch));
+        assert_eq!(pitch, k == 0, "pitch joints are put at 0 once, in Position mode");
+    }
+    assert_eq!(b.observed().fallbacks, 0);
+}
+
+fn send_blob(b: &mut Brain, blob: &[u8], corrupt_segment: bool) -> Vec<AckStatus> {
+    for (i, m) in segments(Destination::All, 7, TransferKind::PolicyBlob, blob).enumerate() {
+        let mut frame = m.encode();
+        if corrupt_segment && i == 40 {
+            let mut data = frame.data().to_vec();
+            data[3] ^= 0x10;
+            frame = snake_protocol::ClassicFrame::new(frame.id(), &data).unwrap();
+        }
+        b.on_frame(&frame);
+    }
+    drain(b)
+        .into_iter()
+        .filter_map(|m| match m {
+            Message::TransferAck(a) => Some(a.status),
+            _ => None,
+        })
+        .collect()
+}
+
+#[test]
+fn a_corrupted_blob_over_the_bus_is_refused_and_the_brain_stays_on_the_serpenoid() {
+    let mut b = brain();
+    let mut store = vec![0; MAX_WEIGHTS];
+
+    // Damaged on the wire: the transfer's CRC catches it, nothing is offered for loading.
+    assert_eq!(send_blob(&mut b, N5, true), [AckStatus::Ready, AckStatus::CrcMismatch]);
+    assert!(!b.policy_received());
+    assert!(b.load_received(&mut store).is_none());
+    assert_eq!(b.observed().transfers_failed, 1);
+
+    // Damaged before it was sent: the transfer completes, the blob's own checks refuse it.
+    let mut damaged = N5.to_vec();
+    damaged[N5.len() / 2] ^= 0x01;
+    assert_eq!(send_blob(&mut b, &damaged, false), [AckStatus::Ready, AckStatus::Complete]);
+    assert!(b.policy_received());
+    assert_eq!(b.load_received(&mut store).map(|r| r.err()), Some(Some(BlobError::BadCrc)));
+    assert!(b.load_received(&mut store).is_none(), "an arrival is loaded once");
+
+    // A blob for nine modules is refused by a five-module brain.
+    send_blob(&mut b, N9, false);
+    assert_eq!(b.load_received(&mut store).map(|r| r.err()), Some(Some(BlobError::WrongModules)));
+    let observed = b.observed();
+    assert_eq!((observed.policy_refused, observed.last_refusal), (2, Some(BlobError::WrongModules)));
+
+    // With no policy to pass, the period is the serpenoid's; the heartbeat reports the refusals.
+    feed(&mut b, &Inputs::nth(0), None, None);
+    b.on_period_with(0.0, None);
+    let msgs = drain(&mut b);
+    assert!(yaw_setpoints(&msgs).iter().all(|s| s.mode == Mode::Position));
+    assert!(group_torques(&msgs).is_empty());
+    let hb = msgs.iter().find_map(|m| match m {
+        Message::Heartbeat(h) => Some(*h),
+        _ => None,
+    });
+    assert_eq!(hb.unwrap().rejected, 3);
+
+    // The intact blob over the bus loads and computes what the one from flash computes.
+    assert_eq!(send_blob(&mut b, N5, false), [AckStatus::Ready, AckStatus::Complete]);
+    let policy = b.load_received(&mut store).unwrap().unwrap();
+    let mut flash_store = vec![0; MAX_WEIGHTS];
+    assert_eq!(policy, Policy::load(N5, MODULES, &mut flash_store).unwrap());
+}
+
+#[test]
+fn a_brain_without_an_inbox_refuses_every_transfer() {
+    let gait = Serpenoid { amplitude: 0.5, omega: 2.0, phase_lag: 1.0, offset: 0.0 };
+    let mut b = Brain::<0>::with_inbox(BrainConfig { modules: MODULES, gait, lost_after: 3 });
+    for m in segments(Destination::All, 1, TransferKind::PolicyBlob, N5) {
+        b.on_frame(&m.encode());
+    }
+    assert!(!b.policy_received());
+    assert_eq!(b.observed().transfers_failed, 2, "TooLarge, then NoSession for the End");
+}
+
+#[test]
+fn stale_inputs_fall_back_to_the_serpenoid_and_are_counted() {
+    let mut b = brain();
+    let mut store = vec![0; MAX_WEIGHTS];
+    let policy = b.load_policy(N5, &mut store).unwrap();
+    let period = |b: &mut Brain, k: u32, skip_joint, skip_body| {
+        feed(b, &Inputs::nth(k), skip_joint, skip_body);
+        heartbeats(b, [Mode::Torque, Mode::Position]);
+        b.on_period_with(k as f32 * 0.01, Some(&policy));
+        drain(b)
+    };
+    let torque = |msgs: &[Message]| group_torques(msgs).len() == 1;
+    let serpenoid = |msgs: &[Message]| {
+        group_torques(msgs).is_empty() && yaw_setpoints(msgs).iter().all(|s| s.mode == Mode::Position)
+    };
+
+    // Nothing heard before the first period.
+    b.on_period_with(0.0, Some(&policy));
+    assert!(serpenoid(&drain(&mut b)));
+    assert_eq!(b.observed().last_fallback, Some(Fallback::StaleJoint(ModuleId::HEAD)));
+    assert!(torque(&period(&mut b, 1, None, None)));
+
+    // One lost joint state is tolerated, two are a lost joint.
+    assert!(torque(&period(&mut b, 2, Some(1), None)));
+    let msgs = period(&mut b, 3, Some(1), None);
+    assert!(serpenoid(&msgs) && yaw_setpoints(&msgs).len() == JOINTS);
+    assert_eq!(b.observed().last_fallback, Some(Fallback::StaleJoint(module(1))));
+    assert!(b.sent.is_empty(), "a serpenoid period sent no torque");
+
+    // Back on fresh data, the policy takes over again, re-enabling Torque mode.
+    let msgs = period(&mut b, 4, None, None);
+    assert!(torque(&msgs) && yaw_setpoints(&msgs).iter().all(|s| s.mode == Mode::Torque));
+
+    // A missing body state (the tail's feed) does the same.
+    period(&mut b, 5, None, Some(4));
+    assert!(serpenoid(&period(&mut b, 6, None, Some(4))));
+    assert_eq!(b.observed().last_fallback, Some(Fallback::StaleBody(module(4))));
+    assert_eq!(b.observed().fallbacks, 3);
+
+    // A policy for another snake never runs.
+    let mut other = vec![0; MAX_WEIGHTS];
+    let nine = Policy::load(N9, 9, &mut other).unwrap();
+    feed(&mut b, &Inputs::nth(7), None, None);
+    b.on_period_with(0.07, Some(&nine));
+    assert!(serpenoid(&drain(&mut b)));
+    assert_eq!(b.observed().last_fallback, Some(Fallback::WrongModules));
+}
+
+#[test]
+fn the_inbox_holds_the_largest_blob() {
+    let inputs = 6 * usize::from(MAX_MODULES) - 3;
+    let actions = usize::from(MAX_MODULES) - 1;
+    let weights = vec![0x80u8; inputs * MAX_HIDDEN + MAX_HIDDEN * MAX_HIDDEN + MAX_HIDDEN * actions];
+    let (w1, rest) = weights.split_at(inputs * MAX_HIDDEN);
+    let (w2, w3) = rest.split_at(MAX_HIDDEN * MAX_HIDDEN);
+    // The longest varints: a bias of -2^30 and a mantissa of 2^31 - 1 take five bytes each.
+    let layer = |inputs: usize, outputs: usize, weights| Layer {
+        inputs: inputs as u16,
+        outputs: outputs as u16,
+        weights,
+        bias: (0..outputs).map(|_| -(1 << 30)).collect(),
+        scale: (0..outputs).map(|_| Requant { multiplier: i32::MAX, shift: -31 }).collect(),
+    };
+    let layers =
+        [layer(inputs, MAX_HIDDEN, w1), layer(MAX_HIDDEN, MAX_HIDDEN, w2), layer(MAX_HIDDEN, actions, w3)];
+    let mut buf = vec![0; 2 * POLICY_BLOB_BYTES];
+    let len = snake_policy::blob::encode(MAX_MODULES, &layers, &mut buf).unwrap();
+    assert!(len <= POLICY_BLOB_BYTES, "{len} bytes");
+    assert!(Policy::load(&buf[..len], MAX_MODULES, &mut vec![0; MAX_WEIGHTS]).is_ok());
+}

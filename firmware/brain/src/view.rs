@@ -1,0 +1,104 @@
+//! What the brain knows of the robot: the last report of each joint module and each module's body
+//! state, each stamped with the control period it arrived in, so the policy can tell fresh inputs
+//! from stale ones.
+
+use snake_protocol::units::{Angle, Position, Speed, Velocity};
+use snake_protocol::{BodyState, FaultSet, Mode, NodeState};
+
+/// Inputs older than this many periods are stale: the policy does not run on them. One period of
+/// slack lets a single lost frame pass (at 100 Hz the value is then 10 ms old, about 3 mm of a
+/// crawl); two in a row are a lost node or feed.
+pub const MAX_AGE: u32 = 1;
+
+/// The period stamp of the last report of something.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Heard(Option<u32>);
+
+impl Heard {
+    pub(crate) fn at(period: u32) -> Self {
+        Self(Some(period))
+    }
+
+    /// Whether it was heard within [`MAX_AGE`] periods before `period` (the period counter wraps).
+    pub fn fresh(self, period: u32) -> bool {
+        self.0.is_some_and(|at| period.wrapping_sub(at) <= MAX_AGE)
+    }
+}
+
+/// What the brain knows of one joint module.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct JointView {
+    /// Last yaw angle reported.
+    pub yaw: Angle,
+    /// Last yaw speed reported.
+    pub yaw_speed: Speed,
+    /// When the last yaw state arrived.
+    pub yaw_heard: Heard,
+    /// Last pitch angle reported.
+    pub pitch: Angle,
+    /// Latched faults of yaw and pitch.
+    pub faults: [FaultSet; 2],
+    /// Node state from its last heartbeat.
+    pub state: Option<NodeState>,
+    /// Yaw and pitch modes from its last heartbeat (Off until one arrives).
+    pub modes: [Mode; 2],
+    /// Periods since its last joint state.
+    pub silent: u32,
+}
+
+impl JointView {
+    /// A module not heard from yet.
+    pub const UNHEARD: Self = Self {
+        yaw: Angle::ZERO,
+        yaw_speed: Speed::ZERO,
+        yaw_heard: Heard(None),
+        pitch: Angle::ZERO,
+        faults: [FaultSet::EMPTY; 2],
+        state: None,
+        modes: [Mode::Off; 2],
+        silent: 0,
+    };
+}
+
+/// One module's motion from the estimator's body-state frames.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BodyView {
+    /// Lateral position p_y.
+    pub lateral: Position,
+    /// Velocity along the commanded direction, v_x.
+    pub vx: Velocity,
+    /// Velocity across it, v_y.
+    pub vy: Velocity,
+    /// Whether the module touches the ground.
+    pub contact: bool,
+    /// When the last body state arrived.
+    pub heard: Heard,
+}
+
+impl BodyView {
+    /// A module whose body state has not arrived yet.
+    pub const UNHEARD: Self = Self {
+        lateral: Position::ZERO,
+        vx: Velocity::ZERO,
+        vy: Velocity::ZERO,
+        contact: false,
+        heard: Heard(None),
+    };
+
+    pub(crate) fn update(&mut self, s: &BodyState, period: u32) {
+        *self = Self { lateral: s.lateral, vx: s.vx, vy: s.vy, contact: s.contact, heard: Heard::at(period) };
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn freshness_allows_one_missed_period_and_wraps() {
+        assert!(!Heard::default().fresh(0));
+        assert!(Heard::at(7).fresh(7) && Heard::at(7).fresh(8));
+        assert!(!Heard::at(7).fresh(9));
+        assert!(Heard::at(u32::MAX).fresh(0));
+    }
+}
