@@ -40,7 +40,7 @@ fn nine_modules_crawl_against_the_firmware() {
     }
     assert_safe(&sil);
     // The open goal is 95 %: see docs/sil.md for what holds it back.
-    assert!(ratio > 0.7, "SIL {} m vs built-in {} m", report.summary.distance, reference.distance);
+    assert!(ratio > 0.9, "SIL {} m vs built-in {} m", report.summary.distance, reference.distance);
     assert!(report.robot_load < 0.5);
 }
 
