@@ -1,0 +1,84 @@
+//! The brain image: the `snake_brain::Brain` state machine at 100 Hz with the N = 11 policy from
+//! flash (`policy/n11_h64.blob`, checked by `Brain::load_policy` at boot exactly as the SIL and the
+//! tests check it). A blob that fails a check leaves the brain on the serpenoid.
+//!
+//! One loop, two events: the control period (a ticker) runs `Brain::on_period_with`, feeds the
+//! independent watchdog and sends what the brain queued; a received CAN frame goes to
+//! `Brain::on_frame`. This brain has no bus inbox (`Brain<0>`): a policy transfer is answered
+//! `TooLarge` (the 13 KiB reassembly buffer would take the RAM past the 32 KiB goal); a new policy
+//! is flashed.
+#![no_std]
+#![no_main]
+
+use defmt_rtt as _;
+use embassy_executor::Spawner;
+use embassy_futures::select::{Either, select};
+use embassy_stm32::wdg::IndependentWatchdog;
+use embassy_time::{Duration, Ticker};
+use panic_probe as _;
+use snake_brain::{Brain, BrainConfig, Serpenoid};
+use snake_stm32g474::{board, bus};
+
+/// Modules of the robot this image drives.
+const MODULES: u8 = 11;
+/// Control periods per second: the policy and robot-bus state rate (docs/ARCHITECTURE.md).
+const CONTROL_HZ: u64 = 100;
+/// The policy, made by `snake quantize` (see docs/mcu.md).
+static POLICY: &[u8] = include_bytes!("../../policy/n11_h64.blob");
+/// Weight-store entries of an N = 11 actor with 64x64 hidden layers: rows padded to 8 values,
+/// 64 x 64 + 64 x 64 + 10 x 64 (a larger policy is refused with `NoRoom`).
+const STORE: usize =
+    64 * (6 * MODULES as usize - 3).next_multiple_of(8) + 64 * 64 + 64 * (MODULES as usize - 1);
+/// The safe gait: host-sim's default serpenoid (30 deg, 0.33 Hz, 60 deg lag).
+const GAIT: Serpenoid = Serpenoid {
+    amplitude: 30.0 * core::f32::consts::PI / 180.0,
+    omega: 0.33 * core::f32::consts::TAU,
+    phase_lag: 60.0 * core::f32::consts::PI / 180.0,
+    offset: 0.0,
+};
+/// Periods without a joint state after which a module counts as lost.
+const LOST_AFTER: u32 = 5;
+/// Longest wait for a CAN mailbox before a frame is dropped: a fraction of the period.
+const TX_WAIT: Duration = Duration::from_micros(1000);
+/// The watchdog resets the chip when five periods in a row are missed.
+const WATCHDOG_US: u32 = 50_000;
+
+#[embassy_executor::main]
+async fn main(_spawner: Spawner) {
+    let p = embassy_stm32::init(board::config());
+    let (mut tx, mut rx) = bus::start(p.FDCAN1, p.PA11, p.PA12, TX_WAIT);
+    let mut brain =
+        Brain::<0>::with_inbox(BrainConfig { modules: MODULES, gait: GAIT, lost_after: LOST_AFTER });
+    let mut store = [0i16; STORE];
+    let policy = match brain.load_policy(POLICY, &mut store) {
+        Ok(policy) => {
+            defmt::info!("policy loaded: {} multiply-accumulates per period", policy.macs());
+            Some(policy)
+        }
+        Err(e) => {
+            defmt::error!("policy refused (error {}): serpenoid only", e as u8);
+            None
+        }
+    };
+
+    let mut watchdog = IndependentWatchdog::new(p.IWDG, WATCHDOG_US);
+    watchdog.unleash();
+    let mut ticker = Ticker::every(Duration::from_hz(CONTROL_HZ));
+    let mut period: u32 = 0;
+    loop {
+        match select(ticker.next(), rx.read()).await {
+            Either::First(()) => {
+                brain.on_period_with(period as f32 / CONTROL_HZ as f32, policy.as_ref());
+                period = period.wrapping_add(1);
+                watchdog.pet();
+                tx.flush(|| brain.poll_transmit()).await;
+            }
+            Either::Second(Ok(envelope)) => {
+                if let Some(f) = bus::from_wire(&envelope.frame) {
+                    brain.on_frame(&f);
+                }
+            }
+            Either::Second(Err(e)) => defmt::warn!("CAN error {}", e),
+        }
+    }
+}
