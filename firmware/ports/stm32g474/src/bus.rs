@@ -1,10 +1,11 @@
 //! The robot bus on FDCAN1: CAN 2.0 classic frames at 1 Mbit/s, PA11 RX and PA12 TX to a 3.3 V
 //! transceiver; frames converted between embassy's type and the protocol's.
 
+use embassy_futures::select::{Either, select};
 use embassy_stm32::can::{self, CanConfigurator, CanRx, CanTx, Frame, OperatingMode};
 use embassy_stm32::peripherals::{FDCAN1, PA11, PA12};
 use embassy_stm32::{Peri, bind_interrupts};
-use embassy_time::{Duration, with_timeout};
+use embassy_time::{Duration, Ticker, with_timeout};
 use embedded_can::Id;
 use snake_protocol::{CanId, ClassicFrame};
 
@@ -57,6 +58,32 @@ impl Sender {
         }
         if self.dropped != before {
             defmt::warn!("CAN: {} frames dropped so far", self.dropped);
+        }
+    }
+}
+
+/// What wakes a control loop.
+#[derive(Debug)]
+pub enum Event {
+    /// The ticker's next period began.
+    Tick,
+    /// A robot-bus frame arrived.
+    Frame(ClassicFrame),
+}
+
+/// Waits for the next tick of `ticker` or the next protocol frame from `rx`; receive errors and
+/// frames the protocol never uses are logged and skipped. Both futures are cancel-safe, so the
+/// one that loses the race loses nothing.
+pub async fn next(ticker: &mut Ticker, rx: &mut CanRx<'_>) -> Event {
+    loop {
+        match select(ticker.next(), rx.read()).await {
+            Either::First(()) => return Event::Tick,
+            Either::Second(Ok(envelope)) => {
+                if let Some(frame) = from_wire(&envelope.frame) {
+                    return Event::Frame(frame);
+                }
+            }
+            Either::Second(Err(e)) => defmt::warn!("CAN error {}", e),
         }
     }
 }

@@ -12,11 +12,11 @@
 
 use defmt_rtt as _;
 use embassy_executor::Spawner;
-use embassy_futures::select::{Either, select};
 use embassy_stm32::wdg::IndependentWatchdog;
 use embassy_time::{Duration, Ticker};
 use panic_probe as _;
 use snake_brain::{Brain, BrainConfig, Serpenoid};
+use snake_stm32g474::bus::Event;
 use snake_stm32g474::{board, bus};
 
 /// Modules of the robot this image drives.
@@ -66,19 +66,14 @@ async fn main(_spawner: Spawner) {
     let mut ticker = Ticker::every(Duration::from_hz(CONTROL_HZ));
     let mut period: u32 = 0;
     loop {
-        match select(ticker.next(), rx.read()).await {
-            Either::First(()) => {
+        match bus::next(&mut ticker, &mut rx).await {
+            Event::Tick => {
                 brain.on_period_with(period as f32 / CONTROL_HZ as f32, policy.as_ref());
                 period = period.wrapping_add(1);
                 watchdog.pet();
                 tx.flush(|| brain.poll_transmit()).await;
             }
-            Either::Second(Ok(envelope)) => {
-                if let Some(f) = bus::from_wire(&envelope.frame) {
-                    brain.on_frame(&f);
-                }
-            }
-            Either::Second(Err(e)) => defmt::warn!("CAN error {}", e),
+            Event::Frame(frame) => brain.on_frame(&frame),
         }
     }
 }

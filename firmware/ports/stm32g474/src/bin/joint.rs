@@ -10,7 +10,6 @@
 
 use defmt_rtt as _;
 use embassy_executor::Spawner;
-use embassy_futures::select::{Either, select};
 use embassy_stm32::Peri;
 use embassy_stm32::adc::{Adc, AdcChannel, AdcConfig};
 use embassy_stm32::gpio::{AnyPin, Level, Output, OutputType, Speed};
@@ -25,6 +24,7 @@ use snake_joint::{JointConfig, Node, NodeConfig};
 use snake_protocol::Axis;
 use snake_protocol::plant::{JointSensor, SensorFrame};
 use snake_protocol::units::Fixed32;
+use snake_stm32g474::bus::Event;
 use snake_stm32g474::encoder::{Encoder, Quadrature};
 use snake_stm32g474::motor::{HBridge, MotorDriver, MotorModel};
 use snake_stm32g474::{board, bus, node_id};
@@ -94,8 +94,8 @@ async fn main(_spawner: Spawner) {
     let mut ticker = Ticker::every(Duration::from_hz(TICK_HZ));
     let mut seq: u32 = 0;
     loop {
-        match select(ticker.next(), rx.read()).await {
-            Either::First(()) => {
+        match bus::next(&mut ticker, &mut rx).await {
+            Event::Tick => {
                 let yaw = sense(&mut yaw_encoder, &mut yaw_motor);
                 let pitch = sense(&mut pitch_encoder, &mut pitch_motor);
                 let frame = SensorFrame { module: id, seq, joints: [yaw, pitch] };
@@ -110,12 +110,7 @@ async fn main(_spawner: Spawner) {
                 fault_led.set_level(Level::from(faulted));
                 tx.flush(|| node.poll_transmit()).await;
             }
-            Either::Second(Ok(envelope)) => {
-                if let Some(f) = bus::from_wire(&envelope.frame) {
-                    node.on_frame(&f);
-                }
-            }
-            Either::Second(Err(e)) => defmt::warn!("CAN error {}", e),
+            Event::Frame(frame) => node.on_frame(&frame),
         }
     }
 }
