@@ -26,7 +26,7 @@ use snake_protocol::{
 use crate::brain::Brain;
 
 /// Bus inbox of [`Brain::new`]: the largest blob (16 modules, 64x64 hidden layers, every varint at
-/// its longest) is 12,626 bytes (test).
+/// its longest) is 12,609 bytes (test).
 pub const POLICY_BLOB_BYTES: usize = 13 * 1024;
 
 /// Why a period with a policy ran the serpenoid.
