@@ -13,7 +13,8 @@ if ! command -v arm-none-eabi-objcopy >/dev/null || ! command -v arm-none-eabi-s
 fi
 
 port=firmware/ports/stm32g474
-(cd "$port" && cargo build --release --quiet --bins)
+# The paths below assume the port's own target folder, whatever the environment says.
+(cd "$port" && CARGO_TARGET_DIR=target cargo build --release --quiet --bins)
 
 out=target/mcu
 mkdir -p "$out"
