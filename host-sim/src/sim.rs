@@ -190,6 +190,22 @@ impl Sim {
         })
     }
 
+    /// Sets the yaw joint speeds (rad/s, one per joint) by spinning each module about the vertical,
+    /// the head at minus the mean so the chain starts with no net spin; linear velocities stay as
+    /// they are, and the joints' constraints reconcile them in the first step.
+    pub fn set_yaw_speeds(&mut self, speeds: &[f32]) {
+        let mut spins = vec![0.0f32];
+        for s in speeds.iter().take(self.body.modules.len().saturating_sub(1)) {
+            spins.push(spins.last().copied().unwrap_or(0.0) + s);
+        }
+        let mean = spins.iter().sum::<f32>() / spins.len() as f32;
+        for (h, w) in self.body.modules.iter().zip(&spins) {
+            if let Some(b) = self.world.bodies.get_mut(*h) {
+                b.set_angvel(Vector::new(0.0, 0.0, w - mean), true);
+            }
+        }
+    }
+
     /// The spec the robot was built from.
     pub fn spec(&self) -> &RobotSpec {
         &self.spec

@@ -1,0 +1,123 @@
+//! The RL environment against what physics and the thesis say it must do.
+
+use snake_sim::env::{Course, End, EnvConfig, SnakeEnv};
+use snake_sim::gait::Serpenoid;
+
+fn config(modules: usize) -> EnvConfig {
+    let mut c = EnvConfig { randomise: 0.0, ..EnvConfig::default() };
+    c.robot.modules = modules;
+    c
+}
+
+/// The serpenoid gait through a PD, as actions: a known crawler to check the environment with. The PD
+/// runs at the 50 Hz control rate, so its gains are far below the 1 kHz built-in PD's (at those it
+/// rings at 25 Hz).
+const KP: f32 = 10.0;
+const KD: f32 = 0.05;
+
+fn gait_action(env: &SnakeEnv, gait: &Serpenoid, t: f64) -> Vec<f32> {
+    (0..env.layout().action_len())
+        .map(|j| {
+            let (angle, speed) = env.sim().joint_state(j);
+            let (target, target_speed) = gait.reference(j, t);
+            (KP * (target - angle[0]) + KD * (target_speed - speed[0])) / 6.5
+        })
+        .collect()
+}
+
+fn run(env: &mut SnakeEnv, mut policy: impl FnMut(&SnakeEnv, f64) -> Vec<f32>) -> Vec<f32> {
+    let mut rewards = Vec::new();
+    loop {
+        let t = env.episode().seconds;
+        let action = policy(env, t);
+        let step = env.step(&action);
+        assert_eq!(step.observation.len(), 6 * env.layout().modules() as usize - 3);
+        assert!(step.observation.iter().all(|v| v.is_finite() && v.abs() <= 1.0));
+        assert!((f64::from(step.reward) - step.terms.total()).abs() < 1e-3);
+        rewards.push(step.reward);
+        if step.end.is_some() {
+            return rewards;
+        }
+    }
+}
+
+#[test]
+fn without_torque_the_robot_stays_put_and_the_episode_ends_for_slowness() {
+    let mut env = SnakeEnv::new(config(5)).unwrap();
+    run(&mut env, |env, _| vec![0.0; env.layout().action_len()]);
+    let e = env.episode();
+    assert_eq!(e.end, Some(End::TooSlow));
+    assert!((e.seconds - 2.5).abs() < 0.03, "{}", e.seconds);
+    assert!(e.distance.abs() < 1e-3, "{}", e.distance);
+    assert_eq!(e.terms.torque, 0.0);
+}
+
+#[test]
+fn the_serpenoid_gait_crawls_the_whole_episode_and_is_rewarded_for_it() {
+    let gait = Serpenoid { frequency_hz: 0.5, ..Serpenoid::default() };
+    let mut c = config(9);
+    c.max_seconds = 10.0;
+    let mut env = SnakeEnv::new(c).unwrap();
+    run(&mut env, |env, t| gait_action(env, &gait, t));
+    let e = env.episode().clone();
+    println!("{e:#?}");
+    assert_eq!(e.end, Some(End::TimeLimit), "{e:?}");
+    assert!(e.forward_speed > 0.1, "{e:?}");
+    assert!(e.terms.velocity > 0.0 && e.terms.crossings > 0.0 && e.terms.torque < 0.0);
+    assert!(e.terms.order == 0.0, "the modules keep their order");
+    assert!((e.terms.duration - 5.0).abs() < 0.01, "a full episode earns w_D: {}", e.terms.duration);
+    assert!(e.cost_of_transport.is_finite() && e.energy > 0.0);
+}
+
+#[test]
+fn the_same_seed_gives_the_same_episode() {
+    let episode = |seed| {
+        let mut c = config(5);
+        c.randomise = 1.0;
+        c.max_seconds = 1.0;
+        let mut env = SnakeEnv::new(c).unwrap();
+        let first = env.reset(seed).unwrap();
+        let rewards = run(&mut env, |env, t| {
+            (0..env.layout().action_len()).map(|j| (t as f32 * 3.0 + j as f32).sin()).collect()
+        });
+        (first, rewards)
+    };
+    assert_eq!(episode(7), episode(7));
+    assert_ne!(episode(7).0, episode(8).0);
+}
+
+#[test]
+fn randomised_initial_states_stay_within_the_thesis_intervals() {
+    let mut c = config(7);
+    c.randomise = 1.0;
+    let mut env = SnakeEnv::new(c).unwrap();
+    for seed in 0..5 {
+        env.reset(seed).unwrap();
+        let mut any = false;
+        for j in 0..6 {
+            let (angle, _) = env.sim().joint_state(j);
+            assert!(angle[0].abs() <= 15f32.to_radians() + 1e-4, "{}", angle[0].to_degrees());
+            any |= angle[0].abs() > 1f32.to_radians();
+        }
+        assert!(any);
+        assert!(env.episode().randomised);
+    }
+}
+
+#[test]
+fn on_an_arc_the_lateral_position_is_measured_from_the_curve() {
+    // A positive offset turns the robot right (clockwise seen from above).
+    let gait = Serpenoid { frequency_hz: 0.5, offset_deg: 6.0, amplitude_deg: 25.0, ..Serpenoid::default() };
+    let episode = |radius_m| {
+        let mut c = config(7);
+        c.max_seconds = 6.0;
+        c.course = Course::Arc { radius_m };
+        let mut env = SnakeEnv::new(c).unwrap();
+        run(&mut env, |env, t| gait_action(env, &gait, t));
+        env.episode().clone()
+    };
+    let (right, left) = (episode(-1.5), episode(1.5));
+    assert!(right.distance > 2.0 && right.lateral_rms < 0.2 && right.terms.order == 0.0, "{right:?}");
+    assert!(left.lateral_rms > 0.5 && left.terms.order < 0.0, "{left:?}");
+    assert!(SnakeEnv::new(EnvConfig { control_hz: 33.0, ..EnvConfig::default() }).is_err());
+}
