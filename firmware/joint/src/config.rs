@@ -184,6 +184,33 @@ impl JointConfig {
         if ordered { Ok(()) } else { Err(ParamError::Inconsistent) }
     }
 
+    /// The joints' parameters for the simulated robot, found by measurement (`docs/sil.md`); the SIL runs and the RL environment both use it. A module's
+    /// joint drives two light modules held sideways by their wheels: a stick-slip load whose inertia
+    /// seen at the joint is, while sliding, so small (about 1e-3 kg m²) that a 1 kHz speed loop is
+    /// stable only for a P gain below about 2 N m s/rad. So the speed loop runs at P 2, I 20 without D,
+    /// the limiter's speed governor (itself a speed feedback) at gain 1 (at the defaults' 4 it rings at
+    /// the Nyquist rate whenever a release from sticking overshoots the speed limit), and the gains are
+    /// not scheduled: eq. 5.1 lowers them at large errors, which on this load lets the joints lag the
+    /// gait by 10 degrees. Releases from sticking whip joints past the speed limit for an instant (the
+    /// built-in PD gait shows the same), so the over-speed fault waits for 5 times the limit, and the
+    /// stuck fault for half the torque limit.
+    pub fn robot() -> Self {
+        Self {
+            spd_kp_min: 2.0,
+            spd_kp_max: 2.0,
+            spd_ki_min: 20.0,
+            spd_ki_max: 20.0,
+            spd_kd: 0.0,
+            pos_kp_min: 20.0,
+            pos_kp_max: 20.0,
+            pos_ki_max: 0.0,
+            governor_gain: 1.0,
+            stuck_torque: 3.0,
+            overspeed_factor: 5.0,
+            ..JointConfig::default()
+        }
+    }
+
     /// Whether the notch fits the sampling rate `sample_hz`.
     pub fn notch_fits(&self, sample_hz: f32) -> bool {
         self.notch_hz == 0.0 || self.notch_hz < 0.5 * sample_hz

@@ -5,6 +5,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rapier3d::math::Vector;
 use serde::{Deserialize, Serialize};
+use snake_joint::{JointConfig, Limits};
 use snake_policy::{Layout, Signal};
 
 use super::course::Course;
@@ -33,6 +34,10 @@ pub struct EnvConfig {
     pub course: Course,
     /// Reward weights (table 4.4).
     pub weights: Weights,
+    /// The joint firmware's torque limiter in Torque mode (`JointConfig::robot()`'s): the policy
+    /// trains against the clamp, speed governor and soft range limit it will run behind.
+    #[serde(skip, default = "robot_limits")]
+    pub limits: Limits,
     /// The pitch joints hold 0 with this PD (N m/rad, N m s/rad), as the planner's Position mode would.
     pub pitch_gains: (f32, f32),
     /// Termination: the central module this far off the line, m (section 4.7).
@@ -56,6 +61,7 @@ impl Default for EnvConfig {
             random_speed_deg_s: 60.0,
             course: Course::default(),
             weights: Weights::default(),
+            limits: robot_limits(),
             pitch_gains: (40.0, 1.0),
             max_lateral_m: 1.5,
             min_contact_fraction: 4.0 / 9.0,
@@ -63,6 +69,10 @@ impl Default for EnvConfig {
             slow_seconds: 2.5,
         }
     }
+}
+
+fn robot_limits() -> Limits {
+    JointConfig::robot().limits()
 }
 
 /// Why an episode ended.
@@ -285,7 +295,8 @@ impl SnakeEnv {
                 .enumerate()
                 .map(|(j, u)| {
                     let (angle, speed) = self.sim.joint_state(j);
-                    [*u, -kp * angle[1] - kd * speed[1]]
+                    let yaw = self.config.limits.apply(*u, angle[0], speed[0]).torque;
+                    [yaw, -kp * angle[1] - kd * speed[1]]
                 })
                 .collect();
             self.sim.step(&torques);

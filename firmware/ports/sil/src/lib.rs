@@ -20,4 +20,4 @@ pub mod sockets;
 
 pub use bus::{BusError, CanBus};
 pub use frame::BusFrame;
-pub use lockstep::{Babbler, Crash, Sil, SilConfig, SilError, SilReport, SilStats, robot_joint_config};
+pub use lockstep::{Babbler, Crash, Sil, SilConfig, SilError, SilReport, SilStats};

@@ -68,33 +68,8 @@ pub struct SilConfig {
     pub record: bool,
     /// Keep every plant-link frame for logs.
     pub record_plant: bool,
-}
-
-/// The joints' parameters for the simulated robot, found by measurement (`docs/sil.md`). A module's
-/// joint drives two light modules held sideways by their wheels: a stick-slip load whose inertia
-/// seen at the joint is, while sliding, so small (about 1e-3 kg m²) that a 1 kHz speed loop is
-/// stable only for a P gain below about 2 N m s/rad. So the speed loop runs at P 2, I 20 without D,
-/// the limiter's speed governor (itself a speed feedback) at gain 1 (at the defaults' 4 it rings at
-/// the Nyquist rate whenever a release from sticking overshoots the speed limit), and the gains are
-/// not scheduled: eq. 5.1 lowers them at large errors, which on this load lets the joints lag the
-/// gait by 10 degrees. Releases from sticking whip joints past the speed limit for an instant (the
-/// built-in PD gait shows the same), so the over-speed fault waits for 5 times the limit, and the
-/// stuck fault for half the torque limit.
-pub fn robot_joint_config() -> JointConfig {
-    JointConfig {
-        spd_kp_min: 2.0,
-        spd_kp_max: 2.0,
-        spd_ki_min: 20.0,
-        spd_ki_max: 20.0,
-        spd_kd: 0.0,
-        pos_kp_min: 20.0,
-        pos_kp_max: 20.0,
-        pos_ki_max: 0.0,
-        governor_gain: 1.0,
-        stuck_torque: 3.0,
-        overspeed_factor: 5.0,
-        ..JointConfig::default()
-    }
+    /// A policy blob the brain runs instead of the serpenoid (`None`: the serpenoid).
+    pub policy: Option<Vec<u8>>,
 }
 
 impl SilConfig {
@@ -110,10 +85,21 @@ impl SilConfig {
             robot_faults: LinkFaults::default(),
             babbler: None,
             crashes: Vec::new(),
-            joint: robot_joint_config(),
+            joint: JointConfig::robot(),
             record: false,
             record_plant: false,
+            policy: None,
         }
+    }
+
+    /// The same robot with the brain running `blob` at the RL environment's 50 Hz control rate
+    /// (the rate the policy was trained at), the joints' watchdog at three of those periods.
+    pub fn with_policy(modules: usize, blob: Vec<u8>) -> Self {
+        let mut cfg = Self::new(modules);
+        cfg.control_hz = snake_sim::env::EnvConfig::default().control_hz as u32;
+        cfg.joint.watchdog_s = 3.0 / cfg.control_hz as f32;
+        cfg.policy = Some(blob);
+        cfg
     }
 }
 
@@ -195,6 +181,8 @@ pub enum SilError {
     Spec(SpecError),
     /// A bus failed.
     Bus(BusError),
+    /// The brain refused the policy blob.
+    Policy(snake_policy::BlobError),
 }
 
 impl std::fmt::Display for SilError {
@@ -202,6 +190,7 @@ impl std::fmt::Display for SilError {
         match self {
             SilError::Spec(e) => e.fmt(f),
             SilError::Bus(e) => e.fmt(f),
+            SilError::Policy(e) => write!(f, "the brain refused the policy blob: {e:?}"),
         }
     }
 }
@@ -256,7 +245,10 @@ impl Sil {
             gait: brain_gait(&cfg.gait),
             lost_after: 5,
         });
-        let brain = BrainRunner::new(brain, HubPort::attach(&robot, &clock));
+        let mut brain = BrainRunner::new(brain, HubPort::attach(&robot, &clock));
+        if let Some(blob) = &cfg.policy {
+            brain.load_policy(blob).map_err(SilError::Policy)?;
+        }
         let estimator = HubPort::attach(&robot, &clock);
         let babbler = HubPort::attach(&robot, &clock);
         let sim_plant = plant_port((Function::PlantActuator as u16) << 6, ID_MAX & !u16::from(NODE_MAX));

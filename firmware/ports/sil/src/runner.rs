@@ -4,6 +4,7 @@ use std::time::Duration;
 
 use snake_brain::Brain;
 use snake_joint::Node;
+use snake_policy::{BlobError, MAX_WEIGHTS, Policy};
 use snake_protocol::plant::PlantMessage;
 use snake_protocol::{Message, ModuleId};
 
@@ -101,19 +102,37 @@ impl<R: CanBus, P: CanBus> JointRunner<R, P> {
     }
 }
 
-/// The brain on the robot bus.
+/// The brain on the robot bus, with the policy it runs, if any.
 #[derive(Debug)]
 pub struct BrainRunner<R> {
     /// The firmware.
     pub brain: Brain,
+    policy: Option<Policy<'static>>,
     robot: R,
     counters: PortCounters,
 }
 
+/// A weight store for the life of the process, as a brain's RAM is for the life of the MCU (one
+/// per loaded policy: `snake_policy::MAX_WEIGHTS` entries).
+fn store() -> &'static mut [i16] {
+    Box::leak(vec![0; MAX_WEIGHTS].into_boxed_slice())
+}
+
 impl<R: CanBus> BrainRunner<R> {
-    /// A runner for `brain` on `robot`.
+    /// A runner for `brain` on `robot`, on the brain's serpenoid until a policy is loaded.
     pub fn new(brain: Brain, robot: R) -> Self {
-        Self { brain, robot, counters: PortCounters::default() }
+        Self { brain, policy: None, robot, counters: PortCounters::default() }
+    }
+
+    /// Loads `blob` (the brain checks it and counts a refusal), as a brain loads one from flash.
+    pub fn load_policy(&mut self, blob: &[u8]) -> Result<(), BlobError> {
+        self.policy = Some(self.brain.load_policy(blob, store())?);
+        Ok(())
+    }
+
+    /// Whether the brain runs a policy.
+    pub fn has_policy(&self) -> bool {
+        self.policy.is_some()
     }
 
     /// What the runner could not deliver.
@@ -173,9 +192,16 @@ impl<R: CanBus> BrainRunner<R> {
         Ok(())
     }
 
-    /// Starts a control period at `t` seconds and sends what the brain queued.
+    /// Starts a control period at `t` seconds and sends what the brain queued. A blob that arrived
+    /// over the bus replaces the policy if the brain accepts it; a refused one leaves the running
+    /// policy (the brain counts the refusal).
     pub fn period(&mut self, t: f32) -> Result<(), BusError> {
-        self.brain.on_period(t);
+        if self.brain.policy_received()
+            && let Some(Ok(policy)) = self.brain.load_received(store())
+        {
+            self.policy = Some(policy);
+        }
+        self.brain.on_period_with(t, self.policy.as_ref());
         self.flush()
     }
 }

@@ -117,3 +117,23 @@ fn a_crashed_node_gets_zero_torque_and_a_restarted_one_follows_again() {
     let n = sil.nodes().nth(1).unwrap();
     assert_eq!(n.joint(Axis::Yaw).mode(), Mode::Position, "the brain's next setpoint re-engaged it");
 }
+
+#[test]
+fn a_policy_blob_drives_the_yaw_joints_with_torques() {
+    let blob = include_bytes!("../../../policy/golden/n9_h32.blob").to_vec();
+    let mut sil = Sil::new(SilConfig::with_policy(9, blob)).unwrap();
+    sil.run(2.0, |_| {}).unwrap();
+    assert!(
+        sil.brain().observed().fallbacks <= 1,
+        "only the first period, before any state: {:?}",
+        sil.brain().observed()
+    );
+    for n in sil.nodes() {
+        assert_eq!(n.joint(Axis::Yaw).mode(), Mode::Torque, "module {}", n.id().get());
+        assert_eq!(n.joint(Axis::Pitch).mode(), Mode::Position);
+        assert!(!n.joint(Axis::Yaw).faults().contains(Fault::CommandTimeout));
+    }
+    assert_safe(&sil);
+    let refused = SilConfig::with_policy(5, include_bytes!("../../../policy/golden/n9_h32.blob").to_vec());
+    assert!(matches!(Sil::new(refused), Err(snake_sil::SilError::Policy(_))), "a 9-module blob on 5 modules");
+}

@@ -7,9 +7,8 @@ use std::process::ExitCode;
 use std::time::Duration;
 
 use clap::Parser;
-use snake_joint::{Node, NodeConfig};
+use snake_joint::{JointConfig, Node, NodeConfig};
 use snake_protocol::{Function, ID_MAX, ModuleId};
-use snake_sil::robot_joint_config;
 use snake_sil::runner::JointRunner;
 use snake_sil::socketcan_bus::SocketCanBus;
 
@@ -47,7 +46,7 @@ fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
         return Err(format!("--dt {}: between 0 and 0.01 s", args.dt).into());
     }
     let id = ModuleId::new(args.id).ok_or("--id: 1..=63")?;
-    let node = Node::new(NodeConfig { id, dt: args.dt, heartbeat_s: 0.1 }, robot_joint_config());
+    let node = Node::new(NodeConfig { id, dt: args.dt, heartbeat_s: 0.1 }, JointConfig::robot());
     let robot = SocketCanBus::open(&args.bus)?;
     let plant = SocketCanBus::open(&args.plant)?;
     // The module's wiring: only its own sensor frames.
