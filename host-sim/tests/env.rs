@@ -118,6 +118,10 @@ fn on_an_arc_the_lateral_position_is_measured_from_the_curve() {
     };
     let (right, left) = (episode(-1.5), episode(1.5));
     assert!(right.distance > 1.5 && right.lateral_rms < 0.2 && right.terms.order == 0.0, "{right:?}");
-    assert!(left.lateral_rms > 0.5 && left.terms.order < 0.0, "{left:?}");
+    // The same motion, measured from the arc it does not follow.
+    assert!(
+        left.lateral_rms > 2.0 * right.lateral_rms && left.terms.undulation < right.terms.undulation,
+        "{left:?}"
+    );
     assert!(SnakeEnv::new(EnvConfig { control_hz: 33.0, ..EnvConfig::default() }).is_err());
 }
