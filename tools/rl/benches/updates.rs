@@ -19,7 +19,7 @@ fn updates_per_second(config: &Config) -> f64 {
         buffer.push(&o, &a, rng.normal(), &o, false);
     }
     let mut agent = Agent::new(config, SIZES, &mut rng);
-    let mut update = |agent: &mut Agent, rng: &mut Rng| {
+    let update = |agent: &mut Agent, rng: &mut Rng| {
         if let Some(batch) = buffer.sample(config.batch_size, rng) {
             agent.update(&batch, config, rng);
         }
