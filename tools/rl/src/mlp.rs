@@ -19,7 +19,7 @@ pub const LAYERS: usize = 3;
 pub struct Layer {
     pub inputs: usize,
     pub outputs: usize,
-    /// Row-major [outputs][inputs].
+    /// Row-major `[outputs][inputs]`.
     pub weight: Vec<f32>,
     pub bias: Vec<f32>,
 }

@@ -19,7 +19,7 @@ pub struct ReplayBuffer {
     continues: Vec<f32>,
 }
 
-/// A sampled minibatch, row-major [batch][len].
+/// A sampled minibatch, row-major `[batch][len]`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Batch {
     pub size: usize,
