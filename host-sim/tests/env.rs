@@ -66,7 +66,7 @@ fn the_serpenoid_gait_crawls_the_whole_episode_and_is_rewarded_for_it() {
     assert!(e.terms.velocity > 0.0 && e.terms.crossings > 0.0 && e.terms.torque < 0.0);
     assert!(e.terms.order == 0.0, "the modules keep their order");
     assert!((e.terms.duration - 5.0).abs() < 0.01, "a full episode earns w_D: {}", e.terms.duration);
-    assert!(e.cost_of_transport.is_finite() && e.energy > 0.0);
+    assert!(e.cost_of_transport.is_some_and(f64::is_finite) && e.energy > 0.0);
 }
 
 #[test]

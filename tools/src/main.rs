@@ -2,6 +2,7 @@
 
 mod commands;
 mod quantize;
+mod train;
 
 use clap::Parser;
 

@@ -130,8 +130,8 @@ pub struct Episode {
     pub lateral_rms: f64,
     /// Motor energy `∫ Σ |τ ω| dt`, J.
     pub energy: f64,
-    /// Energy over weight times distance; infinite without progress.
-    pub cost_of_transport: f64,
+    /// Energy over weight times distance; `None` without forward progress.
+    pub cost_of_transport: Option<f64>,
     /// Whether the initial state was randomised.
     pub randomised: bool,
     /// Why it ended.
@@ -281,27 +281,37 @@ impl SnakeEnv {
     /// A non-finite action counts as 0; the length is the caller's contract (extra values are
     /// ignored, missing ones are 0).
     pub fn step(&mut self, action: &[f32]) -> EnvStep {
-        let joints = self.layout.action_len();
-        let yaw: Vec<f32> = (0..joints)
+        let yaw: Vec<f32> = (0..self.layout.action_len())
             .map(|j| {
                 action.get(j).copied().filter(|a| a.is_finite()).map_or(0.0, snake_policy::action::torque_si)
             })
             .collect();
+        self.step_with(|j, _, _, _| yaw.get(j).copied().unwrap_or(0.0))
+    }
+
+    /// One control period with the yaw torques (N m) that `yaw(joint, angle, speed, t)` commands
+    /// at every physics step, behind the same limiter as the policy's: for controllers faster than
+    /// the policy, such as a serpenoid gait tracked by a 1 kHz PD.
+    pub fn step_with(&mut self, mut yaw: impl FnMut(usize, f32, f32, f64) -> f32) -> EnvStep {
+        let joints = self.layout.action_len();
         let (kp, kd) = self.config.pitch_gains;
         let energy0 = self.sim.energy();
-        for _ in 0..self.substeps {
-            let torques: Vec<[f32; 2]> = yaw
-                .iter()
-                .enumerate()
-                .map(|(j, u)| {
+        let t0 = self.episode.seconds;
+        for k in 0..self.substeps {
+            let t = t0 + f64::from(k) * f64::from(self.config.robot.dt);
+            let torques: Vec<[f32; 2]> = (0..joints)
+                .map(|j| {
                     let (angle, speed) = self.sim.joint_state(j);
-                    let yaw = self.config.limits.apply(*u, angle[0], speed[0]).torque;
-                    [yaw, -kp * angle[1] - kd * speed[1]]
+                    let u = yaw(j, angle[0], speed[0], t);
+                    if let Some(last) = self.torques.get_mut(j) {
+                        *last = u;
+                    }
+                    let u = self.config.limits.apply(u, angle[0], speed[0]).torque;
+                    [u, -kp * angle[1] - kd * speed[1]]
                 })
                 .collect();
             self.sim.step(&torques);
         }
-        self.torques = yaw;
         self.update_frame();
         let ts = self.period();
         let modules = self.sim.modules();
@@ -365,7 +375,7 @@ impl SnakeEnv {
         let e = &mut self.episode;
         e.forward_speed = if e.seconds > 0.0 { e.distance / e.seconds } else { 0.0 };
         e.lateral_rms = (self.lateral2 / f64::from(e.steps.max(1))).sqrt();
-        e.cost_of_transport = if e.distance > 0.0 { e.energy / (weight * e.distance) } else { f64::INFINITY };
+        e.cost_of_transport = (e.distance > 0.0).then(|| e.energy / (weight * e.distance));
         e.end = end;
     }
 

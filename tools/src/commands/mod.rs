@@ -2,9 +2,13 @@
 
 mod bench;
 mod budget;
+mod curves;
 mod decode;
+mod eval;
+mod gait_search;
 mod quantize;
 mod run;
+mod train;
 
 use clap::{Parser, Subcommand};
 
@@ -28,6 +32,14 @@ pub enum Command {
     Decode(decode::Args),
     /// Float actor weights (safetensors) -> policy blob, with the quantization report.
     Quantize(quantize::Args),
+    /// Train the crawling policy (TD3 or SAC) in the simulator.
+    Train(train::Args),
+    /// Evaluate a trained policy, float or quantized, for K episodes.
+    Eval(eval::Args),
+    /// The best serpenoid gait under the joint limits, by grid search.
+    GaitSearch(gait_search::Args),
+    /// Reward curves of several training runs in one plot.
+    Curves(curves::Args),
 }
 
 impl Command {
@@ -38,6 +50,10 @@ impl Command {
             Command::Budget(args) => budget::exec(&args),
             Command::Decode(args) => decode::exec(&args),
             Command::Quantize(args) => quantize::exec(&args),
+            Command::Train(args) => train::exec(&args),
+            Command::Eval(args) => eval::exec(&args),
+            Command::GaitSearch(args) => gait_search::exec(&args),
+            Command::Curves(args) => curves::exec(&args),
         }
     }
 }

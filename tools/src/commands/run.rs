@@ -35,9 +35,18 @@ pub struct Args {
     /// Plant link: `inproc`, or a SocketCAN interface (`vcan1`) with a SocketCAN robot bus.
     #[arg(long, default_value = "inproc")]
     plant: String,
-    /// Brain control rate, Hz.
-    #[arg(long, default_value_t = 100, value_parser = clap::value_parser!(u32).range(1..=1000))]
-    control_hz: u32,
+    /// What drives the yaw joints: `policy` (the brain runs a trained policy blob and sends Torque
+    /// commands) or `serpenoid` (Position-mode setpoints of the serpenoid gait).
+    #[arg(long, default_value = "policy", value_parser = ["policy", "serpenoid"])]
+    gait: String,
+    /// The policy blob (`snake train` writes one); default: the shipped 9-module policy
+    /// (experiments/td3-n9-zero).
+    #[arg(long)]
+    policy: Option<PathBuf>,
+    /// Brain control rate, Hz (default: 50 with a policy, the rate it was trained at; 100 with the
+    /// serpenoid).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=1000))]
+    control_hz: Option<u32>,
     /// Seed of the run (sensor noise, bus faults).
     #[arg(long, default_value_t = 0)]
     seed: u64,
@@ -67,6 +76,10 @@ pub struct Args {
     out: PathBuf,
 }
 
+/// The 9-module policy the main command runs: TD3, 150,000 steps from zero initial states
+/// (docs/EXPERIMENTS.md, experiment 1).
+const SHIPPED_POLICY: &[u8] = include_bytes!("../../../experiments/td3-n9-zero/policy.blob");
+
 fn rate(name: &str, v: f64) -> Result<f64, String> {
     if (0.0..=1.0).contains(&v) { Ok(v) } else { Err(format!("--{name} {v}: a rate is between 0 and 1")) }
 }
@@ -91,7 +104,21 @@ pub fn exec(args: &Args) -> Result<(), String> {
     if !(args.seconds.is_finite() && args.seconds > 0.0) {
         return Err(format!("--seconds {}: must be positive", args.seconds));
     }
-    let mut cfg = SilConfig::new(usize::from(args.modules));
+    let modules = usize::from(args.modules);
+    let mut cfg = if args.gait == "policy" {
+        if sockets {
+            return Err(
+                "the policy runs on the in-process buses; SocketCAN runs take --gait serpenoid".into()
+            );
+        }
+        let blob = match &args.policy {
+            Some(path) => std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?,
+            None => SHIPPED_POLICY.to_vec(),
+        };
+        SilConfig::with_policy(modules, blob)
+    } else {
+        SilConfig::new(modules)
+    };
     if let Some(path) = &args.spec {
         cfg.spec = RobotSpec::load(path).map_err(|e| e.to_string())?;
         cfg.spec.modules = usize::from(args.modules);
@@ -103,7 +130,10 @@ pub fn exec(args: &Args) -> Result<(), String> {
         cfg.spec.ground = if g == "wheels" { GroundModel::Wheels } else { GroundModel::Fast };
     }
     cfg.spec.seed = args.seed;
-    cfg.control_hz = args.control_hz;
+    if let Some(hz) = args.control_hz {
+        cfg.control_hz = hz;
+        cfg.joint.watchdog_s = cfg.joint.watchdog_s.max(3.0 / hz as f32);
+    }
     cfg.robot_faults = LinkFaults {
         drop: rate("drop", args.drop)?,
         duplicate: rate("duplicate", args.duplicate)?,
@@ -133,10 +163,11 @@ pub fn exec(args: &Args) -> Result<(), String> {
     write_outputs(args, &sil, &report).map_err(|e| format!("writing {}: {e}", args.out.display()))?;
 
     println!(
-        "{} modules, joint firmware at {:.0} Hz, brain at {} Hz, in lockstep",
+        "{} modules, joint firmware at {:.0} Hz, brain at {} Hz running {}, in lockstep",
         args.modules,
         1.0 / sil.sim().dt(),
-        args.control_hz
+        sil.config().control_hz,
+        if sil.has_policy() { "the policy (Torque mode)" } else { "the serpenoid (Position mode)" }
     );
     println!("{}", report.summary);
     let r = &report.robot;
@@ -156,8 +187,8 @@ pub fn exec(args: &Args) -> Result<(), String> {
     );
     let brain = sil.brain().observed();
     println!(
-        "brain            {} fault reports, {} nodes lost, {} undecodable frames",
-        brain.fault_reports, brain.lost, brain.undecodable
+        "brain            {} fault reports, {} nodes lost, {} undecodable frames, {} periods on the serpenoid for stale inputs",
+        brain.fault_reports, brain.lost, brain.undecodable, brain.fallbacks
     );
     for n in sil.nodes() {
         let (yaw, pitch) = (n.joint(snake_protocol::Axis::Yaw), n.joint(snake_protocol::Axis::Pitch));

@@ -279,6 +279,16 @@ impl Sil {
         self.joints.iter().map(|s| &s.runner.node)
     }
 
+    /// The configuration it runs.
+    pub fn config(&self) -> &SilConfig {
+        &self.cfg
+    }
+
+    /// Whether the brain runs a policy.
+    pub fn has_policy(&self) -> bool {
+        self.brain.has_policy()
+    }
+
     /// The brain.
     pub fn brain(&self) -> &Brain {
         &self.brain.brain

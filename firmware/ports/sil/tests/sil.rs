@@ -137,3 +137,24 @@ fn a_policy_blob_drives_the_yaw_joints_with_torques() {
     let refused = SilConfig::with_policy(5, include_bytes!("../../../policy/golden/n9_h32.blob").to_vec());
     assert!(matches!(Sil::new(refused), Err(snake_sil::SilError::Policy(_))), "a 9-module blob on 5 modules");
 }
+
+/// The policy the README's main command runs, quantized, through the firmware.
+#[test]
+fn the_shipped_policy_crawls_through_the_firmware() {
+    let blob = include_bytes!("../../../../experiments/td3-n9-zero/policy.blob").to_vec();
+    let mut sil = Sil::new(SilConfig::with_policy(9, blob)).unwrap();
+    let report = sil.run(20.0, |_| {}).unwrap();
+    println!("shipped policy through the firmware: {:.3} m in 20 s", report.summary.distance);
+    assert!(report.summary.distance > 4.0, "{}", report.summary);
+    assert_eq!(report.stats.late, 0);
+    assert!(sil.brain().observed().fallbacks <= 1);
+    for n in sil.nodes() {
+        assert!(
+            n.joint(Axis::Yaw).faults().is_empty(),
+            "module {}: {:?}",
+            n.id().get(),
+            n.joint(Axis::Yaw).faults()
+        );
+    }
+    assert_safe(&sil);
+}

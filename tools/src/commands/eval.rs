@@ -1,0 +1,122 @@
+//! `snake eval`: a trained policy, float or quantized, on any robot, surface, fault set and
+//! initial-state mode for K episodes: success rate, forward speed, lateral deviation, energy, cost of
+//! transport, and the first episode's module positions and velocities (thesis figs. 5.3-5.6).
+
+use std::path::PathBuf;
+
+use serde::Serialize;
+use snake_sim::env::{Episode, SnakeEnv};
+use snake_sim::{report, run};
+
+use crate::train::actor::Actor;
+use crate::train::{Task, rollout};
+
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    #[command(flatten)]
+    task: Task,
+    /// The policy: `policy.safetensors` (float) or `policy.blob` (quantized, integer inference).
+    #[arg(long)]
+    policy: PathBuf,
+    /// Episodes.
+    #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u64).range(1..=10_000))]
+    episodes: u64,
+    /// Seed of the first episode; episode k uses seed + k.
+    #[arg(long, default_value_t = 1000)]
+    seed: u64,
+    /// Where the report and plots go.
+    #[arg(long, default_value = "target/eval")]
+    out: PathBuf,
+}
+
+/// What `eval.json` holds.
+#[derive(Debug, Serialize)]
+pub struct Report {
+    pub policy: String,
+    pub modules: u8,
+    pub surface: String,
+    pub faults: String,
+    pub randomise: f32,
+    pub episodes: Vec<Episode>,
+    pub success_rate: f64,
+    pub forward_speed: f64,
+    pub lateral_rms: f64,
+    pub energy: f64,
+    pub cost_of_transport: Option<f64>,
+}
+
+fn mean(values: impl Iterator<Item = f64>) -> f64 {
+    let (sum, n) = values.fold((0.0, 0usize), |(s, n), v| (s + v, n + 1));
+    sum / n.max(1) as f64
+}
+
+/// Runs the evaluation and returns its report (also written to `out/eval.json`).
+pub fn evaluate(args: &Args) -> Result<Report, String> {
+    std::fs::create_dir_all(&args.out).map_err(|e| format!("{}: {e}", args.out.display()))?;
+    let mut env = SnakeEnv::new(args.task.config()?).map_err(|e| e.to_string())?;
+    let actor = Actor::load(&args.policy)?;
+    let mut samples = Vec::new();
+    let episodes = actor.with(env.layout(), |act| {
+        (0..args.episodes)
+            .map(|k| {
+                let record = k == 0;
+                let (e, _) = rollout(&mut env, args.seed + k, act, |env| {
+                    if record {
+                        samples.push(run::sample(env.sim()));
+                    }
+                })?;
+                Ok(e)
+            })
+            .collect::<Result<Vec<Episode>, String>>()
+    })??;
+    report::write_csv(&args.out.join("trajectories.csv"), &samples).map_err(|e| e.to_string())?;
+    report::write_plots(&args.out, &samples).map_err(|e| e.to_string())?;
+    let cots: Vec<f64> = episodes.iter().filter_map(|e| e.cost_of_transport).collect();
+    let report = Report {
+        policy: args.policy.display().to_string(),
+        modules: args.task.modules,
+        surface: args.task.surface.clone(),
+        faults: args.task.faults.clone(),
+        randomise: args.task.randomise,
+        success_rate: mean(
+            episodes.iter().map(|e| f64::from(u8::from(!e.end.is_some_and(|e| e.is_failure())))),
+        ),
+        forward_speed: mean(episodes.iter().map(|e| e.forward_speed)),
+        lateral_rms: mean(episodes.iter().map(|e| e.lateral_rms)),
+        energy: mean(episodes.iter().map(|e| e.energy)),
+        cost_of_transport: (!cots.is_empty()).then(|| mean(cots.iter().copied())),
+        episodes,
+    };
+    let json = serde_json::to_string_pretty(&report).map_err(|e| e.to_string())?;
+    std::fs::write(args.out.join("eval.json"), json).map_err(|e| e.to_string())?;
+    Ok(report)
+}
+
+pub fn exec(args: &Args) -> Result<(), String> {
+    let r = evaluate(args)?;
+    println!("episode  seconds  end          reward   speed m/s  lateral m  energy J");
+    for (k, e) in r.episodes.iter().enumerate() {
+        println!(
+            "{k:>7}  {:>7.2}  {:<11}  {:>7.0}  {:>9.3}  {:>9.3}  {:>8.1}",
+            e.seconds,
+            e.end.map_or("-".into(), |e| format!("{e:?}")),
+            e.reward,
+            e.forward_speed,
+            e.lateral_rms,
+            e.energy
+        );
+    }
+    println!(
+        "success {:.0} %, forward speed {:.3} m/s, lateral deviation {:.3} m RMS, energy {:.1} J, cost of transport {}",
+        100.0 * r.success_rate,
+        r.forward_speed,
+        r.lateral_rms,
+        r.energy,
+        r.cost_of_transport.map_or("-".into(), |c| format!("{c:.3}"))
+    );
+    println!(
+        "wrote eval.json, trajectories.csv, positions.svg, velocities.svg, paths.svg in {}",
+        args.out.display()
+    );
+    Ok(())
+}

@@ -1,0 +1,70 @@
+//! A trained actor as `snake eval` runs it: the float network (safetensors), or the quantized blob
+//! through the firmware's own integer inference, with the observation rounded to Q15 as the brain's
+//! would be.
+
+use std::path::Path;
+
+use snake_policy::{Layout, MAX_WEIGHTS, Policy, Scratch};
+
+use crate::quantize::quantizer::to_q15;
+
+/// A policy file.
+#[derive(Debug)]
+pub enum Actor {
+    /// `policy.safetensors`.
+    Float(snake_rl::Policy),
+    /// `policy.blob`.
+    Quantized(Vec<u8>),
+}
+
+impl Actor {
+    /// Reads `path`: a `.blob` is the quantized policy, anything else float safetensors.
+    pub fn load(path: &Path) -> Result<Self, String> {
+        let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
+        if path.extension().is_some_and(|e| e == "blob") {
+            Ok(Actor::Quantized(bytes))
+        } else {
+            snake_rl::Policy::from_safetensors(&bytes)
+                .map(Actor::Float)
+                .map_err(|e| format!("{}: {e:?}", path.display()))
+        }
+    }
+
+    /// Calls `f` with the actor as a function from a normalised observation to actions in [-1, 1],
+    /// checked against `layout`.
+    pub fn with<R>(
+        &self,
+        layout: Layout,
+        f: impl FnOnce(&mut dyn FnMut(&[f32]) -> Vec<f32>) -> R,
+    ) -> Result<R, String> {
+        match self {
+            Actor::Float(p) => {
+                if (p.observation_len(), p.action_len()) != (layout.observation_len(), layout.action_len()) {
+                    return Err(format!(
+                        "the policy takes {} observations and gives {} actions; {} modules need {} and {}",
+                        p.observation_len(),
+                        p.action_len(),
+                        layout.modules(),
+                        layout.observation_len(),
+                        layout.action_len()
+                    ));
+                }
+                Ok(f(&mut |obs| p.act(obs)))
+            }
+            Actor::Quantized(blob) => {
+                let mut store = vec![0; MAX_WEIGHTS];
+                let policy = Policy::load(blob, layout.modules(), &mut store)
+                    .map_err(|e| format!("the blob is refused for {} modules: {e:?}", layout.modules()))?;
+                let mut scratch = Scratch::new();
+                Ok(f(&mut |obs| {
+                    let q: Vec<i16> = obs.iter().map(|&x| to_q15(x)).collect();
+                    // The layout was checked when the blob loaded, so the length matches.
+                    policy.act(&q, &mut scratch).map_or_else(
+                        |_| vec![0.0; layout.action_len()],
+                        |a| a.iter().map(|&v| f32::from(v) / 32768.0).collect(),
+                    )
+                }))
+            }
+        }
+    }
+}

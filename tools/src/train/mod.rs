@@ -1,0 +1,170 @@
+//! Training and evaluating the crawling policy: the simulator's RL environment behind the trainer's
+//! `Env` interface, the task options `snake train` and `snake eval` share, and their outputs.
+
+pub mod actor;
+pub mod log;
+
+use std::path::PathBuf;
+
+use snake_protocol::Axis;
+use snake_sim::env::{Course, EnvConfig, Episode, SnakeEnv};
+use snake_sim::{FaultSpec, RobotSpec, SurfaceChoice};
+
+use crate::quantize::actor::FloatActor;
+use crate::quantize::quantizer::{action_error, quantize};
+
+/// The environment as the trainer sees it.
+#[derive(Debug)]
+pub struct Crawl(pub SnakeEnv);
+
+impl snake_rl::Env for Crawl {
+    type Episode = Episode;
+
+    fn observation_len(&self) -> usize {
+        self.0.layout().observation_len()
+    }
+
+    fn action_len(&self) -> usize {
+        self.0.layout().action_len()
+    }
+
+    fn reset(&mut self, seed: u64) -> Vec<f32> {
+        // `SnakeEnv::new` built this robot already, so resetting it cannot fail.
+        self.0.reset(seed).expect("the environment's robot was validated when it was built")
+    }
+
+    fn step(&mut self, action: &[f32]) -> snake_rl::Step {
+        let s = self.0.step(action);
+        snake_rl::Step {
+            observation: s.observation,
+            reward: s.reward,
+            terminated: s.end.is_some_and(|e| e.is_failure()),
+            truncated: s.end.is_some_and(|e| !e.is_failure()),
+        }
+    }
+
+    fn episode(&self) -> Episode {
+        self.0.episode().clone()
+    }
+}
+
+/// The task: robot, faults, surface, initial states and path.
+#[derive(Debug, Clone, clap::Args)]
+pub struct Task {
+    /// Modules in the robot.
+    #[arg(long, default_value_t = 9, value_parser = clap::value_parser!(u8).range(4..=16))]
+    pub modules: u8,
+    /// Plant faults: `none`, `thesis` (section 5.1.5: module 3 stuck at 0 ± 0.05 deg, module 5
+    /// unpowered, module 7 stuck at 6.8 ± 0.02 deg; needs 8 or more modules) or a robot spec TOML
+    /// whose `faults` are taken.
+    #[arg(long, default_value = "none")]
+    pub faults: String,
+    /// Surface (training, unseen-1, unseen-2, unseen-3).
+    #[arg(long, default_value = "training")]
+    pub surface: String,
+    /// Probability of a randomised initial state (±15 deg, ±60 deg/s on the yaw joints).
+    #[arg(long, default_value_t = 0.5)]
+    pub randomise: f32,
+    /// Commanded path: `straight`, or an arc's radius in metres (`arc:2.5`, `arc:-2.5` turns right).
+    #[arg(long, default_value = "straight")]
+    pub course: String,
+    /// Episode time limit, simulated seconds.
+    #[arg(long, default_value_t = 20.0)]
+    pub episode_seconds: f32,
+}
+
+/// The thesis's defective robot (section 5.1.5), on the yaw joints of modules 3, 5 and 7.
+pub fn thesis_faults() -> Vec<FaultSpec> {
+    vec![
+        FaultSpec::Stuck { module: 3, axis: Axis::Yaw, angle_deg: 0.0, tolerance_deg: 0.05 },
+        FaultSpec::Unpowered { module: 5, axis: Axis::Yaw },
+        FaultSpec::Stuck { module: 7, axis: Axis::Yaw, angle_deg: 6.8, tolerance_deg: 0.02 },
+    ]
+}
+
+impl Task {
+    /// The environment configuration, validated by building one environment.
+    pub fn config(&self) -> Result<EnvConfig, String> {
+        let mut robot = RobotSpec { modules: usize::from(self.modules), ..RobotSpec::default() };
+        robot.surface = SurfaceChoice::Named(self.surface.clone());
+        robot.faults = match self.faults.as_str() {
+            "none" => Vec::new(),
+            "thesis" => thesis_faults(),
+            path => {
+                RobotSpec::load(&PathBuf::from(path)).map_err(|e| format!("--faults {path}: {e}"))?.faults
+            }
+        };
+        let course = match self.course.strip_prefix("arc:") {
+            None if self.course == "straight" => Course::Straight { heading_deg: 0.0 },
+            Some(r) => Course::Arc {
+                radius_m: r
+                    .parse()
+                    .map_err(|_| format!("--course {}: expected arc:RADIUS_M", self.course))?,
+            },
+            None => return Err(format!("--course {}: expected straight or arc:RADIUS_M", self.course)),
+        };
+        let config = EnvConfig {
+            robot,
+            randomise: self.randomise,
+            course,
+            max_seconds: self.episode_seconds,
+            ..EnvConfig::default()
+        };
+        SnakeEnv::new(config.clone()).map_err(|e| e.to_string())?;
+        Ok(config)
+    }
+
+    /// `count` environments of this task.
+    pub fn envs(&self, count: usize) -> Result<Vec<Crawl>, String> {
+        let config = self.config()?;
+        (0..count).map(|_| SnakeEnv::new(config.clone()).map(Crawl).map_err(|e| e.to_string())).collect()
+    }
+}
+
+/// Runs `act` on `env` for one episode from `seed`, calling `each` after every step; returns the
+/// episode and the observations it saw.
+pub fn rollout(
+    env: &mut SnakeEnv,
+    seed: u64,
+    act: &mut dyn FnMut(&[f32]) -> Vec<f32>,
+    mut each: impl FnMut(&SnakeEnv),
+) -> Result<(Episode, Vec<Vec<f32>>), String> {
+    let mut observation = env.reset(seed).map_err(|e| e.to_string())?;
+    let mut seen = Vec::new();
+    loop {
+        let step = env.step(&act(&observation));
+        seen.push(std::mem::replace(&mut observation, step.observation));
+        each(env);
+        if step.end.is_some() {
+            return Ok((env.episode().clone(), seen));
+        }
+    }
+}
+
+/// Writes the float actor (`policy.safetensors`) and its quantized blob (`policy.blob`) into `out`,
+/// calibrated on the observations of the actor's own rollouts (one randomised, one from rest);
+/// returns the quantizer's report.
+pub fn export(policy: &snake_rl::Policy, task: &Task, out: &std::path::Path) -> Result<String, String> {
+    let float = policy.to_safetensors().map_err(|e| e.to_string())?;
+    std::fs::write(out.join("policy.safetensors"), &float).map_err(|e| e.to_string())?;
+    let mut env = SnakeEnv::new(task.config()?).map_err(|e| e.to_string())?;
+    let layout = env.layout();
+    let mut calibration = Vec::new();
+    for seed in 0..2 {
+        let (_, seen) = rollout(&mut env, seed, &mut |o| policy.act(o), |_| {})?;
+        calibration.extend(seen);
+    }
+    let actor = FloatActor::from_safetensors(&float, layout)?;
+    let q = quantize(&actor, &calibration)?;
+    let mut store = vec![0; snake_policy::MAX_WEIGHTS];
+    let e = action_error(&actor, &q.policy(&mut store)?, &calibration)?;
+    let blob = q.blob()?;
+    std::fs::write(out.join("policy.blob"), &blob).map_err(|e| e.to_string())?;
+    Ok(format!(
+        "quantized: {} bytes; on {} rollout observations the action error is {:.5} mean, {:.5} max",
+        blob.len(),
+        calibration.len(),
+        e.mean,
+        e.max
+    ))
+}
