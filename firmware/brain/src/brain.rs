@@ -9,7 +9,9 @@ use snake_protocol::{
     NodeState, Setpoint, Source, Sync,
 };
 
+use crate::planner::Planner;
 use crate::policy_gait::{Fallback, POLICY_BLOB_BYTES};
+use crate::posture::{Posture, PostureError};
 use crate::serpenoid::Serpenoid;
 use crate::view::{BodyView, Heard, JointView};
 
@@ -73,6 +75,8 @@ pub struct Brain<const BLOB: usize = POLICY_BLOB_BYTES> {
     pub(crate) inbox: Reassembler<BLOB>,
     /// A policy blob arrived complete and waits for [`Brain::load_received`].
     pub(crate) received: bool,
+    /// The pitch axis's planner.
+    planner: Planner,
 }
 
 impl Brain {
@@ -102,6 +106,7 @@ impl<const BLOB: usize> Brain<BLOB> {
             scratch: Scratch::new(),
             inbox: Reassembler::new(Source::Brain, &[TransferKind::PolicyBlob]),
             received: false,
+            planner: Planner::new(),
         }
     }
 
@@ -131,7 +136,10 @@ impl<const BLOB: usize> Brain<BLOB> {
                             v.yaw_speed = s.speed;
                             v.yaw_heard = Heard::at(period);
                         }
-                        Axis::Pitch => v.pitch = s.angle,
+                        Axis::Pitch => {
+                            v.pitch = s.angle;
+                            v.pitch_speed = s.speed;
+                        }
                     }
                     if let Some(f) = v.faults.get_mut(s.axis.index()) {
                         *f = s.faults;
@@ -159,6 +167,7 @@ impl<const BLOB: usize> Brain<BLOB> {
                     v.update(&b, period);
                 }
             }
+            Message::ParamResponse(r) => self.planner.on_param_response(&r),
             Message::TransferControl(c) if c.dest() == Destination::All => self.on_transfer_control(&c),
             Message::TransferData(d) if d.dest == Destination::All => self.on_transfer_data(&d),
             _ => {}
@@ -186,7 +195,7 @@ impl<const BLOB: usize> Brain<BLOB> {
                 command: Command::ClearFaults(AxisMask::BOTH),
             }));
             for m in self.modules() {
-                self.send(position(m, Axis::Pitch, 0.0));
+                self.send(position(m, Axis::Pitch, 0.0, 0.0));
             }
         }
         self.send(Message::Sync(Sync { counter: self.period as u8 }));
@@ -211,13 +220,15 @@ impl<const BLOB: usize> Brain<BLOB> {
             }
         }
         self.observed.lost = self.observed.lost.saturating_add(lost);
+        let Self { planner, joints, tx, observed, .. } = self;
+        planner.on_period(t, joints, &mut |msg| push(tx, observed, msg));
         self.period = self.period.wrapping_add(1);
     }
 
     fn send_serpenoid(&mut self, t: f32) {
         for (j, m) in self.modules().enumerate() {
             let target = self.config.gait.angle(j, t);
-            self.send(position(m, Axis::Yaw, target));
+            self.send(position(m, Axis::Yaw, target, 0.0));
         }
         self.sent.clear();
         self.torque_mode = false;
@@ -254,21 +265,41 @@ impl<const BLOB: usize> Brain<BLOB> {
     }
 
     pub(crate) fn send(&mut self, msg: Message) {
-        if self.tx.push_back(msg.encode()).is_err() {
-            self.observed.tx_dropped = self.observed.tx_dropped.saturating_add(1);
+        push(&mut self.tx, &mut self.observed, msg);
+    }
+
+    /// Runs `posture` on the pitch axis from the next period on (the planner's Status says how it
+    /// goes), replacing the one running; the yaw axis keeps its gait source.
+    pub fn start_posture(&mut self, posture: Posture) -> Result<(), PostureError> {
+        if !posture.fits(self.config.modules) {
+            return Err(PostureError::NoSuchJoint);
         }
+        self.planner.start(posture, self.joints.len());
+        Ok(())
+    }
+
+    /// The pitch axis's planner.
+    pub fn planner(&self) -> &Planner {
+        &self.planner
     }
 }
 
-/// A Position-mode setpoint; the target is within ±3.27 rad by the gait's own limits, and a larger
-/// one saturates (the joint then refuses it as out of range, and counts it).
-fn position(module: ModuleId, axis: Axis, target: f32) -> Message {
+fn push(tx: &mut Deque<ClassicFrame, TX_QUEUE>, observed: &mut Observed, msg: Message) {
+    if tx.push_back(msg.encode()).is_err() {
+        observed.tx_dropped = observed.tx_dropped.saturating_add(1);
+    }
+}
+
+/// A Position-mode setpoint with a shaper speed limit (0: the joint's own); the target is within
+/// ±3.27 rad by the gait's and the joints' limits, and a larger one saturates (the joint then
+/// refuses it as out of range, and counts it).
+pub(crate) fn position(module: ModuleId, axis: Axis, target: f32, speed: f32) -> Message {
     Message::Setpoint(Setpoint {
         dest: Destination::Module(module),
         axis,
         mode: Mode::Position,
         position: Fixed16::saturating_from_si(target).value,
-        speed: Fixed16::ZERO,
+        speed: Fixed16::saturating_from_si(speed).value,
         torque: Fixed16::ZERO,
     })
 }

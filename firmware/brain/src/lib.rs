@@ -8,14 +8,17 @@
 //!   (group torque frames), when the caller passes one to [`Brain::on_period_with`] and every input
 //!   it reads is fresh (see `policy_gait.rs`).
 //!
-//! The pitch joints hold a posture (straight), kept alive by the Sync. The brain watches joint
+//! The pitch joints hold a posture, kept alive by the Sync: straight, or one the planner
+//! (`planner.rs`) runs joint by joint on the shaper's settle prediction ([`Brain::start_posture`]). The brain watches joint
 //! states, body states, heartbeats and fault frames and counts what goes wrong.
 #![cfg_attr(not(test), no_std)]
 #![cfg_attr(test, allow(clippy::unwrap_used, clippy::expect_used, clippy::panic, clippy::indexing_slicing))]
 #![warn(missing_docs)]
 
 mod brain;
+mod planner;
 mod policy_gait;
+mod posture;
 mod serpenoid;
 mod view;
 
@@ -23,6 +26,8 @@ mod view;
 mod tests;
 
 pub use brain::{Brain, BrainConfig, MAX_JOINTS, Observed};
+pub use planner::{Abort, LAG_GRACE_S, MoveLog, Planner, SETTLE_BAND, Status};
 pub use policy_gait::{Fallback, POLICY_BLOB_BYTES};
+pub use posture::{MAX_PARAMS, Move, Posture, PostureError};
 pub use serpenoid::Serpenoid;
 pub use view::{BodyView, Heard, JointView, MAX_AGE};

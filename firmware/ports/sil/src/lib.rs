@@ -10,6 +10,7 @@ pub mod bus;
 pub mod frame;
 pub mod hub;
 pub mod lockstep;
+pub mod posture;
 pub mod processes;
 pub mod record;
 pub mod runner;

@@ -183,6 +183,8 @@ pub enum SilError {
     Bus(BusError),
     /// The brain refused the policy blob.
     Policy(snake_policy::BlobError),
+    /// A posture could not be run.
+    Posture(crate::posture::PostureFileError),
 }
 
 impl std::fmt::Display for SilError {
@@ -191,6 +193,7 @@ impl std::fmt::Display for SilError {
             SilError::Spec(e) => e.fmt(f),
             SilError::Bus(e) => e.fmt(f),
             SilError::Policy(e) => write!(f, "the brain refused the policy blob: {e:?}"),
+            SilError::Posture(e) => e.fmt(f),
         }
     }
 }
@@ -292,6 +295,11 @@ impl Sil {
     /// The brain.
     pub fn brain(&self) -> &Brain {
         &self.brain.brain
+    }
+
+    /// The brain, to start a posture on it.
+    pub fn brain_mut(&mut self) -> &mut Brain {
+        &mut self.brain.brain
     }
 
     /// The robot bus.

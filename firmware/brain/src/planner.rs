@@ -1,0 +1,487 @@
+//! The high-level planner of the pitch axis (thesis section 5.2): it runs a [`Posture`] one joint
+//! at a time over the robot bus, in Position mode, and sends the next joint's setpoint when the
+//! previous one is predicted to settle within [`SETTLE_BAND`] of its target.
+//!
+//! The prediction is the joint's own: the planner plans the same `snake_joint::Shaper` from the
+//! joint's reported angle and speed, under the limits the joint will use (`JointConfig::shaper`
+//! with the speed limit and acceleration the joint confirmed). A Setpoint carries a speed limit but
+//! no acceleration, so before the sequence the planner writes each moving joint's `accel_limit`
+//! (and reads its `speed_limit`), and the posture's parameters to every pitch joint (the load the
+//! pitch axis carries is not the yaw axis's), with `ParamRequest` frames, and starts only when
+//! every joint has answered: parameter frames rank below setpoints on the bus, so writing them in the same period
+//! as the setpoint would shape it with the old value.
+//!
+//! Any fault on a pitch joint, a refused parameter, a joint that does not answer, or a joint
+//! outside the band after the sequence stops the planner: no further setpoint goes out, the joints
+//! already commanded hold their targets (the brain's Sync keeps them alive), and the reason is kept
+//! in [`Status::Aborted`].
+
+use heapless::Vec;
+use micromath::F32Ext;
+use snake_joint::{JointConfig, PARAMS, Shaper};
+use snake_protocol::{Axis, FaultSet, Message, ModuleId, ParamId, ParamOp, ParamResponse, ParamStatus};
+use snake_protocol::{Destination, ParamRequest};
+
+use crate::brain::{MAX_JOINTS, position};
+use crate::posture::Posture;
+use crate::view::JointView;
+
+/// The band a joint must be predicted to settle in before the next one moves: ±1 deg.
+pub const SETTLE_BAND: f32 = core::f32::consts::PI / 180.0;
+/// How long after its predicted settle time the last joint may still be outside the band, s.
+pub const LAG_GRACE_S: f32 = 1.0;
+/// Periods between resends of unanswered parameter requests.
+const RESEND_PERIODS: u32 = 10;
+/// Parameter requests sent before a silent joint stops the planner.
+const TRIES: u32 = 3;
+
+/// Why the planner stopped a sequence.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Abort {
+    /// A pitch joint reported a fault (a stuck joint, for one).
+    Fault {
+        /// The module.
+        module: ModuleId,
+        /// Its latched faults.
+        faults: FaultSet,
+    },
+    /// A joint refused a parameter write.
+    Refused {
+        /// The module.
+        module: ModuleId,
+        /// Its answer.
+        status: ParamStatus,
+    },
+    /// A joint did not answer its parameter requests.
+    NoAnswer {
+        /// The module.
+        module: ModuleId,
+    },
+    /// A joint was still outside the band [`LAG_GRACE_S`] after its predicted settle time.
+    Lagging {
+        /// The module.
+        module: ModuleId,
+    },
+}
+
+/// Where the planner is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Status {
+    /// No posture.
+    Idle,
+    /// Writing the shaper limits and waiting for every joint's answer.
+    Configuring,
+    /// Sending the moves; `next` is the index of the next one.
+    Moving {
+        /// Index of the next move.
+        next: usize,
+    },
+    /// Every move sent; waiting for the joints to arrive.
+    Settling,
+    /// Every joint within the band: the posture holds.
+    Done,
+    /// Stopped.
+    Aborted(Abort),
+}
+
+/// What the planner recorded of one move.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct MoveLog {
+    /// When its setpoint went out, s.
+    pub sent_at: Option<f32>,
+    /// When it was predicted to settle within the band, s.
+    pub settle_at: Option<f32>,
+    /// Since when its reported angle has stayed within the band, s.
+    pub settled_at: Option<f32>,
+}
+
+/// Bits of [`Setup::pending`]: one per posture parameter from bit 0, then the moving joints' own.
+const ACCEL_BIT: u8 = 1 << 6;
+const SPEED_BIT: u8 = 1 << 7;
+
+/// One pitch joint's configuration for the posture.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+struct Setup {
+    /// Requests not answered yet, one bit each.
+    pending: u8,
+    /// The shaper acceleration the joint confirmed.
+    accel: Option<f32>,
+    /// The speed limit it reported.
+    speed_limit: Option<f32>,
+}
+
+impl Setup {
+    fn config(self) -> Option<JointConfig> {
+        Some(JointConfig {
+            accel_limit: self.accel?,
+            speed_limit: self.speed_limit?,
+            ..JointConfig::default()
+        })
+    }
+}
+
+/// The planner: sans-IO, driven by the brain's control periods and the parameter answers.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Planner {
+    posture: Posture,
+    /// Every pitch joint, module 1's first.
+    setup: Vec<Setup, MAX_JOINTS>,
+    log: Vec<MoveLog, MAX_JOINTS>,
+    status: Status,
+    /// When the next move may go out, s (the previous one's predicted settle time).
+    ready_at: f32,
+    /// Periods since the parameter requests were last sent.
+    since_asked: u32,
+    tries: u32,
+}
+
+impl Default for Planner {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+/// The bus id of the joint parameter `name` (the joint's register table is the one definition).
+fn param(name: &str) -> Option<ParamId> {
+    PARAMS.iter().find(|p| p.name == name).map(|p| p.id)
+}
+
+impl Planner {
+    /// A planner with no posture.
+    pub const fn new() -> Self {
+        Self {
+            posture: Posture::new(),
+            setup: Vec::new(),
+            log: Vec::new(),
+            status: Status::Idle,
+            ready_at: 0.0,
+            since_asked: 0,
+            tries: 0,
+        }
+    }
+
+    /// Starts `posture` on a robot with `joints` joint modules from the next period on, replacing
+    /// whatever ran.
+    pub(crate) fn start(&mut self, posture: Posture, joints: usize) {
+        let params = (1u8 << posture.params().len()) - 1;
+        self.setup = (1..=joints.min(MAX_JOINTS))
+            .map(|j| {
+                let moves = posture.moves().iter().any(|m| usize::from(m.module.get()) == j);
+                Setup {
+                    pending: if moves { params | ACCEL_BIT | SPEED_BIT } else { params },
+                    ..Setup::default()
+                }
+            })
+            .collect();
+        // The posture holds at most MAX_JOINTS moves.
+        self.log = core::iter::repeat_n(MoveLog::default(), posture.moves().len()).collect();
+        self.posture = posture;
+        self.status = Status::Configuring;
+        self.since_asked = RESEND_PERIODS;
+        self.tries = 0;
+    }
+
+    /// Where the planner is.
+    pub fn status(&self) -> Status {
+        self.status
+    }
+
+    /// The posture it runs.
+    pub fn posture(&self) -> &Posture {
+        &self.posture
+    }
+
+    /// What happened to each move, in the posture's order.
+    pub fn log(&self) -> &[MoveLog] {
+        &self.log
+    }
+
+    /// Takes a joint's answer to a parameter request.
+    pub(crate) fn on_param_response(&mut self, r: &ParamResponse) {
+        if self.status != Status::Configuring || r.axis != Axis::Pitch {
+            return;
+        }
+        let Some(setup) = self.setup.get_mut(slot(r.source)) else { return };
+        if r.status != ParamStatus::Ok {
+            self.status = Status::Aborted(Abort::Refused { module: r.source, status: r.status });
+            return;
+        }
+        let posture_param = self.posture.params().iter().position(|(id, _)| *id == r.param);
+        if r.write && Some(r.param) == param("accel_limit") {
+            setup.pending &= !ACCEL_BIT;
+            setup.accel = Some(r.value);
+        } else if let (true, Some(i)) = (r.write, posture_param) {
+            setup.pending &= !(1 << i);
+        } else if !r.write && Some(r.param) == param("speed_limit") {
+            setup.pending &= !SPEED_BIT;
+            setup.speed_limit = Some(r.value);
+        }
+    }
+
+    /// Runs one control period at `now` seconds on what the brain knows of the joints (module 1
+    /// first), handing each frame to send to `send`.
+    pub(crate) fn on_period(&mut self, now: f32, joints: &[JointView], send: &mut impl FnMut(Message)) {
+        if matches!(self.status, Status::Idle | Status::Aborted(_)) {
+            return;
+        }
+        if let Some(abort) = faulted(joints) {
+            self.status = Status::Aborted(abort);
+            return;
+        }
+        if self.status == Status::Configuring {
+            self.configure(send);
+        }
+        if let Status::Moving { next } = self.status
+            && now >= self.ready_at
+        {
+            self.send_move(next, now, joints, send);
+        }
+        self.watch(now, joints);
+    }
+
+    fn configure(&mut self, send: &mut impl FnMut(Message)) {
+        let resend = self.since_asked >= RESEND_PERIODS;
+        let mut first_waiting = None;
+        for (j, setup) in self.setup.iter().enumerate().filter(|(_, s)| s.pending != 0) {
+            let Some(module) = u8::try_from(j + 1).ok().and_then(ModuleId::new) else { continue };
+            first_waiting = first_waiting.or(Some(module));
+            if resend && self.tries < TRIES {
+                self.ask(module, setup.pending, send);
+            }
+        }
+        match first_waiting {
+            None => self.status = Status::Moving { next: 0 },
+            Some(module) if resend && self.tries >= TRIES => {
+                self.status = Status::Aborted(Abort::NoAnswer { module });
+            }
+            Some(_) if resend => {
+                self.tries += 1;
+                self.since_asked = 1;
+            }
+            Some(_) => self.since_asked += 1,
+        }
+    }
+
+    /// Sends `module`'s pitch joint the requests whose bits are set in `pending`.
+    fn ask(&self, module: ModuleId, pending: u8, send: &mut impl FnMut(Message)) {
+        let request = |param, op| {
+            Message::ParamRequest(ParamRequest {
+                dest: Destination::Module(module),
+                axis: Axis::Pitch,
+                param,
+                op,
+            })
+        };
+        for (i, (id, value)) in self.posture.params().iter().enumerate() {
+            if pending & (1 << i) != 0 {
+                send(request(*id, ParamOp::Write(*value)));
+            }
+        }
+        let moving = self.posture.moves().iter().find(|m| m.module == module);
+        if let (true, Some(id), Some(m)) = (pending & ACCEL_BIT != 0, param("accel_limit"), moving) {
+            send(request(id, ParamOp::Write(m.accel)));
+        }
+        if let (true, Some(id)) = (pending & SPEED_BIT != 0, param("speed_limit")) {
+            send(request(id, ParamOp::Read));
+        }
+    }
+
+    fn send_move(&mut self, next: usize, now: f32, joints: &[JointView], send: &mut impl FnMut(Message)) {
+        let Some(m) = self.posture.moves().get(next) else {
+            self.status = Status::Settling;
+            return;
+        };
+        let Some(config) = self.setup.get(slot(m.module)).and_then(|s| s.config()) else {
+            self.status = Status::Settling;
+            return;
+        };
+        let Some(view) = joints.get(slot(m.module)) else { return };
+        let limits = config.shaper(Some(m.speed));
+        let plan = Shaper::plan(view.pitch.to_si(), view.pitch_speed.to_si(), m.target, limits);
+        let settle_at = now + plan.settle_time(SETTLE_BAND);
+        send(position(m.module, Axis::Pitch, m.target, m.speed));
+        if let Some(log) = self.log.get_mut(next) {
+            log.sent_at = Some(now);
+            log.settle_at = Some(settle_at);
+        }
+        self.ready_at = settle_at;
+        self.status = if next + 1 < self.posture.moves().len() {
+            Status::Moving { next: next + 1 }
+        } else {
+            Status::Settling
+        };
+    }
+
+    /// Tracks which joints sit in the band and decides when the posture is reached or lost.
+    fn watch(&mut self, now: f32, joints: &[JointView]) {
+        let mut outside = None;
+        for (m, log) in self.posture.moves().iter().zip(&mut self.log) {
+            let Some(view) = joints.get(slot(m.module)) else { continue };
+            let inside = log.sent_at.is_some() && F32Ext::abs(view.pitch.to_si() - m.target) <= SETTLE_BAND;
+            log.settled_at = if inside { log.settled_at.or(Some(now)) } else { None };
+            if !inside {
+                outside = outside.or(Some(m.module));
+            }
+        }
+        // Once reached, the posture holds: only a fault ends it.
+        if self.status != Status::Settling || now < self.ready_at {
+            return;
+        }
+        self.status = match outside {
+            None => Status::Done,
+            Some(module) if now > self.ready_at + LAG_GRACE_S => Status::Aborted(Abort::Lagging { module }),
+            Some(_) => self.status,
+        };
+    }
+}
+
+/// The index of `module`'s joint in the brain's views (module 1's first).
+fn slot(module: ModuleId) -> usize {
+    usize::from(module.get()).saturating_sub(1)
+}
+
+/// The first pitch joint that reports a fault.
+fn faulted(joints: &[JointView]) -> Option<Abort> {
+    joints.iter().enumerate().find_map(|(i, v)| {
+        let faults = v.faults.get(Axis::Pitch.index()).copied().unwrap_or(FaultSet::EMPTY);
+        let module = ModuleId::new(u8::try_from(i + 1).ok()?)?;
+        (!faults.is_empty()).then_some(Abort::Fault { module, faults })
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use snake_protocol::units::Fixed16;
+    use snake_protocol::{Fault, Setpoint};
+
+    use super::*;
+    use crate::posture::Move;
+
+    const SPEED: f32 = 0.5;
+
+    fn module(m: u8) -> ModuleId {
+        ModuleId::new(m).unwrap()
+    }
+
+    fn planner() -> Planner {
+        let mut posture = Posture::new();
+        posture.push(Move { module: module(2), target: 0.5, speed: SPEED, accel: 3.0 }).unwrap();
+        posture.push(Move { module: module(1), target: 0.3, speed: SPEED, accel: 1.0 }).unwrap();
+        let mut p = Planner::new();
+        posture.set_param(param("governor_gain").unwrap(), 10.0).unwrap();
+        p.start(posture, 3);
+        p
+    }
+
+    fn period(p: &mut Planner, now: f32, joints: &[JointView]) -> std::vec::Vec<Message> {
+        let mut out = std::vec::Vec::new();
+        p.on_period(now, joints, &mut |m| out.push(m));
+        out
+    }
+
+    fn answer(p: &mut Planner, requests: &[Message], speed_limit: f32) {
+        for r in requests {
+            let Message::ParamRequest(r) = r else { panic!("{r:?}") };
+            let Destination::Module(source) = r.dest else { panic!() };
+            let (write, value) = match r.op {
+                ParamOp::Write(v) => (true, v),
+                ParamOp::Read => (false, speed_limit),
+            };
+            let status = ParamStatus::Ok;
+            p.on_param_response(&ParamResponse {
+                source,
+                axis: r.axis,
+                param: r.param,
+                write,
+                status,
+                value,
+            });
+        }
+    }
+
+    fn targets(msgs: &[Message]) -> std::vec::Vec<(u8, f32)> {
+        msgs.iter()
+            .map(|m| match m {
+                Message::Setpoint(Setpoint { dest: Destination::Module(d), position, .. }) => {
+                    (d.get(), position.to_si())
+                }
+                other => panic!("{other:?}"),
+            })
+            .collect()
+    }
+
+    #[test]
+    fn each_move_waits_for_the_previous_ones_predicted_settle() {
+        let mut p = planner();
+        let joints = [JointView::UNHEARD; 3];
+        let asked = period(&mut p, 0.0, &joints);
+        assert_eq!(asked.len(), 3 + 4, "the posture's parameter everywhere, the shaper's per moving joint");
+        assert_eq!(p.status(), Status::Configuring);
+        answer(&mut p, &asked, 1.0);
+        let first = period(&mut p, 0.01, &joints);
+        assert_eq!(targets(&first).len(), 1);
+        assert_eq!(targets(&first)[0].0, 2);
+        assert!((targets(&first)[0].1 - 0.5).abs() < 1e-3);
+        let limits =
+            JointConfig { accel_limit: 3.0, speed_limit: 1.0, ..JointConfig::default() }.shaper(Some(SPEED));
+        let settle = Shaper::plan(0.0, 0.0, 0.5, limits).settle_time(SETTLE_BAND);
+        let at = p.log()[0].settle_at.unwrap();
+        assert!((at - (0.01 + settle)).abs() < 1e-6);
+        assert!(period(&mut p, at - 0.01, &joints).is_empty(), "not before the predicted settle");
+        let second = period(&mut p, at, &joints);
+        assert_eq!(targets(&second).len(), 1);
+        assert_eq!(targets(&second)[0].0, 1);
+        assert_eq!(p.status(), Status::Settling);
+        // The joints arrive: the posture is done once the last one's prediction has passed.
+        let mut arrived = joints;
+        arrived[1].pitch = Fixed16::saturating_from_si(0.5).value;
+        arrived[0].pitch = Fixed16::saturating_from_si(0.3).value;
+        let done_at = p.log()[1].settle_at.unwrap();
+        let _ = period(&mut p, done_at - 0.01, &arrived);
+        assert_eq!(p.status(), Status::Settling);
+        let _ = period(&mut p, done_at, &arrived);
+        assert_eq!(p.status(), Status::Done);
+        assert!(p.log().iter().all(|l| l.settled_at.is_some()));
+    }
+
+    #[test]
+    fn a_fault_stops_the_sequence() {
+        let mut p = planner();
+        let mut joints = [JointView::UNHEARD; 3];
+        let asked = period(&mut p, 0.0, &joints);
+        answer(&mut p, &asked, 1.0);
+        assert_eq!(targets(&period(&mut p, 0.01, &joints)).len(), 1);
+        let mut stuck = FaultSet::EMPTY;
+        stuck.insert(Fault::Stuck);
+        joints[1].faults[Axis::Pitch.index()] = stuck;
+        assert!(period(&mut p, 100.0, &joints).is_empty(), "no further move");
+        assert_eq!(p.status(), Status::Aborted(Abort::Fault { module: module(2), faults: stuck }));
+    }
+
+    #[test]
+    fn a_silent_or_refusing_joint_stops_it_before_anything_moves() {
+        let mut p = planner();
+        let joints = [JointView::UNHEARD; 3];
+        let mut sent = 0;
+        for k in 0..100 {
+            sent += period(&mut p, k as f32 * 0.01, &joints).len();
+        }
+        assert_eq!(sent, 7 * TRIES as usize, "each request sent three times");
+        assert_eq!(p.status(), Status::Aborted(Abort::NoAnswer { module: module(1) }));
+
+        let mut p = planner();
+        let _ = period(&mut p, 0.0, &joints);
+        let status = ParamStatus::OutOfRange;
+        let param = param("accel_limit").unwrap();
+        p.on_param_response(&ParamResponse {
+            source: module(1),
+            axis: Axis::Pitch,
+            param,
+            write: true,
+            status,
+            value: 4.0,
+        });
+        assert_eq!(p.status(), Status::Aborted(Abort::Refused { module: module(1), status }));
+        assert!(period(&mut p, 1.0, &joints).is_empty());
+    }
+}

@@ -1,0 +1,297 @@
+//! Posture scenarios: a posture file (TOML, `postures/*.toml`) names the pitch joints' moves, their
+//! order and shaper limits, and the modules the posture lifts off the ground; [`run_posture`] runs
+//! one in lockstep on the brain's planner and records what the pitch axis and the body did.
+//!
+//! ```toml
+//! name = "l-shape-7"
+//! modules = 7
+//! start_s = 0.5          # when the brain starts the posture
+//! speed_deg_s = 40       # shaper speed limit of every move
+//! accel_deg_s2 = 120     # shaper acceleration of the first move ...
+//! accel_ratio = 0.3333   # ... and each next move's, as a fraction of the one before
+//! lifted = [1, 2]        # modules expected off the ground
+//! moves = [{ module = 1, angle_deg = 40 }, { module = 2, angle_deg = 40 }]
+//! ```
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use serde::Deserialize;
+use snake_brain::{Move, Posture, PostureError};
+use snake_joint::PARAMS;
+use snake_protocol::{Axis, ModuleId};
+use snake_sim::{GroundModel, ModuleState};
+
+use crate::lockstep::{Sil, SilConfig, SilError};
+
+/// One move of a posture file.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MoveSpec {
+    /// The module carrying the pitch joint (1..N-1).
+    pub module: u8,
+    /// Its target, deg (positive raises the modules in front of the joint).
+    pub angle_deg: f32,
+}
+
+/// A posture scenario as written in its file.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PostureFile {
+    /// Its name (the file's stem by convention).
+    pub name: String,
+    /// What it shows.
+    #[serde(default)]
+    pub description: String,
+    /// Modules of the robot it is made for.
+    pub modules: usize,
+    /// When the brain starts it, s from the run's start (the joints first settle at 0).
+    #[serde(default = "default_start")]
+    pub start_s: f64,
+    /// Shaper speed limit of every move, deg/s.
+    pub speed_deg_s: f32,
+    /// Shaper acceleration of the first move, deg/s².
+    pub accel_deg_s2: f32,
+    /// Each next move's acceleration as a fraction of the one before: 1/3 for the thesis L-shape
+    /// (each joint moves more of the body), 1 for its arch.
+    #[serde(default = "default_ratio")]
+    pub accel_ratio: f32,
+    /// Modules the posture lifts off the ground; every other one must keep touching it.
+    #[serde(default)]
+    pub lifted: Vec<usize>,
+    /// Joint parameters (by name, as in `docs/joint.md`) written to every pitch joint first.
+    #[serde(default)]
+    pub params: BTreeMap<String, f32>,
+    /// The moves, in order.
+    pub moves: Vec<MoveSpec>,
+}
+
+fn default_start() -> f64 {
+    0.5
+}
+
+fn default_ratio() -> f32 {
+    1.0
+}
+
+/// Why a posture file could not be used.
+#[derive(Debug)]
+pub enum PostureFileError {
+    /// It could not be read.
+    Io(PathBuf, std::io::Error),
+    /// It is not a valid posture file.
+    Toml(PathBuf, toml::de::Error),
+    /// Its moves do not make a posture.
+    Posture(PostureError),
+    /// A move names a module outside 1..N-1.
+    NoSuchJoint(u8),
+    /// No joint parameter has this name.
+    UnknownParam(String),
+}
+
+impl std::fmt::Display for PostureFileError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Io(p, e) => write!(f, "{}: {e}", p.display()),
+            Self::Toml(p, e) => write!(f, "{}: {e}", p.display()),
+            Self::Posture(e) => write!(f, "the moves do not make a posture: {e:?}"),
+            Self::NoSuchJoint(m) => write!(f, "module {m} carries no joint on this robot"),
+            Self::UnknownParam(name) => write!(f, "no joint parameter is called {name}"),
+        }
+    }
+}
+
+impl std::error::Error for PostureFileError {}
+
+/// The directory of the shipped posture files.
+pub fn postures_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("postures")
+}
+
+impl PostureFile {
+    /// Reads `name_or_path`: a file, or the name of one in [`postures_dir`].
+    pub fn find(name_or_path: &str) -> Result<Self, PostureFileError> {
+        let path = Path::new(name_or_path);
+        if path.is_file() {
+            return Self::load(path);
+        }
+        Self::load(&postures_dir().join(format!("{name_or_path}.toml")))
+    }
+
+    /// Reads and parses a posture file.
+    pub fn load(path: &Path) -> Result<Self, PostureFileError> {
+        let text = std::fs::read_to_string(path).map_err(|e| PostureFileError::Io(path.into(), e))?;
+        toml::from_str(&text).map_err(|e| PostureFileError::Toml(path.into(), e))
+    }
+
+    /// The posture the brain runs, with each move's acceleration from the ratio rule.
+    pub fn posture(&self) -> Result<Posture, PostureFileError> {
+        let mut posture = Posture::new();
+        if let Some(name) = self.params.keys().find(|n| !PARAMS.iter().any(|p| p.name == n.as_str())) {
+            return Err(PostureFileError::UnknownParam(name.clone()));
+        }
+        // In the table's order, which puts each gain's minimum before its maximum: lowering a
+        // range then never passes through minimum > maximum, which the joint refuses.
+        for p in PARAMS {
+            if let Some(value) = self.params.get(p.name) {
+                posture.set_param(p.id, *value).map_err(PostureFileError::Posture)?;
+            }
+        }
+        let mut accel = self.accel_deg_s2.to_radians();
+        for m in &self.moves {
+            let module = ModuleId::new(m.module)
+                .filter(|id| usize::from(id.get()) < self.modules)
+                .ok_or(PostureFileError::NoSuchJoint(m.module))?;
+            let speed = self.speed_deg_s.to_radians();
+            posture
+                .push(Move { module, target: m.angle_deg.to_radians(), speed, accel })
+                .map_err(PostureFileError::Posture)?;
+            accel *= self.accel_ratio;
+        }
+        Ok(posture)
+    }
+
+    /// Each pitch joint's final target, rad (0 for the joints the posture leaves straight).
+    pub fn targets(&self) -> Vec<f32> {
+        (1..self.modules)
+            .map(|j| {
+                self.moves
+                    .iter()
+                    .find(|m| usize::from(m.module) == j)
+                    .map_or(0.0, |m| m.angle_deg.to_radians())
+            })
+            .collect()
+    }
+
+    /// The robot it is made for, standing still on the yaw axis (a gait of zero amplitude), on
+    /// the wheeled ground model: the fast model's axle friction joints hold a lifted module badly
+    /// (its pitch speed reads several rad/s while its angle hardly moves), see `docs/planner.md`.
+    pub fn sil_config(&self) -> SilConfig {
+        let mut cfg = SilConfig::new(self.modules);
+        cfg.gait.amplitude_deg = 0.0;
+        cfg.spec.ground = GroundModel::Wheels;
+        cfg
+    }
+}
+
+/// The pitch axis and the body at one physics step.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PostureSample {
+    /// Time, s.
+    pub time: f64,
+    /// True pitch angle of each joint, rad.
+    pub angle: Vec<f32>,
+    /// True pitch speed, rad/s.
+    pub speed: Vec<f32>,
+    /// Pitch torque applied, N m.
+    pub torque: Vec<f32>,
+    /// The target each joint was last commanded, rad.
+    pub command: Vec<f32>,
+    /// The joint's shaped reference position, rad, and speed, rad/s.
+    pub reference: Vec<(f32, f32)>,
+    /// Every module, head first.
+    pub modules: Vec<ModuleState>,
+}
+
+/// Runs `file`'s posture on `sil` for `seconds` from the run's start (the brain starts it at
+/// `start_s`), sampling every `every` physics steps.
+pub fn run_posture(
+    sil: &mut Sil,
+    file: &PostureFile,
+    seconds: f64,
+    every: u64,
+) -> Result<Vec<PostureSample>, SilError> {
+    let posture = file.posture().map_err(SilError::Posture)?;
+    let dt = f64::from(sil.sim().dt());
+    let start = (file.start_s / dt).round() as u64;
+    let steps = (seconds / dt).round() as u64;
+    let mut posture = Some(posture);
+    let mut samples = Vec::new();
+    for k in 0..steps {
+        if k >= start
+            && let Some(p) = posture.take()
+        {
+            sil.brain_mut().start_posture(p).map_err(|e| SilError::Posture(PostureFileError::Posture(e)))?;
+        }
+        sil.step()?;
+        if k % every.max(1) == 0 {
+            samples.push(sample(sil));
+        }
+    }
+    Ok(samples)
+}
+
+fn sample(sil: &Sil) -> PostureSample {
+    let sim = sil.sim();
+    let joints = sim.spec().joints();
+    let states: Vec<_> = (0..joints).map(|j| sim.joint_state(j)).collect();
+    let pitch = Axis::Pitch.index();
+    let shapers: Vec<_> = sil.nodes().map(|n| *n.joint(Axis::Pitch).shaper()).collect();
+    PostureSample {
+        time: sim.time(),
+        angle: states.iter().map(|(a, _)| a[pitch]).collect(),
+        speed: states.iter().map(|(_, s)| s[pitch]).collect(),
+        torque: sim.applied().iter().map(|t| t[pitch]).collect(),
+        command: shapers.iter().map(|s| s.target()).collect(),
+        reference: shapers
+            .iter()
+            .map(|s| {
+                let r = s.reference();
+                (r.position, r.speed)
+            })
+            .collect(),
+        modules: sim.modules(),
+    }
+}
+
+/// What a posture run measured, per pitch joint (module 1's joint first) and for the body.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PostureFigures {
+    /// |final angle - target|, rad.
+    pub final_error: Vec<f32>,
+    /// Largest excursion past the target in the direction of the move, rad (0 for joints the
+    /// posture leaves straight: see `drift`).
+    pub overshoot: Vec<f32>,
+    /// Largest |angle| of a joint the posture leaves straight, rad.
+    pub drift: Vec<f32>,
+    /// Largest |speed|, rad/s.
+    pub max_speed: Vec<f32>,
+    /// Largest |torque|, N m.
+    pub max_torque: Vec<f32>,
+    /// Modules not in `lifted` that lost ground contact at some sample.
+    pub lost_contact: Vec<usize>,
+    /// Whether each module touched the ground in the last sample.
+    pub final_contact: Vec<bool>,
+}
+
+impl PostureFigures {
+    /// Measures `samples` of a run of `file`.
+    pub fn measure(file: &PostureFile, samples: &[PostureSample]) -> Self {
+        let targets = file.targets();
+        let last = samples.last();
+        let per_joint = |f: &dyn Fn(&PostureSample, usize) -> f32| -> Vec<f32> {
+            (0..targets.len()).map(|j| samples.iter().map(|s| f(s, j)).fold(0.0, f32::max)).collect()
+        };
+        let at = |v: &[f32], j: usize| v.get(j).copied().unwrap_or(0.0);
+        let overshoot = per_joint(&|s, j| {
+            let t = at(&targets, j);
+            if t != 0.0 { ((at(&s.angle, j) - t) * t.signum()).max(0.0) } else { 0.0 }
+        });
+        let drift = per_joint(&|s, j| if at(&targets, j) == 0.0 { at(&s.angle, j).abs() } else { 0.0 });
+        let lost_contact = (1..=file.modules)
+            .filter(|m| !file.lifted.contains(m))
+            .filter(|m| samples.iter().any(|s| s.modules.get(m - 1).is_some_and(|st| !st.contact)))
+            .collect();
+        Self {
+            final_error: (0..targets.len())
+                .map(|j| last.map_or(f32::INFINITY, |s| (at(&s.angle, j) - at(&targets, j)).abs()))
+                .collect(),
+            overshoot,
+            drift,
+            max_speed: per_joint(&|s, j| at(&s.speed, j).abs()),
+            max_torque: per_joint(&|s, j| at(&s.torque, j).abs()),
+            lost_contact,
+            final_contact: last.map(|s| s.modules.iter().map(|m| m.contact).collect()).unwrap_or_default(),
+        }
+    }
+}

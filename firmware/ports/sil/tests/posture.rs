@@ -1,0 +1,137 @@
+//! Postures on the pitch axis, run by the brain's planner over the in-process robot bus against
+//! the simulated robot (`docs/planner.md`).
+
+use snake_brain::{Abort, Status};
+use snake_protocol::{Axis, Fault};
+use snake_sil::Sil;
+use snake_sil::posture::{MoveSpec, PostureFigures, PostureFile, PostureSample, run_posture};
+use snake_sim::FaultSpec;
+
+/// Seconds each posture run lasts: the slowest (l-shape) settles by about 6 s.
+const SECONDS: f64 = 9.0;
+
+fn run(file: &PostureFile, sil: &mut Sil) -> Vec<PostureSample> {
+    let samples = run_posture(sil, file, SECONDS, 1).unwrap();
+    // From the posture's start: before it the robot settles onto its wheels.
+    samples.into_iter().filter(|s| s.time >= file.start_s).collect()
+}
+
+fn deg(v: &[f32]) -> String {
+    v.iter().map(|x| format!("{:.2}", x.to_degrees())).collect::<Vec<_>>().join(" ")
+}
+
+/// Runs the posture `name` and checks every figure the issue asks for.
+fn reaches(name: &str) {
+    let file = PostureFile::find(name).unwrap();
+    let mut sil = Sil::new(file.sil_config()).unwrap();
+    let samples = run(&file, &mut sil);
+    let f = PostureFigures::measure(&file, &samples);
+    let planner = sil.brain().planner();
+    println!("{name}: {:?}", planner.status());
+    for (m, log) in planner.posture().moves().iter().zip(planner.log()) {
+        println!(
+            "  joint {}: sent {:.2} s, predicted within 1 deg at {:.2} s, measured {:.2} s",
+            m.module.get(),
+            log.sent_at.unwrap_or(f32::NAN),
+            log.settle_at.unwrap_or(f32::NAN),
+            log.settled_at.unwrap_or(f32::NAN),
+        );
+    }
+    println!("  final error, deg: {}", deg(&f.final_error));
+    println!("  overshoot, deg:   {}", deg(&f.overshoot));
+    println!("  drift of the straight joints, deg: {}", deg(&f.drift));
+    println!("  peak speed, deg/s: {}", deg(&f.max_speed));
+    println!(
+        "  peak torque, N m: {:?}",
+        f.max_torque.iter().map(|t| (t * 100.0).round() / 100.0).collect::<Vec<_>>()
+    );
+    let yaw: Vec<f32> = (0..f.final_error.len()).map(|j| sil.sim().joint_state(j).0[0]).collect();
+    println!("  final yaw, deg: {}", deg(&yaw));
+    assert_eq!(planner.status(), Status::Done, "{name}");
+    let one_deg = 1f32.to_radians();
+    let spec = sil.sim().spec();
+    for j in 0..f.final_error.len() {
+        assert!(
+            f.final_error[j] <= one_deg,
+            "{name} joint {}: {} deg off",
+            j + 1,
+            f.final_error[j].to_degrees()
+        );
+        assert!(
+            f.overshoot[j] < one_deg,
+            "{name} joint {}: overshoot {}",
+            j + 1,
+            f.overshoot[j].to_degrees()
+        );
+        assert!(f.drift[j] <= one_deg, "{name} joint {}: a straight joint moved", j + 1);
+        assert!(
+            f.max_speed[j] <= spec.speed_limit(),
+            "{name} joint {}: {} deg/s",
+            j + 1,
+            f.max_speed[j].to_degrees()
+        );
+        assert!(f.max_torque[j] <= spec.torque_limit, "{name} joint {}", j + 1);
+    }
+    assert_eq!(sil.sim().clamped(), 0, "{name}: no torque command beyond the limit");
+    assert!(f.lost_contact.is_empty(), "{name}: modules {:?} lost the ground", f.lost_contact);
+    for m in &file.lifted {
+        assert!(!f.final_contact[m - 1], "{name}: module {m} should be off the ground");
+    }
+    for n in sil.nodes() {
+        assert!(n.joint(Axis::Pitch).faults().is_empty() && n.joint(Axis::Yaw).faults().is_empty());
+        assert_eq!(n.counters().rejected, 0, "{name}: every parameter and setpoint accepted");
+    }
+}
+
+#[test]
+fn l_shape_7_reaches_every_angle_within_the_limits() {
+    reaches("l-shape-7");
+}
+
+#[test]
+fn l_shape_11_reaches_every_angle_within_the_limits() {
+    reaches("l-shape-11");
+}
+
+#[test]
+fn a_pitch_joint_stuck_mid_sequence_stops_the_planner_and_nothing_else_moves() {
+    let mut file = PostureFile::find("l-shape-7").unwrap();
+    // A third move, which must never go out.
+    file.moves.push(MoveSpec { module: 3, angle_deg: 10.0 });
+    let mut cfg = file.sil_config();
+    // The second move's joint, locked where it starts.
+    cfg.spec.faults =
+        vec![FaultSpec::Stuck { module: 2, axis: Axis::Pitch, angle_deg: 0.0, tolerance_deg: 0.05 }];
+    let mut sil = Sil::new(cfg).unwrap();
+    let samples = run(&file, &mut sil);
+    let planner = sil.brain().planner();
+    let Status::Aborted(Abort::Fault { module, faults }) = planner.status() else {
+        panic!("{:?}", planner.status())
+    };
+    assert_eq!(module.get(), 2);
+    assert!(faults.contains(Fault::Stuck), "{faults:?}");
+    let sent = planner.log()[1].sent_at.unwrap();
+    assert_eq!(planner.log()[2].sent_at, None, "the sequence stopped");
+    let stuck = sil.nodes().nth(1).unwrap().joint(Axis::Pitch);
+    assert!(stuck.faults().contains(Fault::Stuck));
+    println!("stuck joint 2: move sent at {sent:.2} s, planner {:?}", planner.status());
+    // Joint 1 holds its target, every other pitch joint stays straight. The stuck joint's torque,
+    // until it is flagged, jolts the body: the yaw joints (whose tuning holds about 1 N m at rest)
+    // give up to 1.6 deg, against 0.4 deg in the same posture without the fault.
+    let one_deg = 1f32.to_radians();
+    let last = samples.last().unwrap();
+    assert!(
+        (last.angle[0] - 40f32.to_radians()).abs() <= one_deg,
+        "joint 1 at {}",
+        last.angle[0].to_degrees()
+    );
+    let worst = samples.iter().flat_map(|s| s.angle.iter().skip(1).map(|a| a.abs())).fold(0.0f32, f32::max);
+    println!("largest pitch excursion of joints 2-6 after the start: {:.2} deg", worst.to_degrees());
+    assert!(worst <= one_deg);
+    let yaw: Vec<f32> = (0..sil.sim().spec().joints()).map(|j| sil.sim().joint_state(j).0[0]).collect();
+    println!("final yaw, deg: {}", deg(&yaw));
+    for j in 0..sil.sim().spec().joints() {
+        let (angles, _) = sil.sim().joint_state(j);
+        assert!(angles[0].abs() <= 2.0 * one_deg, "yaw {} at {}", j + 1, angles[0].to_degrees());
+    }
+}
