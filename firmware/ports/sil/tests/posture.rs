@@ -135,3 +135,41 @@ fn a_pitch_joint_stuck_mid_sequence_stops_the_planner_and_nothing_else_moves() {
         assert!(angles[0].abs() <= 2.0 * one_deg, "yaw {} at {}", j + 1, angles[0].to_degrees());
     }
 }
+
+/// Centre-of-mass x (the modules weigh the same) of a sample, m.
+fn com_x(s: &PostureSample) -> f32 {
+    s.modules.iter().map(|m| m.position.x).sum::<f32>() / s.modules.len() as f32
+}
+
+#[test]
+fn crawling_with_the_head_raised_keeps_most_of_the_flat_speed() {
+    let file = PostureFile::find("head-up-9").unwrap();
+    let crawl = |posture: &PostureFile| {
+        let mut cfg = posture.sil_config();
+        cfg.gait = snake_sil::SilConfig::new(posture.modules).gait;
+        let mut sil = Sil::new(cfg).unwrap();
+        let samples = run_posture(&mut sil, posture, 20.0, 20).unwrap();
+        // From 5 s, once the head is up and the gait has started the body moving.
+        let from = samples.iter().find(|s| s.time >= 5.0).unwrap();
+        let to = samples.last().unwrap();
+        let speed = (com_x(to) - com_x(from)) / (to.time - from.time) as f32;
+        (speed, sil, samples)
+    };
+    let flat =
+        PostureFile { moves: Vec::new(), lifted: Vec::new(), params: Default::default(), ..file.clone() };
+    let (flat_speed, _, _) = crawl(&flat);
+    let (raised_speed, sil, samples) = crawl(&file);
+    let planner = sil.brain().planner();
+    let head = samples.iter().filter(|s| s.time >= 5.0).map(|s| s.angle[0].to_degrees());
+    let (lo, hi) = head.fold((f32::MAX, f32::MIN), |(lo, hi), a| (lo.min(a), hi.max(a)));
+    println!(
+        "9 modules, serpenoid, 5-20 s: flat {flat_speed:.3} m/s, head raised {raised_speed:.3} m/s ({:.0} %); \
+         head pitch {lo:.1}..{hi:.1} deg; planner {:?}",
+        100.0 * raised_speed / flat_speed,
+        planner.status()
+    );
+    assert_eq!(planner.status(), Status::Done);
+    assert!(!samples.last().unwrap().modules[0].contact, "the head is up");
+    assert!(flat_speed > 0.1, "the flat robot crawls");
+    assert!(raised_speed >= 0.8 * flat_speed);
+}
