@@ -7,6 +7,7 @@ mod decode;
 mod eval;
 mod gait_search;
 mod quantize;
+mod replay;
 mod run;
 mod train;
 
@@ -40,6 +41,8 @@ pub enum Command {
     GaitSearch(gait_search::Args),
     /// Reward curves of several training runs in one plot.
     Curves(curves::Args),
+    /// A candump log sent again onto a SocketCAN interface at its recorded pace.
+    Replay(replay::Args),
 }
 
 impl Command {
@@ -54,6 +57,7 @@ impl Command {
             Command::Eval(args) => eval::exec(&args),
             Command::GaitSearch(args) => gait_search::exec(&args),
             Command::Curves(args) => curves::exec(&args),
+            Command::Replay(args) => replay::exec(&args),
         }
     }
 }

@@ -250,6 +250,13 @@ mod sockets {
             buses,
             cfg.spec.dt,
             cfg.control_hz,
+            &snake_sil::faulty::FaultArgs {
+                drop: cfg.robot_faults.drop,
+                duplicate: cfg.robot_faults.duplicate,
+                delay: cfg.robot_faults.delay,
+                corrupt: cfg.robot_faults.corrupt,
+                fault_seed: cfg.spec.seed,
+            },
         )
         .map_err(|e| format!("cannot start the node processes: {e}"))?;
         let mut sil = SocketSil::new(cfg, &args.bus, &args.plant, Duration::from_millis(50))

@@ -7,12 +7,14 @@
 //! bit timing) and a SocketCAN one. The runners only move frames; all node logic is the firmware's.
 
 pub mod bus;
+pub mod faulty;
 pub mod frame;
 pub mod hub;
 pub mod lockstep;
 pub mod posture;
 pub mod processes;
 pub mod record;
+pub mod replay;
 pub mod runner;
 #[cfg(target_os = "linux")]
 pub mod socketcan_bus;

@@ -4,13 +4,16 @@ use std::io;
 use std::path::Path;
 use std::process::{Child, Command};
 
+use crate::faulty::FaultArgs;
+
 /// Running `joint-node` and `brain-node` processes.
 #[derive(Debug)]
 pub struct NodeProcesses(Vec<Child>);
 
 impl NodeProcesses {
     /// Starts `joint_node` for modules 1..`modules` and `brain_node`, on `bus` and `plant`, with the
-    /// joints ticking every `dt` seconds and the brain at `hz`.
+    /// joints ticking every `dt` seconds and the brain at `hz`, each injecting `faults` into what it
+    /// sends on the robot bus (its own seed: the fault seed and its node id).
     pub fn start(
         joint_node: &Path,
         brain_node: &Path,
@@ -18,14 +21,16 @@ impl NodeProcesses {
         (bus, plant): (&str, &str),
         dt: f32,
         hz: u32,
+        faults: &FaultArgs,
     ) -> io::Result<Self> {
+        let faults = faults.to_args();
         let mut nodes = Self(Vec::new());
         for m in 1..modules {
             let args = ["--id", &m.to_string(), "--bus", bus, "--plant", plant, "--dt", &dt.to_string()];
-            nodes.0.push(Command::new(joint_node).args(args).spawn()?);
+            nodes.0.push(Command::new(joint_node).args(args).args(&faults).spawn()?);
         }
         let args = ["--modules", &modules.to_string(), "--bus", bus, "--hz", &hz.to_string()];
-        nodes.0.push(Command::new(brain_node).args(args).spawn()?);
+        nodes.0.push(Command::new(brain_node).args(args).args(&faults).spawn()?);
         Ok(nodes)
     }
 }

@@ -8,14 +8,19 @@ use std::process::Command;
 use std::time::Duration;
 
 use snake_protocol::{Message, Mode, Source};
+use snake_sil::faulty::FaultArgs;
 use snake_sil::processes::NodeProcesses;
 use snake_sil::socketcan_bus::SocketCanBus;
 use snake_sil::sockets::SocketSil;
 use snake_sil::{CanBus, Sil, SilConfig};
 
-fn start_nodes(modules: usize) -> NodeProcesses {
+fn start_faulty_nodes(modules: usize, faults: &FaultArgs) -> NodeProcesses {
     let bins = (Path::new(env!("CARGO_BIN_EXE_joint-node")), Path::new(env!("CARGO_BIN_EXE_brain-node")));
-    NodeProcesses::start(bins.0, bins.1, modules, ("vcan0", "vcan1"), 0.001, 100).unwrap()
+    NodeProcesses::start(bins.0, bins.1, modules, ("vcan0", "vcan1"), 0.001, 100, faults).unwrap()
+}
+
+fn start_nodes(modules: usize) -> NodeProcesses {
+    start_faulty_nodes(modules, &FaultArgs::default())
 }
 
 #[test]
@@ -78,4 +83,51 @@ fn an_emergency_stop_sent_with_cansend_is_obeyed() {
         snake_protocol::NodeState::Stopped,
         "stays stopped despite the brain's setpoints"
     );
+}
+
+#[test]
+#[ignore = "needs vcan0 and vcan1: run inside the VM (.ci/vm-test.sh)"]
+fn faults_injected_by_every_sender_leave_the_robot_safe() {
+    // Every process drops, duplicates, delays and corrupts 2 % of what it sends on the robot bus.
+    let faults = FaultArgs { drop: 0.02, duplicate: 0.02, delay: 0.02, corrupt: 0.02, fault_seed: 5 };
+    let _nodes = start_faulty_nodes(5, &faults);
+    let cfg = SilConfig::new(5);
+    let spec = cfg.spec.clone();
+    let mut sil = SocketSil::new(cfg, "vcan0", "vcan1", Duration::from_secs(2)).unwrap();
+    sil.wait_for_nodes(Duration::from_secs(30)).unwrap();
+    let report = sil.run(5.0, |_| {}).unwrap();
+    println!("with sender faults: {:.3} m in 5 s, {} late", report.summary.distance, report.stats.late);
+    assert!(report.stats.max_angle <= spec.range() + 0.01, "angle {}", report.stats.max_angle);
+    assert!(report.stats.max_torque <= spec.torque_limit);
+    assert!(report.summary.distance > 0.3, "the robot still crawls: {}", report.summary);
+}
+
+#[test]
+#[ignore = "needs vcan0 and vcan1: run inside the VM (.ci/vm-test.sh)"]
+fn a_replayed_log_reaches_candump_frame_for_frame() {
+    let mut cfg = SilConfig::new(5);
+    cfg.record = true;
+    let mut sil = Sil::new(cfg).unwrap();
+    sil.run(0.5, |_| {}).unwrap();
+    let log: Vec<_> = sil.robot_bus().recording().to_vec();
+    let capture = std::env::temp_dir().join(format!("replay-{}.log", std::process::id()));
+    let file = std::fs::File::create(&capture).unwrap();
+    let mut candump = Command::new("candump").args(["-L", "vcan0"]).stdout(file).spawn().unwrap();
+    std::thread::sleep(Duration::from_millis(500));
+    let mut bus = SocketCanBus::open("vcan0").unwrap();
+    let start = std::time::Instant::now();
+    let sent = snake_sil::replay::replay(&log, &mut bus, |t| {
+        std::thread::sleep(
+            (start + Duration::from_secs_f64(t)).saturating_duration_since(std::time::Instant::now()),
+        );
+    })
+    .unwrap();
+    std::thread::sleep(Duration::from_millis(500));
+    candump.kill().unwrap();
+    candump.wait().unwrap();
+    let text = std::fs::read_to_string(&capture).unwrap();
+    let heard: Vec<_> =
+        snake_sil::record::parse_candump(&text).unwrap().into_iter().map(|(_, d)| d.frame).collect();
+    println!("replayed {sent} frames, candump captured {}", heard.len());
+    assert_eq!(heard, log.iter().map(|d| d.frame).collect::<Vec<_>>());
 }

@@ -9,6 +9,7 @@ use std::time::Duration;
 
 use clap::Parser;
 use snake_brain::{Brain, BrainConfig};
+use snake_sil::faulty::{FaultArgs, FaultySender};
 use snake_sil::runner::BrainRunner;
 use snake_sil::socketcan_bus::SocketCanBus;
 
@@ -25,6 +26,9 @@ struct Args {
     /// Control rate, Hz: the rate of the body states.
     #[arg(long, default_value_t = 100)]
     hz: u32,
+    /// Faults the brain injects into what it sends on the robot bus.
+    #[command(flatten)]
+    faults: FaultArgs,
 }
 
 fn main() -> ExitCode {
@@ -41,7 +45,9 @@ fn main() -> ExitCode {
 fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
     let gait = snake_sil::lockstep::brain_gait(&snake_sil::SilConfig::new(usize::from(args.modules)).gait);
     let brain = Brain::new(BrainConfig { modules: args.modules, gait, lost_after: 5 });
-    let mut runner = BrainRunner::new(brain, SocketCanBus::open(&args.bus)?);
+    let robot =
+        FaultySender::new(SocketCanBus::open(&args.bus)?, args.faults.faults()?, args.faults.fault_seed);
+    let mut runner = BrainRunner::new(brain, robot);
     let period = 1.0 / args.hz.max(1) as f32;
     let mut periods = 0u32;
     loop {

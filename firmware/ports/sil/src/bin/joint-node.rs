@@ -9,6 +9,7 @@ use std::time::Duration;
 use clap::Parser;
 use snake_joint::{JointConfig, Node, NodeConfig};
 use snake_protocol::{Function, ID_MAX, ModuleId};
+use snake_sil::faulty::{FaultArgs, FaultySender};
 use snake_sil::runner::JointRunner;
 use snake_sil::socketcan_bus::SocketCanBus;
 
@@ -28,6 +29,9 @@ struct Args {
     /// Control period, s: the simulator's physics step.
     #[arg(long, default_value_t = 0.001)]
     dt: f32,
+    /// Faults this node injects into what it sends on the robot bus.
+    #[command(flatten)]
+    faults: FaultArgs,
 }
 
 fn main() -> ExitCode {
@@ -47,7 +51,12 @@ fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
     }
     let id = ModuleId::new(args.id).ok_or("--id: 1..=63")?;
     let node = Node::new(NodeConfig { id, dt: args.dt, heartbeat_s: 0.1 }, JointConfig::robot());
-    let robot = SocketCanBus::open(&args.bus)?;
+    let faults = args.faults.faults()?;
+    let robot = FaultySender::new(
+        SocketCanBus::open(&args.bus)?,
+        faults,
+        args.faults.fault_seed ^ u64::from(args.id),
+    );
     let plant = SocketCanBus::open(&args.plant)?;
     // The module's wiring: only its own sensor frames.
     plant.set_filter(((Function::PlantSensor as u16) << 6) | u16::from(args.id), ID_MAX)?;
