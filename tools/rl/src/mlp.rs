@@ -25,7 +25,8 @@ pub struct Layer {
 }
 
 impl Layer {
-    fn forward(&self, x: &[f32]) -> Vec<f32> {
+    /// `W x + b`.
+    pub fn forward(&self, x: &[f32]) -> Vec<f32> {
         self.weight
             .chunks_exact(self.inputs)
             .zip(&self.bias)

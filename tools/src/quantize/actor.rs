@@ -1,41 +1,18 @@
-//! The float actor the quantizer starts from: PyTorch's `nn.Linear` layout, stored in safetensors.
-//!
-//! Tensors (f32, little-endian): `l1.weight` [H1, 6N-3], `l1.bias` [H1], `l2.weight` [H2, H1],
-//! `l2.bias` [H2], `l3.weight` [N-1, H2], `l3.bias` [N-1]. ReLU after l1 and l2, tanh after l3.
+//! The float actor the quantizer starts from: the layers of a `snake_rl::Policy` (PyTorch's
+//! `nn.Linear` layout, which snake-rl reads and writes as safetensors: `l1.weight` [H1, 6N-3],
+//! `l1.bias` [H1], `l2.*`, `l3.weight` [N-1, H2], `l3.bias` [N-1]; ReLU after l1 and l2, tanh after
+//! l3), checked against an N-module layout.
 
-use safetensors::{Dtype, SafeTensors, tensor::TensorView};
 use snake_policy::{LAYERS, Layout};
+use snake_rl::{Layer, Mlp, Policy};
 
 use super::rng::Rng;
-
-/// One float layer: `y = W x + b`, `W` row-major [outputs][inputs].
-#[derive(Clone, Debug, PartialEq)]
-pub struct FloatLayer {
-    pub inputs: usize,
-    pub outputs: usize,
-    pub weights: Vec<f32>,
-    pub bias: Vec<f32>,
-}
-
-impl FloatLayer {
-    fn forward(&self, x: &[f32]) -> Vec<f32> {
-        self.weights
-            .chunks_exact(self.inputs)
-            .zip(&self.bias)
-            .map(|(row, b)| b + row.iter().zip(x).map(|(w, x)| w * x).sum::<f32>())
-            .collect()
-    }
-}
 
 /// The actor of an N-module snake.
 #[derive(Clone, Debug, PartialEq)]
 pub struct FloatActor {
     pub layout: Layout,
-    pub layers: [FloatLayer; LAYERS],
-}
-
-fn name(layer: usize, what: &str) -> String {
-    format!("l{}.{what}", layer + 1)
+    pub layers: [Layer; LAYERS],
 }
 
 impl FloatActor {
@@ -47,70 +24,37 @@ impl FloatActor {
             let (inputs, outputs) = (widths[l], widths[l + 1]);
             let bound = 1.0 / (inputs as f32).sqrt();
             let mut draw = |n: usize| (0..n).map(|_| rng.symmetric() * bound).collect::<Vec<_>>();
-            let weights = draw(inputs * outputs);
-            FloatLayer { inputs, outputs, weights, bias: draw(outputs) }
+            let weight = draw(inputs * outputs);
+            Layer { inputs, outputs, weight, bias: draw(outputs) }
         });
         Self { layout, layers }
     }
 
-    /// Reads the tensors of the module docs, checking dtypes and shapes against `layout`.
+    /// Reads a policy file (snake-rl's checks: dtypes, shapes that chain) and checks its sizes
+    /// against `layout`.
     pub fn from_safetensors(bytes: &[u8], layout: Layout) -> Result<Self, String> {
-        let tensors = SafeTensors::deserialize(bytes).map_err(|e| format!("safetensors: {e}"))?;
-        let read = |n: &str, shape: &[usize]| -> Result<Vec<f32>, String> {
-            let t = tensors.tensor(n).map_err(|e| format!("{n}: {e}"))?;
-            if t.dtype() != Dtype::F32 || t.shape() != shape {
-                return Err(format!("{n}: {:?} {:?}, expected F32 {shape:?}", t.dtype(), t.shape()));
-            }
-            Ok(t.data().chunks_exact(4).map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]])).collect())
-        };
-        let mut inputs = layout.observation_len();
-        let mut layers = Vec::with_capacity(LAYERS);
-        for l in 0..LAYERS {
-            let bias_name = name(l, "bias");
-            let outputs = tensors
-                .tensor(&bias_name)
-                .map_err(|e| format!("{bias_name}: {e}"))?
-                .shape()
-                .first()
-                .copied()
-                .unwrap_or(0);
-            let weights = read(&name(l, "weight"), &[outputs, inputs])?;
-            let bias = read(&bias_name, &[outputs])?;
-            layers.push(FloatLayer { inputs, outputs, weights, bias });
-            inputs = outputs;
-        }
-        if inputs != layout.action_len() {
+        let policy = Policy::from_safetensors(bytes).map_err(|e| e.to_string())?;
+        let (inputs, outputs) = (policy.observation_len(), policy.action_len());
+        if inputs != layout.observation_len() {
             return Err(format!(
-                "{} actions, expected {} for N = {}",
-                inputs,
+                "l1.weight: {inputs} inputs, expected {} for N = {}",
+                layout.observation_len(),
+                layout.modules()
+            ));
+        }
+        if outputs != layout.action_len() {
+            return Err(format!(
+                "l3.weight: {outputs} actions, expected {} for N = {}",
                 layout.action_len(),
                 layout.modules()
             ));
         }
-        let layers = layers.try_into().map_err(|_| "layer count".to_string())?;
-        Ok(Self { layout, layers })
+        Ok(Self { layout, layers: policy.mlp.layers })
     }
 
     /// The tensors of the module docs.
     pub fn to_safetensors(&self) -> Result<Vec<u8>, String> {
-        let bytes: Vec<(String, Vec<usize>, Vec<u8>)> = self
-            .layers
-            .iter()
-            .enumerate()
-            .flat_map(|(l, layer)| {
-                let le = |v: &[f32]| v.iter().flat_map(|x| x.to_le_bytes()).collect::<Vec<u8>>();
-                [
-                    (name(l, "weight"), vec![layer.outputs, layer.inputs], le(&layer.weights)),
-                    (name(l, "bias"), vec![layer.outputs], le(&layer.bias)),
-                ]
-            })
-            .collect();
-        let views = bytes
-            .iter()
-            .map(|(n, shape, data)| Ok((n.as_str(), TensorView::new(Dtype::F32, shape.clone(), data)?)))
-            .collect::<Result<Vec<_>, safetensors::SafeTensorError>>()
-            .map_err(|e| e.to_string())?;
-        safetensors::serialize(views, None).map_err(|e| e.to_string())
+        Policy::new(Mlp { layers: self.layers.clone() }).to_safetensors().map_err(|e| e.to_string())
     }
 
     /// Every layer's output (after its activation) for a normalised observation.

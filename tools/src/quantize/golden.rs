@@ -27,7 +27,7 @@ fn generate() -> (Vec<(String, Vec<u8>)>, String) {
     for (name, modules, hidden, seed, gain) in GOLDENS {
         let layout = Layout::new(modules).unwrap();
         let mut actor = FloatActor::random(layout, hidden, seed);
-        actor.layers[2].weights.iter_mut().for_each(|w| *w *= gain);
+        actor.layers[2].weight.iter_mut().for_each(|w| *w *= gain);
         let q = quantize(&actor, &random_observations(layout, 256, seed + 100)).unwrap();
         let n = layout.observation_len();
         let mut observations = vec![vec![-1.0; n], vec![1.0; n], vec![0.0; n]];

@@ -91,7 +91,7 @@ pub fn quantize(actor: &FloatActor, calibration: &[Vec<f32>]) -> Result<Quantize
         .enumerate()
         .map(|(l, (layer, peak))| {
             let finest =
-                layer.weights.chunks_exact(layer.inputs).map(weight_scale).fold(0f64, f64::max) * input_scale;
+                layer.weight.chunks_exact(layer.inputs).map(weight_scale).fold(0f64, f64::max) * input_scale;
             let output_scale = if l + 1 < LAYERS {
                 (peak * CALIBRATION_MARGIN / f64::from(i16::MAX)).max(finest * 1.001)
             } else {
@@ -100,7 +100,7 @@ pub fn quantize(actor: &FloatActor, calibration: &[Vec<f32>]) -> Result<Quantize
             let mut q = QuantLayer {
                 inputs: layer.inputs,
                 outputs: layer.outputs,
-                weights: Vec::with_capacity(layer.weights.len()),
+                weights: Vec::with_capacity(layer.weight.len()),
                 bias: Vec::with_capacity(layer.outputs),
                 scale: Vec::with_capacity(layer.outputs),
                 input_scale,
@@ -108,7 +108,7 @@ pub fn quantize(actor: &FloatActor, calibration: &[Vec<f32>]) -> Result<Quantize
                 output_scale,
                 clamped_biases: 0,
             };
-            for (row, &b) in layer.weights.chunks_exact(layer.inputs).zip(&layer.bias) {
+            for (row, &b) in layer.weight.chunks_exact(layer.inputs).zip(&layer.bias) {
                 let ws = weight_scale(row);
                 q.weights.extend(
                     row.iter().map(|&w| (f64::from(w) / ws).round().clamp(-127.0, 127.0) as i8 as u8),
