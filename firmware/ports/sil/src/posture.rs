@@ -9,7 +9,8 @@
 //! speed_deg_s = 40       # shaper speed limit of every move
 //! accel_deg_s2 = 120     # shaper acceleration of the first move ...
 //! accel_ratio = 0.3333   # ... and each next move's, as a fraction of the one before
-//! lifted = [1, 2]        # modules expected off the ground
+//! lifted = [1, 2]        # modules off the ground at the end
+//! transit = []           # modules the sequence lifts on its way and sets down again
 //! moves = [{ module = 1, angle_deg = 40 }, { module = 2, angle_deg = 40 }]
 //! ```
 
@@ -56,9 +57,13 @@ pub struct PostureFile {
     /// (each joint moves more of the body), 1 for its arch.
     #[serde(default = "default_ratio")]
     pub accel_ratio: f32,
-    /// Modules the posture lifts off the ground; every other one must keep touching it.
+    /// Modules the posture holds off the ground at the end.
     #[serde(default)]
     pub lifted: Vec<usize>,
+    /// Modules the sequence lifts on its way and sets down again; every module in neither list
+    /// must touch the ground throughout.
+    #[serde(default)]
+    pub transit: Vec<usize>,
     /// Joint parameters (by name, as in `docs/joint.md`) written to every pitch joint first.
     #[serde(default)]
     pub params: BTreeMap<String, f32>,
@@ -258,7 +263,7 @@ pub struct PostureFigures {
     pub max_speed: Vec<f32>,
     /// Largest |torque|, N m.
     pub max_torque: Vec<f32>,
-    /// Modules not in `lifted` that lost ground contact at some sample.
+    /// Modules in neither `lifted` nor `transit` that lost ground contact at some sample.
     pub lost_contact: Vec<usize>,
     /// Whether each module touched the ground in the last sample.
     pub final_contact: Vec<bool>,
@@ -279,7 +284,7 @@ impl PostureFigures {
         });
         let drift = per_joint(&|s, j| if at(&targets, j) == 0.0 { at(&s.angle, j).abs() } else { 0.0 });
         let lost_contact = (1..=file.modules)
-            .filter(|m| !file.lifted.contains(m))
+            .filter(|m| !file.lifted.contains(m) && !file.transit.contains(m))
             .filter(|m| samples.iter().any(|s| s.modules.get(m - 1).is_some_and(|st| !st.contact)))
             .collect();
         Self {

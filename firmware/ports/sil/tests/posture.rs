@@ -7,11 +7,8 @@ use snake_sil::Sil;
 use snake_sil::posture::{MoveSpec, PostureFigures, PostureFile, PostureSample, run_posture};
 use snake_sim::FaultSpec;
 
-/// Seconds each posture run lasts: the slowest (l-shape) settles by about 6 s.
-const SECONDS: f64 = 9.0;
-
-fn run(file: &PostureFile, sil: &mut Sil) -> Vec<PostureSample> {
-    let samples = run_posture(sil, file, SECONDS, 1).unwrap();
+fn run(file: &PostureFile, sil: &mut Sil, seconds: f64) -> Vec<PostureSample> {
+    let samples = run_posture(sil, file, seconds, 1).unwrap();
     // From the posture's start: before it the robot settles onto its wheels.
     samples.into_iter().filter(|s| s.time >= file.start_s).collect()
 }
@@ -20,11 +17,11 @@ fn deg(v: &[f32]) -> String {
     v.iter().map(|x| format!("{:.2}", x.to_degrees())).collect::<Vec<_>>().join(" ")
 }
 
-/// Runs the posture `name` and checks every figure the issue asks for.
-fn reaches(name: &str) {
+/// Runs the posture `name` for `seconds` and checks every figure the issue asks for.
+fn reaches(name: &str, seconds: f64) {
     let file = PostureFile::find(name).unwrap();
     let mut sil = Sil::new(file.sil_config()).unwrap();
-    let samples = run(&file, &mut sil);
+    let samples = run(&file, &mut sil, seconds);
     let f = PostureFigures::measure(&file, &samples);
     let planner = sil.brain().planner();
     println!("{name}: {:?}", planner.status());
@@ -85,12 +82,17 @@ fn reaches(name: &str) {
 
 #[test]
 fn l_shape_7_reaches_every_angle_within_the_limits() {
-    reaches("l-shape-7");
+    reaches("l-shape-7", 7.0);
 }
 
 #[test]
 fn l_shape_11_reaches_every_angle_within_the_limits() {
-    reaches("l-shape-11");
+    reaches("l-shape-11", 7.0);
+}
+
+#[test]
+fn arch_7_reaches_every_angle_within_the_limits() {
+    reaches("arch-7", 11.0);
 }
 
 #[test]
@@ -103,7 +105,7 @@ fn a_pitch_joint_stuck_mid_sequence_stops_the_planner_and_nothing_else_moves() {
     cfg.spec.faults =
         vec![FaultSpec::Stuck { module: 2, axis: Axis::Pitch, angle_deg: 0.0, tolerance_deg: 0.05 }];
     let mut sil = Sil::new(cfg).unwrap();
-    let samples = run(&file, &mut sil);
+    let samples = run(&file, &mut sil, 7.0);
     let planner = sil.brain().planner();
     let Status::Aborted(Abort::Fault { module, faults }) = planner.status() else {
         panic!("{:?}", planner.status())
