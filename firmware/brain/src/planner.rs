@@ -177,6 +177,7 @@ impl Planner {
         self.log = core::iter::repeat_n(MoveLog::default(), posture.moves().len()).collect();
         self.posture = posture;
         self.status = Status::Configuring;
+        self.ready_at = 0.0;
         self.since_asked = RESEND_PERIODS;
         self.tries = 0;
     }

@@ -6,6 +6,7 @@ mod curves;
 mod decode;
 mod eval;
 mod gait_search;
+mod posture;
 mod quantize;
 mod replay;
 mod run;
@@ -41,6 +42,8 @@ pub enum Command {
     GaitSearch(gait_search::Args),
     /// Reward curves of several training runs in one plot.
     Curves(curves::Args),
+    /// A pitch-axis posture (L-shape, arch, ...) run by the brain's planner, with its plots.
+    Posture(posture::Args),
     /// A candump log sent again onto a SocketCAN interface at its recorded pace.
     Replay(replay::Args),
 }
@@ -57,6 +60,7 @@ impl Command {
             Command::Eval(args) => eval::exec(&args),
             Command::GaitSearch(args) => gait_search::exec(&args),
             Command::Curves(args) => curves::exec(&args),
+            Command::Posture(args) => posture::exec(&args),
             Command::Replay(args) => replay::exec(&args),
         }
     }

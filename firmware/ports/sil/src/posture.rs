@@ -249,6 +249,22 @@ fn sample(sil: &Sil) -> PostureSample {
     }
 }
 
+/// Joint `j`'s largest rate of change of angle over 10 ms windows of `samples`, rad/s.
+fn max_rate(samples: &[PostureSample], j: usize) -> f32 {
+    let angle = |s: &PostureSample| s.angle.get(j).copied().unwrap_or(0.0);
+    let mut best = 0.0f32;
+    let mut start = 0;
+    for s in samples {
+        while samples.get(start).is_some_and(|a| s.time - a.time > 0.010 + 1e-9) {
+            start += 1;
+        }
+        if let Some(a) = samples.get(start).filter(|a| s.time - a.time >= 0.010 - 1e-9) {
+            best = best.max(((angle(s) - angle(a)) / (s.time - a.time) as f32).abs());
+        }
+    }
+    best
+}
+
 /// What a posture run measured, per pitch joint (module 1's joint first) and for the body.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PostureFigures {
@@ -259,8 +275,11 @@ pub struct PostureFigures {
     pub overshoot: Vec<f32>,
     /// Largest |angle| of a joint the posture leaves straight, rad.
     pub drift: Vec<f32>,
-    /// Largest |speed|, rad/s.
+    /// Largest |speed| the simulator reports (what the firmware reads), rad/s.
     pub max_speed: Vec<f32>,
+    /// Largest |change of angle| over 10 ms, rad/s: the joint's true rate. The simulator's speed
+    /// reads above it where rapier's solved velocities and positions disagree (docs/planner.md).
+    pub max_rate: Vec<f32>,
     /// Largest |torque|, N m.
     pub max_torque: Vec<f32>,
     /// Modules in neither `lifted` nor `transit` that lost ground contact at some sample.
@@ -294,6 +313,7 @@ impl PostureFigures {
             overshoot,
             drift,
             max_speed: per_joint(&|s, j| at(&s.speed, j).abs()),
+            max_rate: (0..targets.len()).map(|j| max_rate(samples, j)).collect(),
             max_torque: per_joint(&|s, j| at(&s.torque, j).abs()),
             lost_contact,
             final_contact: last.map(|s| s.modules.iter().map(|m| m.contact).collect()).unwrap_or_default(),

@@ -3,8 +3,8 @@
 
 use snake_brain::{Abort, Status};
 use snake_protocol::{Axis, Fault};
-use snake_sil::Sil;
 use snake_sil::posture::{MoveSpec, PostureFigures, PostureFile, PostureSample, run_posture};
+use snake_sil::{Sil, SilConfig};
 use snake_sim::FaultSpec;
 
 fn run(file: &PostureFile, sil: &mut Sil, seconds: f64) -> Vec<PostureSample> {
@@ -38,6 +38,7 @@ fn reaches(name: &str, seconds: f64) {
     println!("  overshoot, deg:   {}", deg(&f.overshoot));
     println!("  drift of the straight joints, deg: {}", deg(&f.drift));
     println!("  peak speed, deg/s: {}", deg(&f.max_speed));
+    println!("  peak rate of the angle (10 ms), deg/s: {}", deg(&f.max_rate));
     println!(
         "  peak torque, N m: {:?}",
         f.max_torque.iter().map(|t| (t * 100.0).round() / 100.0).collect::<Vec<_>>()
@@ -143,35 +144,42 @@ fn com_x(s: &PostureSample) -> f32 {
     s.modules.iter().map(|m| m.position.x).sum::<f32>() / s.modules.len() as f32
 }
 
+/// Crawls with `cfg`'s gait source while the brain runs `posture`; returns the forward speed over
+/// 5-20 s (the head is up and the body moving by then), the run and its samples.
+fn crawl(posture: &PostureFile, mut cfg: SilConfig) -> (f32, Sil, Vec<PostureSample>) {
+    cfg.spec.ground = posture.sil_config().spec.ground;
+    let mut sil = Sil::new(cfg).unwrap();
+    let samples = run_posture(&mut sil, posture, 20.0, 20).unwrap();
+    let from = samples.iter().find(|s| s.time >= 5.0).unwrap();
+    let to = samples.last().unwrap();
+    let speed = (com_x(to) - com_x(from)) / (to.time - from.time) as f32;
+    (speed, sil, samples)
+}
+
 #[test]
 fn crawling_with_the_head_raised_keeps_most_of_the_flat_speed() {
     let file = PostureFile::find("head-up-9").unwrap();
-    let crawl = |posture: &PostureFile| {
-        let mut cfg = posture.sil_config();
-        cfg.gait = snake_sil::SilConfig::new(posture.modules).gait;
-        let mut sil = Sil::new(cfg).unwrap();
-        let samples = run_posture(&mut sil, posture, 20.0, 20).unwrap();
-        // From 5 s, once the head is up and the gait has started the body moving.
-        let from = samples.iter().find(|s| s.time >= 5.0).unwrap();
-        let to = samples.last().unwrap();
-        let speed = (com_x(to) - com_x(from)) / (to.time - from.time) as f32;
-        (speed, sil, samples)
-    };
     let flat =
         PostureFile { moves: Vec::new(), lifted: Vec::new(), params: Default::default(), ..file.clone() };
-    let (flat_speed, _, _) = crawl(&flat);
-    let (raised_speed, sil, samples) = crawl(&file);
-    let planner = sil.brain().planner();
-    let head = samples.iter().filter(|s| s.time >= 5.0).map(|s| s.angle[0].to_degrees());
-    let (lo, hi) = head.fold((f32::MAX, f32::MIN), |(lo, hi), a| (lo.min(a), hi.max(a)));
-    println!(
-        "9 modules, serpenoid, 5-20 s: flat {flat_speed:.3} m/s, head raised {raised_speed:.3} m/s ({:.0} %); \
-         head pitch {lo:.1}..{hi:.1} deg; planner {:?}",
-        100.0 * raised_speed / flat_speed,
-        planner.status()
-    );
-    assert_eq!(planner.status(), Status::Done);
-    assert!(!samples.last().unwrap().modules[0].contact, "the head is up");
-    assert!(flat_speed > 0.1, "the flat robot crawls");
-    assert!(raised_speed >= 0.8 * flat_speed);
+    let blob =
+        std::fs::read(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../experiments/td3-n9-zero/policy.blob"))
+            .unwrap();
+    let sources = [("serpenoid", SilConfig::new(9)), ("policy", SilConfig::with_policy(9, blob))];
+    for (source, cfg) in sources {
+        let (flat_speed, _, _) = crawl(&flat, cfg.clone());
+        let (raised_speed, sil, samples) = crawl(&file, cfg);
+        let planner = sil.brain().planner();
+        let head = samples.iter().filter(|s| s.time >= 5.0).map(|s| s.angle[0].to_degrees());
+        let (lo, hi) = head.fold((f32::MAX, f32::MIN), |(lo, hi), a| (lo.min(a), hi.max(a)));
+        println!(
+            "9 modules, {source}, 5-20 s: flat {flat_speed:.3} m/s, head raised {raised_speed:.3} m/s ({:.0} %); \
+             head pitch {lo:.1}..{hi:.1} deg; planner {:?}",
+            100.0 * raised_speed / flat_speed,
+            planner.status()
+        );
+        assert_eq!(planner.status(), Status::Done);
+        assert!(!samples.last().unwrap().modules[0].contact, "the head is up");
+        assert!(flat_speed > 0.1, "the flat robot crawls");
+        assert!(raised_speed >= 0.8 * flat_speed, "{source}");
+    }
 }
