@@ -1,0 +1,57 @@
+#!/usr/bin/env bash
+# The thesis's experiments (docs/EXPERIMENTS.md): `bash experiments/run.sh N` runs experiment N (1-5),
+# `bash experiments/run.sh all` every one. Training runs go to target/exp/; what ships (policies,
+# evaluation reports, plots) to experiments/.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+cargo build --release -q -p snake-tools
+snake=target/release/snake
+runs=target/exp
+mkdir -p "$runs"
+
+train() { # NAME ARGS...: one training run, its policy and reward curve shipped
+  local name=$1; shift
+  "$snake" train --out "$runs/$name" "$@"
+  mkdir -p "experiments/$name"
+  cp "$runs/$name"/{policy.safetensors,policy.blob,reward.svg,config.json} "experiments/$name/"
+}
+
+evaluate() { # NAME OUT ARGS...: K episodes of a shipped policy, float and quantized
+  local name=$1 out=$2; shift 2
+  for form in safetensors blob; do
+    "$snake" eval --policy "experiments/$name/policy.$form" --out "experiments/$name/$out-$form" "$@"
+  done
+}
+
+case "${1:-all}" in
+  1|all)
+    train td3-n9-zero --algorithm td3 --modules 9 --randomise 0 --steps 150000 --seed 1
+    train sac-n9-zero --algorithm sac --modules 9 --randomise 0 --steps 150000 --seed 1
+    "$snake" curves --title "SAC and TD3, 9 modules, zero initial states (fig. 5.1)" \
+      --out experiments/fig-5.1-sac-td3.svg TD3="$runs/td3-n9-zero" SAC="$runs/sac-n9-zero"
+    evaluate td3-n9-zero eval --modules 9 --randomise 0 --episodes 5
+    evaluate sac-n9-zero eval --modules 9 --randomise 0 --episodes 5
+    ;;&
+  2|all)
+    for n in 5 7 9; do
+      train "td3-n$n" --algorithm td3 --modules "$n" --randomise 0.5 --steps "$([ "$n" = 9 ] && echo 100000 || echo 80000)" --seed 2
+      # The 9-module run goes on for 150,000 more transitions from its checkpoint (an empty buffer).
+      [ "$n" = 9 ] && train td3-n9 --algorithm td3 --modules 9 --randomise 0.5 --steps 150000 --resume
+      evaluate "td3-n$n" eval-zero --modules "$n" --randomise 0 --episodes 5
+      evaluate "td3-n$n" eval-random --modules "$n" --randomise 1 --episodes 10
+    done
+    ;;&
+  3|all)
+    train td3-n11-defective --algorithm td3 --modules 11 --faults thesis --randomise 0.5 --steps 100000 --seed 3
+    evaluate td3-n11-defective eval --modules 11 --faults thesis --randomise 0.5 --episodes 10
+    ;;&
+  4|all)
+    for s in unseen-1 unseen-2 unseen-3; do
+      evaluate td3-n7 "$s" --modules 7 --surface "$s" --randomise 0.5 --episodes 10
+    done
+    ;;&
+  5|all)
+    "$snake" gait-search --modules 9 --out experiments/gait-search-n9
+    ;;
+  *) echo "usage: $0 1|2|3|4|5|all" >&2; exit 2 ;;
+esac
