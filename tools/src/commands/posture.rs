@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 
 use plotters::prelude::*;
-use snake_sil::posture::{PostureFigures, PostureFile, PostureSample, postures_dir, run_posture};
+use snake_sil::posture::{PostureFigures, PostureFile, PostureSample, postures_dir, report, run_posture};
 use snake_sil::{Sil, SilConfig};
 
 #[derive(Debug, clap::Args)]
@@ -33,33 +33,10 @@ pub fn exec(args: &Args) -> Result<(), String> {
     let samples = run_posture(&mut sil, &file, args.seconds, 1).map_err(|e| e.to_string())?;
     let planner = sil.brain().planner();
     println!("{}: {} ({} modules) -> {:?}", file.name, file.description, file.modules, planner.status());
-    for (m, log) in planner.posture().moves().iter().zip(planner.log()) {
-        let t = |v: Option<f32>| v.map_or("-".to_string(), |v| format!("{v:.2} s"));
-        println!(
-            "  joint {:>2} to {:>6.1} deg at {:>5.1} deg/s², sent {}, predicted within 1 deg {}, measured {}",
-            m.module.get(),
-            m.target.to_degrees(),
-            m.accel.to_degrees(),
-            t(log.sent_at),
-            t(log.settle_at),
-            t(log.settled_at),
-        );
-    }
     let after: Vec<_> = samples.iter().filter(|s| s.time >= file.start_s).cloned().collect();
     let f = PostureFigures::measure(&file, &after);
-    let deg = |v: &[f32]| v.iter().map(|x| format!("{:.2}", x.to_degrees())).collect::<Vec<_>>().join(" ");
-    println!("  final error, deg:    {}", deg(&f.final_error));
-    println!("  overshoot, deg:      {}", deg(&f.overshoot));
-    println!("  peak speed, deg/s:   {} (as the simulator reports it)", deg(&f.max_speed));
-    println!("  peak rate, deg/s:    {} (the angle's change over 10 ms)", deg(&f.max_rate));
-    println!(
-        "  peak torque, N m:    {}",
-        f.max_torque.iter().map(|t| format!("{t:.2}")).collect::<Vec<_>>().join(" ")
-    );
-    println!(
-        "  lost ground contact: {:?} (lifted {:?}, in transit {:?})",
-        f.lost_contact, file.lifted, file.transit
-    );
+    println!("{}", report(planner, &f));
+    println!("  (lifted {:?}, in transit {:?})", file.lifted, file.transit);
     if let (Some(first), Some(last)) = (after.first(), after.last()) {
         let tail = |s: &PostureSample| s.modules.last().map_or(0.0, |m| m.position.x);
         println!("  tail module moved {:+.3} m along the body axis", tail(last) - tail(first));

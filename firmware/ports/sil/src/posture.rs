@@ -18,7 +18,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
-use snake_brain::{Move, Posture, PostureError};
+use snake_brain::{Move, Planner, Posture, PostureError};
 use snake_joint::PARAMS;
 use snake_protocol::{Axis, ModuleId};
 use snake_sim::{GroundModel, ModuleState};
@@ -319,4 +319,32 @@ impl PostureFigures {
             final_contact: last.map(|s| s.modules.iter().map(|m| m.contact).collect()).unwrap_or_default(),
         }
     }
+}
+
+/// The planner's moves and the figures of a run, one line each, as `snake posture` and the tests
+/// print them.
+pub fn report(planner: &Planner, f: &PostureFigures) -> String {
+    let deg = |v: &[f32]| v.iter().map(|x| format!("{:.2}", x.to_degrees())).collect::<Vec<_>>().join(" ");
+    let time = |v: Option<f32>| v.map_or("-".to_string(), |v| format!("{v:.2} s"));
+    let mut out = String::new();
+    for (m, log) in planner.posture().moves().iter().zip(planner.log()) {
+        out += &format!(
+            "  joint {:>2} to {:>6.1} deg at {:>5.1} deg/s², sent {}, predicted within 1 deg {}, measured {}\n",
+            m.module.get(),
+            m.target.to_degrees(),
+            m.accel.to_degrees(),
+            time(log.sent_at),
+            time(log.settle_at),
+            time(log.settled_at),
+        );
+    }
+    let torque = f.max_torque.iter().map(|t| format!("{t:.2}")).collect::<Vec<_>>().join(" ");
+    out += &format!("  final error, deg:    {}\n", deg(&f.final_error));
+    out += &format!("  overshoot, deg:      {}\n", deg(&f.overshoot));
+    out += &format!("  straight joints' drift, deg: {}\n", deg(&f.drift));
+    out += &format!("  peak speed, deg/s:   {} (as the simulator reports it)\n", deg(&f.max_speed));
+    out += &format!("  peak rate, deg/s:    {} (the angle's change over 10 ms)\n", deg(&f.max_rate));
+    out += &format!("  peak torque, N m:    {torque}\n");
+    out += &format!("  lost ground contact: {:?}", f.lost_contact);
+    out
 }

@@ -3,7 +3,7 @@
 
 use snake_brain::{Abort, Status};
 use snake_protocol::{Axis, Fault};
-use snake_sil::posture::{MoveSpec, PostureFigures, PostureFile, PostureSample, run_posture};
+use snake_sil::posture::{MoveSpec, PostureFigures, PostureFile, PostureSample, report, run_posture};
 use snake_sil::{Sil, SilConfig};
 use snake_sim::FaultSpec;
 
@@ -25,24 +25,7 @@ fn reaches(name: &str, seconds: f64) {
     let f = PostureFigures::measure(&file, &samples);
     let planner = sil.brain().planner();
     println!("{name}: {:?}", planner.status());
-    for (m, log) in planner.posture().moves().iter().zip(planner.log()) {
-        println!(
-            "  joint {}: sent {:.2} s, predicted within 1 deg at {:.2} s, measured {:.2} s",
-            m.module.get(),
-            log.sent_at.unwrap_or(f32::NAN),
-            log.settle_at.unwrap_or(f32::NAN),
-            log.settled_at.unwrap_or(f32::NAN),
-        );
-    }
-    println!("  final error, deg: {}", deg(&f.final_error));
-    println!("  overshoot, deg:   {}", deg(&f.overshoot));
-    println!("  drift of the straight joints, deg: {}", deg(&f.drift));
-    println!("  peak speed, deg/s: {}", deg(&f.max_speed));
-    println!("  peak rate of the angle (10 ms), deg/s: {}", deg(&f.max_rate));
-    println!(
-        "  peak torque, N m: {:?}",
-        f.max_torque.iter().map(|t| (t * 100.0).round() / 100.0).collect::<Vec<_>>()
-    );
+    println!("{}", report(planner, &f));
     let yaw: Vec<f32> = (0..f.final_error.len()).map(|j| sil.sim().joint_state(j).0[0]).collect();
     println!("  final yaw, deg: {}", deg(&yaw));
     assert_eq!(planner.status(), Status::Done, "{name}");
