@@ -136,10 +136,7 @@ impl<const BLOB: usize> Brain<BLOB> {
                             v.yaw_speed = s.speed;
                             v.yaw_heard = Heard::at(period);
                         }
-                        Axis::Pitch => {
-                            v.pitch = s.angle;
-                            v.pitch_speed = s.speed;
-                        }
+                        Axis::Pitch => v.pitch = s.angle,
                     }
                     if let Some(f) = v.faults.get_mut(s.axis.index()) {
                         *f = s.faults;

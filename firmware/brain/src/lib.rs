@@ -28,6 +28,6 @@ mod tests;
 pub use brain::{Brain, BrainConfig, MAX_JOINTS, Observed};
 pub use planner::{Abort, LAG_GRACE_S, MoveLog, Planner, SETTLE_BAND, Status};
 pub use policy_gait::{Fallback, POLICY_BLOB_BYTES};
-pub use posture::{MAX_PARAMS, Move, Posture, PostureError};
+pub use posture::{MAX_MOVES, MAX_PARAMS, Move, Posture, PostureError};
 pub use serpenoid::Serpenoid;
 pub use view::{BodyView, Heard, JointView, MAX_AGE};

@@ -2,12 +2,14 @@
 //! at a time over the robot bus, in Position mode, and sends the next joint's setpoint when the
 //! previous one is predicted to settle within [`SETTLE_BAND`] of its target.
 //!
-//! The prediction is the joint's own: the planner plans the same `snake_joint::Shaper` from the
-//! joint's reported angle and speed, under the limits the joint will use (`JointConfig::shaper`
-//! with the speed limit and acceleration the joint confirmed). A Setpoint carries a speed limit but
+//! The prediction is the joint's own: the planner runs a mirror of each pitch joint's
+//! `snake_joint::Shaper`, retargeted as the joint retargets its own in Position mode (from its
+//! reference, not its measured state), under the limits the joint will use (`JointConfig::shaper`
+//! with the speed limit and acceleration the joint confirmed). The reported angles only decide
+//! when a joint is in the band. A Setpoint carries a speed limit but
 //! no acceleration, so before the sequence the planner writes each moving joint's `accel_limit`
-//! (and reads its `speed_limit`), and the posture's parameters to every pitch joint (the load the
-//! pitch axis carries is not the yaw axis's), with `ParamRequest` frames, and starts only when
+//! (and reads its `speed_limit`), and the posture's parameters to every joint module (the loads of
+//! a posture are not those of crawling), with `ParamRequest` frames, and starts only when
 //! every joint has answered: parameter frames rank below setpoints on the bus, so writing them in the same period
 //! as the setpoint would shape it with the old value.
 //!
@@ -23,7 +25,7 @@ use snake_protocol::{Axis, FaultSet, Message, ModuleId, ParamId, ParamOp, ParamR
 use snake_protocol::{Destination, ParamRequest};
 
 use crate::brain::{MAX_JOINTS, position};
-use crate::posture::Posture;
+use crate::posture::{MAX_MOVES, Posture};
 use crate::view::JointView;
 
 /// The band a joint must be predicted to settle in before the next one moves: ±1 deg.
@@ -95,23 +97,24 @@ pub struct MoveLog {
     pub settled_at: Option<f32>,
 }
 
-/// Bits of [`Setup::pending`]: one per posture parameter from bit 0, then the moving joints' own.
+/// Bits of a joint's pending requests: one per posture parameter from bit 0, then the moving
+/// joints' own two.
 const ACCEL_BIT: u8 = 1 << 6;
 const SPEED_BIT: u8 = 1 << 7;
 
-/// One pitch joint's configuration for the posture.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-struct Setup {
-    /// Requests not answered yet, one bit each.
-    pending: u8,
+/// What the planner keeps of one move's joint.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Track {
     /// The shaper acceleration the joint confirmed.
     accel: Option<f32>,
     /// The speed limit it reported.
     speed_limit: Option<f32>,
+    /// The joint's shaper as the joint runs it: the settle predictions come from it.
+    mirror: Shaper,
 }
 
-impl Setup {
-    fn config(self) -> Option<JointConfig> {
+impl Track {
+    fn config(&self) -> Option<JointConfig> {
         Some(JointConfig {
             accel_limit: self.accel?,
             speed_limit: self.speed_limit?,
@@ -120,16 +123,23 @@ impl Setup {
     }
 }
 
-/// The planner: sans-IO, driven by the brain's control periods and the parameter answers.
+/// The planner: sans-IO, driven by the brain's control periods and the parameter answers. Its
+/// memory is sized for [`MAX_MOVES`] moves and [`MAX_JOINTS`] joints (about 2 KB).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Planner {
     posture: Posture,
-    /// Every pitch joint, module 1's first.
-    setup: Vec<Setup, MAX_JOINTS>,
-    log: Vec<MoveLog, MAX_JOINTS>,
+    /// Each joint module's unanswered requests, module 1's first.
+    pending: Vec<u8, MAX_JOINTS>,
+    /// Each pitch joint's last target from the planner (0: the brain's first pitch setpoint).
+    held: Vec<f32, MAX_JOINTS>,
+    /// Each move's joint, in the posture's order.
+    tracks: Vec<Track, MAX_MOVES>,
+    log: Vec<MoveLog, MAX_MOVES>,
     status: Status,
     /// When the next move may go out, s (the previous one's predicted settle time).
     ready_at: f32,
+    /// The time the mirrors stand at, s.
+    mirrored_at: Option<f32>,
     /// Periods since the parameter requests were last sent.
     since_asked: u32,
     tries: u32,
@@ -151,10 +161,13 @@ impl Planner {
     pub const fn new() -> Self {
         Self {
             posture: Posture::new(),
-            setup: Vec::new(),
+            pending: Vec::new(),
+            held: Vec::new(),
+            tracks: Vec::new(),
             log: Vec::new(),
             status: Status::Idle,
             ready_at: 0.0,
+            mirrored_at: None,
             since_asked: 0,
             tries: 0,
         }
@@ -163,17 +176,26 @@ impl Planner {
     /// Starts `posture` on a robot with `joints` joint modules from the next period on, replacing
     /// whatever ran.
     pub(crate) fn start(&mut self, posture: Posture, joints: usize) {
+        let joints = joints.min(MAX_JOINTS);
+        while self.held.len() < joints && self.held.push(0.0).is_ok() {}
         let params = (1u8 << posture.params().len()) - 1;
-        self.setup = (1..=joints.min(MAX_JOINTS))
+        self.pending = (1..=joints)
             .map(|j| {
                 let moves = posture.moves().iter().any(|m| usize::from(m.module.get()) == j);
-                Setup {
-                    pending: if moves { params | ACCEL_BIT | SPEED_BIT } else { params },
-                    ..Setup::default()
-                }
+                if moves { params | ACCEL_BIT | SPEED_BIT } else { params }
             })
             .collect();
-        // The posture holds at most MAX_JOINTS moves.
+        // A joint a previous posture left moving is taken as at rest on its target.
+        let held = &self.held;
+        self.tracks = posture
+            .moves()
+            .iter()
+            .map(|m| {
+                let from = held.get(slot(m.module)).copied().unwrap_or(0.0);
+                Track { accel: None, speed_limit: None, mirror: Shaper::at_rest(from) }
+            })
+            .collect();
+        // Both hold as many as the posture's moves.
         self.log = core::iter::repeat_n(MoveLog::default(), posture.moves().len()).collect();
         self.posture = posture;
         self.status = Status::Configuring;
@@ -199,29 +221,36 @@ impl Planner {
 
     /// Takes a joint's answer to a parameter request.
     pub(crate) fn on_param_response(&mut self, r: &ParamResponse) {
-        if self.status != Status::Configuring || r.axis != Axis::Pitch {
+        if self.status != Status::Configuring {
             return;
         }
-        let Some(setup) = self.setup.get_mut(slot(r.source)) else { return };
+        let Some(pending) = self.pending.get_mut(slot(r.source)) else { return };
         if r.status != ParamStatus::Ok {
             self.status = Status::Aborted(Abort::Refused { module: r.source, status: r.status });
             return;
         }
-        let posture_param = self.posture.params().iter().position(|(id, _)| *id == r.param);
-        if r.write && Some(r.param) == param("accel_limit") {
-            setup.pending &= !ACCEL_BIT;
-            setup.accel = Some(r.value);
-        } else if let (true, Some(i)) = (r.write, posture_param) {
-            setup.pending &= !(1 << i);
-        } else if !r.write && Some(r.param) == param("speed_limit") {
-            setup.pending &= !SPEED_BIT;
-            setup.speed_limit = Some(r.value);
+        let posture_param =
+            self.posture.params().iter().position(|(a, id, _)| (*a, *id) == (r.axis, r.param));
+        let moving = self.posture.moves().iter().position(|m| m.module == r.source);
+        let track = moving.and_then(|i| self.tracks.get_mut(i)).filter(|_| r.axis == Axis::Pitch);
+        match (track, posture_param) {
+            (Some(t), _) if r.write && Some(r.param) == param("accel_limit") => {
+                *pending &= !ACCEL_BIT;
+                t.accel = Some(r.value);
+            }
+            (Some(t), _) if !r.write && Some(r.param) == param("speed_limit") => {
+                *pending &= !SPEED_BIT;
+                t.speed_limit = Some(r.value);
+            }
+            (_, Some(i)) if r.write => *pending &= !(1 << i),
+            _ => {}
         }
     }
 
     /// Runs one control period at `now` seconds on what the brain knows of the joints (module 1
     /// first), handing each frame to send to `send`.
     pub(crate) fn on_period(&mut self, now: f32, joints: &[JointView], send: &mut impl FnMut(Message)) {
+        self.follow(now);
         if matches!(self.status, Status::Idle | Status::Aborted(_)) {
             return;
         }
@@ -235,19 +264,30 @@ impl Planner {
         if let Status::Moving { next } = self.status
             && now >= self.ready_at
         {
-            self.send_move(next, now, joints, send);
+            self.send_move(next, now, send);
         }
         self.watch(now, joints);
+    }
+
+    /// Advances every move's mirror to `now`.
+    fn follow(&mut self, now: f32) {
+        let dt = self.mirrored_at.map_or(0.0, |at| now - at);
+        if dt > 0.0 {
+            for t in &mut self.tracks {
+                t.mirror.step(dt);
+            }
+        }
+        self.mirrored_at = Some(now);
     }
 
     fn configure(&mut self, send: &mut impl FnMut(Message)) {
         let resend = self.since_asked >= RESEND_PERIODS;
         let mut first_waiting = None;
-        for (j, setup) in self.setup.iter().enumerate().filter(|(_, s)| s.pending != 0) {
+        for (j, &pending) in self.pending.iter().enumerate().filter(|(_, p)| **p != 0) {
             let Some(module) = u8::try_from(j + 1).ok().and_then(ModuleId::new) else { continue };
             first_waiting = first_waiting.or(Some(module));
             if resend && self.tries < TRIES {
-                self.ask(module, setup.pending, send);
+                self.ask(module, pending, send);
             }
         }
         match first_waiting {
@@ -263,44 +303,43 @@ impl Planner {
         }
     }
 
-    /// Sends `module`'s pitch joint the requests whose bits are set in `pending`.
+    /// Sends `module` the requests whose bits are set in `pending`.
     fn ask(&self, module: ModuleId, pending: u8, send: &mut impl FnMut(Message)) {
-        let request = |param, op| {
-            Message::ParamRequest(ParamRequest {
-                dest: Destination::Module(module),
-                axis: Axis::Pitch,
-                param,
-                op,
-            })
+        let request = |axis, param, op| {
+            Message::ParamRequest(ParamRequest { dest: Destination::Module(module), axis, param, op })
         };
-        for (i, (id, value)) in self.posture.params().iter().enumerate() {
+        for (i, (axis, id, value)) in self.posture.params().iter().enumerate() {
             if pending & (1 << i) != 0 {
-                send(request(*id, ParamOp::Write(*value)));
+                send(request(*axis, *id, ParamOp::Write(*value)));
             }
         }
         let moving = self.posture.moves().iter().find(|m| m.module == module);
         if let (true, Some(id), Some(m)) = (pending & ACCEL_BIT != 0, param("accel_limit"), moving) {
-            send(request(id, ParamOp::Write(m.accel)));
+            send(request(Axis::Pitch, id, ParamOp::Write(m.accel)));
         }
         if let (true, Some(id)) = (pending & SPEED_BIT != 0, param("speed_limit")) {
-            send(request(id, ParamOp::Read));
+            send(request(Axis::Pitch, id, ParamOp::Read));
         }
     }
 
-    fn send_move(&mut self, next: usize, now: f32, joints: &[JointView], send: &mut impl FnMut(Message)) {
-        let Some(m) = self.posture.moves().get(next) else {
+    fn send_move(&mut self, next: usize, now: f32, send: &mut impl FnMut(Message)) {
+        let Some(&m) = self.posture.moves().get(next) else {
             self.status = Status::Settling;
             return;
         };
-        let Some(config) = self.setup.get(slot(m.module)).and_then(|s| s.config()) else {
+        let Some(track) = self.tracks.get_mut(next) else { return };
+        let Some(config) = track.config() else {
             self.status = Status::Settling;
             return;
         };
-        let Some(view) = joints.get(slot(m.module)) else { return };
-        let limits = config.shaper(Some(m.speed));
-        let plan = Shaper::plan(view.pitch.to_si(), view.pitch_speed.to_si(), m.target, limits);
-        let settle_at = now + plan.settle_time(SETTLE_BAND);
+        // The joint, in Position mode, retargets from its own reference: so does its mirror.
+        let mirror = &mut track.mirror;
+        mirror.retarget(m.target, config.shaper(Some(m.speed)));
+        let settle_at = now + mirror.settle_time(SETTLE_BAND);
         send(position(m.module, Axis::Pitch, m.target, m.speed));
+        if let Some(h) = self.held.get_mut(slot(m.module)) {
+            *h = m.target;
+        }
         if let Some(log) = self.log.get_mut(next) {
             log.sent_at = Some(now);
             log.settle_at = Some(settle_at);
@@ -369,7 +408,7 @@ mod tests {
         posture.push(Move { module: module(2), target: 0.5, speed: SPEED, accel: 3.0 }).unwrap();
         posture.push(Move { module: module(1), target: 0.3, speed: SPEED, accel: 1.0 }).unwrap();
         let mut p = Planner::new();
-        posture.set_param(param("governor_gain").unwrap(), 10.0).unwrap();
+        posture.set_param(Axis::Pitch, param("governor_gain").unwrap(), 10.0).unwrap();
         p.start(posture, 3);
         p
     }

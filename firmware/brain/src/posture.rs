@@ -1,11 +1,9 @@
 //! A posture of the pitch axis as the planner runs it: which joints move, where to, in which order,
-//! and under which shaper limits (thesis section 5.2). Built by the caller (a host loads it from a
+//! and under which shaper limits (thesis section 5.2), and the joint parameters its loads need. Built by the caller (a host loads it from a
 //! posture file, a robot from flash); the brain only checks it.
 
 use heapless::Vec;
-use snake_protocol::{ModuleId, ParamId};
-
-use crate::brain::MAX_JOINTS;
+use snake_protocol::{Axis, ModuleId, ParamId};
 
 /// One move of the sequence: the pitch joint of `module` goes to `target` through its shaper.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -24,7 +22,7 @@ pub struct Move {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[repr(u8)]
 pub enum PostureError {
-    /// More moves than the robot has joints ([`MAX_JOINTS`]).
+    /// More than [`MAX_MOVES`] moves.
     TooManyMoves = 1,
     /// A target, speed or acceleration is not finite.
     NotFinite = 2,
@@ -36,18 +34,21 @@ pub enum PostureError {
     NoSuchJoint = 5,
     /// More than [`MAX_PARAMS`] parameters.
     TooManyParams = 6,
-    /// The shaper acceleration is each move's own, not a posture parameter.
+    /// The pitch shaper's acceleration is each move's own, not a posture parameter.
     AccelIsPerMove = 7,
 }
 
-/// Most joint parameters a posture sets on the pitch joints.
+/// Most joint parameters a posture sets.
 pub const MAX_PARAMS: usize = 6;
+/// Most moves in a posture: enough for every pitch joint of a 17-module robot. The brain's RAM
+/// (32 KiB on the STM32G474 image) holds the planner at this size, not at 62.
+pub const MAX_MOVES: usize = 16;
 
 /// A sequence of moves, run in order.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Posture {
-    moves: Vec<Move, MAX_JOINTS>,
-    params: Vec<(ParamId, f32), MAX_PARAMS>,
+    moves: Vec<Move, MAX_MOVES>,
+    params: Vec<(Axis, ParamId, f32), MAX_PARAMS>,
 }
 
 impl Posture {
@@ -70,24 +71,25 @@ impl Posture {
         self.moves.push(m).map_err(|_| PostureError::TooManyMoves)
     }
 
-    /// Sets joint parameter `id` to `value` on every pitch joint before the sequence (the pitch
-    /// axis's own tuning: it lifts the body, the yaw axis drags it).
-    pub fn set_param(&mut self, id: ParamId, value: f32) -> Result<(), PostureError> {
+    /// Sets joint parameter `id` of `axis` to `value` on every joint module before the sequence:
+    /// the tuning the posture's loads need (the pitch axis lifts the body, the yaw axis of a robot
+    /// standing in a posture holds it against twisting; the crawling tuning does neither).
+    pub fn set_param(&mut self, axis: Axis, id: ParamId, value: f32) -> Result<(), PostureError> {
         if !value.is_finite() {
             return Err(PostureError::NotFinite);
         }
-        if snake_joint::PARAMS.iter().any(|p| p.id == id && p.name == "accel_limit") {
+        if axis == Axis::Pitch && snake_joint::PARAMS.iter().any(|p| p.id == id && p.name == "accel_limit") {
             return Err(PostureError::AccelIsPerMove);
         }
-        match self.params.iter_mut().find(|(p, _)| *p == id) {
-            Some(slot) => slot.1 = value,
-            None => self.params.push((id, value)).map_err(|_| PostureError::TooManyParams)?,
+        match self.params.iter_mut().find(|(a, p, _)| (*a, *p) == (axis, id)) {
+            Some(slot) => slot.2 = value,
+            None => self.params.push((axis, id, value)).map_err(|_| PostureError::TooManyParams)?,
         }
         Ok(())
     }
 
-    /// The parameters it sets on every pitch joint.
-    pub fn params(&self) -> &[(ParamId, f32)] {
+    /// The parameters it sets on every joint module, with their axis.
+    pub fn params(&self) -> &[(Axis, ParamId, f32)] {
         &self.params
     }
 

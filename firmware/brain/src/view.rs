@@ -36,8 +36,6 @@ pub struct JointView {
     pub yaw_heard: Heard,
     /// Last pitch angle reported.
     pub pitch: Angle,
-    /// Last pitch speed reported.
-    pub pitch_speed: Speed,
     /// Latched faults of yaw and pitch.
     pub faults: [FaultSet; 2],
     /// Node state from its last heartbeat.
@@ -55,7 +53,6 @@ impl JointView {
         yaw_speed: Speed::ZERO,
         yaw_heard: Heard(None),
         pitch: Angle::ZERO,
-        pitch_speed: Speed::ZERO,
         faults: [FaultSet::EMPTY; 2],
         state: None,
         modes: [Mode::Off; 2],

@@ -9,6 +9,8 @@
 //! speed_deg_s = 40       # shaper speed limit of every move
 //! accel_deg_s2 = 120     # shaper acceleration of the first move ...
 //! accel_ratio = 0.3333   # ... and each next move's, as a fraction of the one before
+//! params = { governor_gain = 3.0 }      # written to every pitch joint first
+//! yaw_params = { governor_gain = 3.0 }  # ... and every yaw joint
 //! lifted = [1, 2]        # modules off the ground at the end
 //! transit = []           # modules the sequence lifts on its way and sets down again
 //! moves = [{ module = 1, angle_deg = 40 }, { module = 2, angle_deg = 40 }]
@@ -67,6 +69,9 @@ pub struct PostureFile {
     /// Joint parameters (by name, as in `docs/joint.md`) written to every pitch joint first.
     #[serde(default)]
     pub params: BTreeMap<String, f32>,
+    /// The same for every yaw joint (a standing robot's; a crawling one keeps its gait's tuning).
+    #[serde(default)]
+    pub yaw_params: BTreeMap<String, f32>,
     /// The moves, in order.
     pub moves: Vec<MoveSpec>,
 }
@@ -132,14 +137,16 @@ impl PostureFile {
     /// The posture the brain runs, with each move's acceleration from the ratio rule.
     pub fn posture(&self) -> Result<Posture, PostureFileError> {
         let mut posture = Posture::new();
-        if let Some(name) = self.params.keys().find(|n| !PARAMS.iter().any(|p| p.name == n.as_str())) {
-            return Err(PostureFileError::UnknownParam(name.clone()));
-        }
-        // In the table's order, which puts each gain's minimum before its maximum: lowering a
-        // range then never passes through minimum > maximum, which the joint refuses.
-        for p in PARAMS {
-            if let Some(value) = self.params.get(p.name) {
-                posture.set_param(p.id, *value).map_err(PostureFileError::Posture)?;
+        for (axis, params) in [(Axis::Pitch, &self.params), (Axis::Yaw, &self.yaw_params)] {
+            if let Some(name) = params.keys().find(|n| !PARAMS.iter().any(|p| p.name == n.as_str())) {
+                return Err(PostureFileError::UnknownParam(name.clone()));
+            }
+            // In the table's order, which puts each gain's minimum before its maximum: lowering a
+            // range then never passes through minimum > maximum, which the joint refuses.
+            for p in PARAMS {
+                if let Some(value) = params.get(p.name) {
+                    posture.set_param(axis, p.id, *value).map_err(PostureFileError::Posture)?;
+                }
             }
         }
         let mut accel = self.accel_deg_s2.to_radians();
@@ -186,6 +193,8 @@ pub struct PostureSample {
     pub time: f64,
     /// True pitch angle of each joint, rad.
     pub angle: Vec<f32>,
+    /// True yaw angle of each joint, rad.
+    pub yaw: Vec<f32>,
     /// True pitch speed, rad/s.
     pub speed: Vec<f32>,
     /// Pitch torque applied, N m.
@@ -235,6 +244,7 @@ fn sample(sil: &Sil) -> PostureSample {
     PostureSample {
         time: sim.time(),
         angle: states.iter().map(|(a, _)| a[pitch]).collect(),
+        yaw: states.iter().map(|(a, _)| a[Axis::Yaw.index()]).collect(),
         speed: states.iter().map(|(_, s)| s[pitch]).collect(),
         torque: sim.applied().iter().map(|t| t[pitch]).collect(),
         command: shapers.iter().map(|s| s.target()).collect(),
@@ -275,6 +285,8 @@ pub struct PostureFigures {
     pub overshoot: Vec<f32>,
     /// Largest |angle| of a joint the posture leaves straight, rad.
     pub drift: Vec<f32>,
+    /// Largest |yaw angle|, rad (the yaw axis stands straight unless a gait runs).
+    pub yaw: Vec<f32>,
     /// Largest |speed| the simulator reports (what the firmware reads), rad/s.
     pub max_speed: Vec<f32>,
     /// Largest |change of angle| over 10 ms, rad/s: the joint's true rate. The simulator's speed
@@ -312,6 +324,7 @@ impl PostureFigures {
                 .collect(),
             overshoot,
             drift,
+            yaw: per_joint(&|s, j| at(&s.yaw, j).abs()),
             max_speed: per_joint(&|s, j| at(&s.speed, j).abs()),
             max_rate: (0..targets.len()).map(|j| max_rate(samples, j)).collect(),
             max_torque: per_joint(&|s, j| at(&s.torque, j).abs()),
@@ -342,6 +355,7 @@ pub fn report(planner: &Planner, f: &PostureFigures) -> String {
     out += &format!("  final error, deg:    {}\n", deg(&f.final_error));
     out += &format!("  overshoot, deg:      {}\n", deg(&f.overshoot));
     out += &format!("  straight joints' drift, deg: {}\n", deg(&f.drift));
+    out += &format!("  largest yaw, deg:    {}\n", deg(&f.yaw));
     out += &format!("  peak speed, deg/s:   {} (as the simulator reports it)\n", deg(&f.max_speed));
     out += &format!("  peak rate, deg/s:    {} (the angle's change over 10 ms)\n", deg(&f.max_rate));
     out += &format!("  peak torque, N m:    {torque}\n");
