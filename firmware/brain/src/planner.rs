@@ -2,16 +2,17 @@
 //! at a time over the robot bus, in Position mode, and sends the next joint's setpoint when the
 //! previous one is predicted to settle within [`SETTLE_BAND`] of its target.
 //!
-//! The prediction is the joint's own: the planner runs a mirror of each pitch joint's
+//! The prediction is the joint's own: the planner runs a mirror of each moving joint's
 //! `snake_joint::Shaper`, retargeted as the joint retargets its own in Position mode (from its
 //! reference, not its measured state), under the limits the joint will use (`JointConfig::shaper`
 //! with the speed limit and acceleration the joint confirmed). The reported angles only decide
-//! when a joint is in the band. A Setpoint carries a speed limit but
-//! no acceleration, so before the sequence the planner writes each moving joint's `accel_limit`
-//! (and reads its `speed_limit`), and the posture's parameters to every joint module (the loads of
-//! a posture are not those of crawling), with `ParamRequest` frames, and starts only when
-//! every joint has answered: parameter frames rank below setpoints on the bus, so writing them in the same period
-//! as the setpoint would shape it with the old value.
+//! when a joint is in the band.
+//!
+//! A Setpoint carries a speed limit but no acceleration, so before the sequence the planner writes
+//! each moving joint's `accel_limit` (and reads its `speed_limit`), and the posture's parameters
+//! to every joint module (the loads of a posture are not those of crawling), with `ParamRequest`
+//! frames, and starts only when every joint has answered: parameter frames rank below setpoints on
+//! the bus, so writing them in the same period as the setpoint would shape it with the old value.
 //!
 //! Any fault on a pitch joint, a refused parameter, a joint that does not answer, or a joint
 //! outside the band after the sequence stops the planner: no further setpoint goes out, the joints
@@ -32,10 +33,14 @@ use crate::view::JointView;
 pub const SETTLE_BAND: f32 = core::f32::consts::PI / 180.0;
 /// How long after its predicted settle time the last joint may still be outside the band, s.
 pub const LAG_GRACE_S: f32 = 1.0;
-/// Periods between resends of unanswered parameter requests.
+/// Periods after a complete round of parameter requests before the unanswered ones go again.
 const RESEND_PERIODS: u32 = 10;
-/// Parameter requests sent before a silent joint stops the planner.
+/// Rounds of parameter requests sent before a silent joint stops the planner.
 const TRIES: u32 = 3;
+/// Parameter requests sent per control period at most: about 1 ms of the robot bus, so the
+/// configuration never crowds out a period's states and commands (all at once, an 11-module
+/// posture's 68 requests held a joint state back 18 ms).
+const REQUESTS_PER_PERIOD: usize = 8;
 
 /// Why the planner stopped a sequence.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -140,7 +145,9 @@ pub struct Planner {
     ready_at: f32,
     /// The time the mirrors stand at, s.
     mirrored_at: Option<f32>,
-    /// Periods since the parameter requests were last sent.
+    /// Each joint module's requests sent in this round.
+    asked: Vec<u8, MAX_JOINTS>,
+    /// Periods since the round of parameter requests was complete.
     since_asked: u32,
     tries: u32,
 }
@@ -168,6 +175,7 @@ impl Planner {
             status: Status::Idle,
             ready_at: 0.0,
             mirrored_at: None,
+            asked: Vec::new(),
             since_asked: 0,
             tries: 0,
         }
@@ -200,8 +208,9 @@ impl Planner {
         self.posture = posture;
         self.status = Status::Configuring;
         self.ready_at = 0.0;
-        self.since_asked = RESEND_PERIODS;
-        self.tries = 0;
+        self.asked = core::iter::repeat_n(0, joints).collect();
+        self.since_asked = 0;
+        self.tries = 1;
     }
 
     /// Where the planner is.
@@ -281,44 +290,43 @@ impl Planner {
     }
 
     fn configure(&mut self, send: &mut impl FnMut(Message)) {
-        let resend = self.since_asked >= RESEND_PERIODS;
+        let mut budget = REQUESTS_PER_PERIOD;
         let mut first_waiting = None;
+        let mut round_done = true;
         for (j, &pending) in self.pending.iter().enumerate().filter(|(_, p)| **p != 0) {
             let Some(module) = u8::try_from(j + 1).ok().and_then(ModuleId::new) else { continue };
             first_waiting = first_waiting.or(Some(module));
-            if resend && self.tries < TRIES {
-                self.ask(module, pending, send);
+            let Some(asked) = self.asked.get_mut(j) else { continue };
+            let fresh = pending & !*asked;
+            for bit in (0..8).map(|b| 1u8 << b).filter(|b| fresh & b != 0) {
+                if budget == 0 {
+                    round_done = false;
+                    break;
+                }
+                if let Some(msg) = request(&self.posture, module, bit) {
+                    send(msg);
+                }
+                budget -= 1;
+                *asked |= bit;
             }
         }
         match first_waiting {
             None => self.status = Status::Moving { next: 0 },
-            Some(module) if resend && self.tries >= TRIES => {
-                self.status = Status::Aborted(Abort::NoAnswer { module });
-            }
-            Some(_) if resend => {
+            // The round goes on next period.
+            Some(_) if !round_done => {}
+            Some(module) => {
+                self.since_asked += 1;
+                if self.since_asked < RESEND_PERIODS {
+                    return;
+                }
+                if self.tries >= TRIES {
+                    self.status = Status::Aborted(Abort::NoAnswer { module });
+                    return;
+                }
                 self.tries += 1;
-                self.since_asked = 1;
+                self.since_asked = 0;
+                self.asked.iter_mut().for_each(|a| *a = 0);
             }
-            Some(_) => self.since_asked += 1,
-        }
-    }
-
-    /// Sends `module` the requests whose bits are set in `pending`.
-    fn ask(&self, module: ModuleId, pending: u8, send: &mut impl FnMut(Message)) {
-        let request = |axis, param, op| {
-            Message::ParamRequest(ParamRequest { dest: Destination::Module(module), axis, param, op })
-        };
-        for (i, (axis, id, value)) in self.posture.params().iter().enumerate() {
-            if pending & (1 << i) != 0 {
-                send(request(*axis, *id, ParamOp::Write(*value)));
-            }
-        }
-        let moving = self.posture.moves().iter().find(|m| m.module == module);
-        if let (true, Some(id), Some(m)) = (pending & ACCEL_BIT != 0, param("accel_limit"), moving) {
-            send(request(Axis::Pitch, id, ParamOp::Write(m.accel)));
-        }
-        if let (true, Some(id)) = (pending & SPEED_BIT != 0, param("speed_limit")) {
-            send(request(Axis::Pitch, id, ParamOp::Read));
         }
     }
 
@@ -373,6 +381,22 @@ impl Planner {
             Some(_) => self.status,
         };
     }
+}
+
+/// The request of `posture`'s configuration that `bit` stands for, to `module`.
+fn request(posture: &Posture, module: ModuleId, bit: u8) -> Option<Message> {
+    let (axis, param, op) = match bit {
+        ACCEL_BIT => {
+            let m = posture.moves().iter().find(|m| m.module == module)?;
+            (Axis::Pitch, param("accel_limit")?, ParamOp::Write(m.accel))
+        }
+        SPEED_BIT => (Axis::Pitch, param("speed_limit")?, ParamOp::Read),
+        _ => {
+            let &(axis, id, value) = posture.params().get(usize::try_from(bit.trailing_zeros()).ok()?)?;
+            (axis, id, ParamOp::Write(value))
+        }
+    };
+    Some(Message::ParamRequest(ParamRequest { dest: Destination::Module(module), axis, param, op }))
 }
 
 /// The index of `module`'s joint in the brain's views (module 1's first).
@@ -482,6 +506,23 @@ mod tests {
         let _ = period(&mut p, done_at, &arrived);
         assert_eq!(p.status(), Status::Done);
         assert!(p.log().iter().all(|l| l.settled_at.is_some()));
+    }
+
+    #[test]
+    fn the_configuration_is_spread_over_periods() {
+        let mut posture = Posture::new();
+        for name in ["governor_gain", "spd_kp_min", "spd_kp_max"] {
+            posture.set_param(Axis::Pitch, param(name).unwrap(), 1.0).unwrap();
+        }
+        posture.push(Move { module: module(1), target: 0.3, speed: SPEED, accel: 1.0 }).unwrap();
+        let mut p = Planner::new();
+        p.start(posture, 10);
+        let joints = [JointView::UNHEARD; 10];
+        let sent: std::vec::Vec<usize> =
+            (0..6).map(|k| period(&mut p, k as f32 * 0.01, &joints).len()).collect();
+        // Three parameters on ten joints and the moving joint's two: 32 requests, 8 a period.
+        assert_eq!(sent, [8, 8, 8, 8, 0, 0]);
+        assert_eq!(p.status(), Status::Configuring);
     }
 
     #[test]

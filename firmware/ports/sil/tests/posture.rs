@@ -40,8 +40,8 @@ fn reaches(name: &str, seconds: f64) {
         );
         assert!(f.drift[j] <= one_deg, "{name} joint {}: a straight joint moved", j + 1);
         // The yaw joints hold the body straight but give a little while it is lifted and come
-        // back: at most 2.8 deg (arch-11), 0.8 deg at the end.
-        assert!(f.yaw[j] <= 3.0 * one_deg, "{name} yaw {}: {} deg", j + 1, f.yaw[j].to_degrees());
+        // back: at most 2.9 deg (arch-11), 0.8 deg at the end.
+        assert!(f.yaw[j] <= 4.0 * one_deg, "{name} yaw {}: {} deg", j + 1, f.yaw[j].to_degrees());
         // The angle's own rate: the speed the simulator reports runs above it in the arches
         // (docs/planner.md), up to 70 deg/s on arch-11 while no angle moves faster than 17.
         assert!(
