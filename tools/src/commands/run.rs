@@ -36,9 +36,10 @@ pub struct Args {
     #[arg(long, default_value = "inproc")]
     plant: String,
     /// What drives the yaw joints: `policy` (the brain runs a trained policy blob and sends Torque
-    /// commands) or `serpenoid` (Position-mode setpoints of the serpenoid gait).
-    #[arg(long, default_value = "policy", value_parser = ["policy", "serpenoid"])]
-    gait: String,
+    /// commands) or `serpenoid` (Position-mode setpoints of the serpenoid gait). Default: the policy
+    /// where there is one (--policy, or the shipped one for 9 modules), else the serpenoid.
+    #[arg(long, value_parser = ["policy", "serpenoid"])]
+    gait: Option<String>,
     /// The policy blob (`snake train` writes one); default: the shipped 9-module policy
     /// (experiments/td3-n9-zero).
     #[arg(long)]
@@ -79,6 +80,7 @@ pub struct Args {
 /// The 9-module policy the main command runs: TD3, 150,000 steps from zero initial states
 /// (docs/EXPERIMENTS.md, experiment 1).
 const SHIPPED_POLICY: &[u8] = include_bytes!("../../../experiments/td3-n9-zero/policy.blob");
+const SHIPPED_MODULES: usize = 9;
 
 fn rate(name: &str, v: f64) -> Result<f64, String> {
     if (0.0..=1.0).contains(&v) { Ok(v) } else { Err(format!("--{name} {v}: a rate is between 0 and 1")) }
@@ -105,7 +107,11 @@ pub fn exec(args: &Args) -> Result<(), String> {
         return Err(format!("--seconds {}: must be positive", args.seconds));
     }
     let modules = usize::from(args.modules);
-    let mut cfg = if args.gait == "policy" {
+    let policy = match args.gait.as_deref() {
+        Some(g) => g == "policy",
+        None => args.policy.is_some() || (modules == SHIPPED_MODULES && !sockets),
+    };
+    let mut cfg = if policy {
         if sockets {
             return Err(
                 "the policy runs on the in-process buses; SocketCAN runs take --gait serpenoid".into()
@@ -113,7 +119,12 @@ pub fn exec(args: &Args) -> Result<(), String> {
         }
         let blob = match &args.policy {
             Some(path) => std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?,
-            None => SHIPPED_POLICY.to_vec(),
+            None if modules == SHIPPED_MODULES => SHIPPED_POLICY.to_vec(),
+            None => {
+                return Err(format!(
+                    "the shipped policy is for {SHIPPED_MODULES} modules: give --policy or --gait serpenoid"
+                ));
+            }
         };
         SilConfig::with_policy(modules, blob)
     } else {
