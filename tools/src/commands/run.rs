@@ -5,7 +5,7 @@ use std::io::BufWriter;
 use std::path::PathBuf;
 
 use indicatif::{ProgressBar, ProgressStyle};
-use snake_sil::hub::LinkFaults;
+use snake_sil::faulty::FaultArgs;
 use snake_sil::record::{write_candump, write_pcap};
 use snake_sil::{Babbler, Crash, Sil, SilConfig};
 use snake_sim::{GroundModel, RobotSpec, SurfaceChoice, report};
@@ -82,8 +82,17 @@ pub struct Args {
 const SHIPPED_POLICY: &[u8] = include_bytes!("../../../experiments/td3-n9-zero/policy.blob");
 const SHIPPED_MODULES: usize = 9;
 
-fn rate(name: &str, v: f64) -> Result<f64, String> {
-    if (0.0..=1.0).contains(&v) { Ok(v) } else { Err(format!("--{name} {v}: a rate is between 0 and 1")) }
+impl Args {
+    /// The robot-bus fault options, as the hub and the node processes both take them.
+    fn faults(&self) -> FaultArgs {
+        FaultArgs {
+            drop: self.drop,
+            duplicate: self.duplicate,
+            delay: self.delay,
+            corrupt: self.corrupt,
+            fault_seed: self.seed,
+        }
+    }
 }
 
 fn crash(text: &str) -> Result<Crash, String> {
@@ -145,13 +154,7 @@ pub fn exec(args: &Args) -> Result<(), String> {
         cfg.control_hz = hz;
         cfg.joint.watchdog_s = cfg.joint.watchdog_s.max(3.0 / hz as f32);
     }
-    cfg.robot_faults = LinkFaults {
-        drop: rate("drop", args.drop)?,
-        duplicate: rate("duplicate", args.duplicate)?,
-        delay: rate("delay", args.delay)?,
-        delay_s: 0.004,
-        corrupt: rate("corrupt", args.corrupt)?,
-    };
+    cfg.robot_faults = args.faults().faults()?;
     cfg.babbler = args.babble_from.map(|from_s| Babbler { id: 0x07F, from_s, until_s: f64::INFINITY });
     cfg.crashes = args.crash.iter().map(|c| crash(c)).collect::<Result<_, _>>()?;
     if sockets {
@@ -261,13 +264,7 @@ mod sockets {
             buses,
             cfg.spec.dt,
             cfg.control_hz,
-            &snake_sil::faulty::FaultArgs {
-                drop: cfg.robot_faults.drop,
-                duplicate: cfg.robot_faults.duplicate,
-                delay: cfg.robot_faults.delay,
-                corrupt: cfg.robot_faults.corrupt,
-                fault_seed: cfg.spec.seed,
-            },
+            &args.faults(),
         )
         .map_err(|e| format!("cannot start the node processes: {e}"))?;
         let mut sil = SocketSil::new(cfg, &args.bus, &args.plant, Duration::from_millis(50))
