@@ -264,7 +264,7 @@ mod sockets {
             buses,
             cfg.spec.dt,
             cfg.control_hz,
-            &args.faults(),
+            &args.faults().into(),
         )
         .map_err(|e| format!("cannot start the node processes: {e}"))?;
         let mut sil = SocketSil::new(cfg, &args.bus, &args.plant, Duration::from_millis(50))

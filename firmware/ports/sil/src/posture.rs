@@ -23,7 +23,7 @@ use serde::Deserialize;
 use snake_brain::{Move, Planner, Posture, PostureError};
 use snake_joint::PARAMS;
 use snake_protocol::{Axis, ModuleId};
-use snake_sim::{GroundModel, ModuleState};
+use snake_sim::{GroundModel, ModuleState, Sim};
 
 use crate::lockstep::{Sil, SilConfig, SilError};
 
@@ -95,6 +95,13 @@ pub enum PostureFileError {
     Posture(PostureError),
     /// A move names a module outside 1..N-1.
     NoSuchJoint(u8),
+    /// The posture is made for another number of modules.
+    Modules {
+        /// The file's `modules`.
+        posture: usize,
+        /// The robot's.
+        robot: usize,
+    },
     /// No joint parameter has this name.
     UnknownParam(String),
 }
@@ -106,6 +113,9 @@ impl std::fmt::Display for PostureFileError {
             Self::Toml(p, e) => write!(f, "{}: {e}", p.display()),
             Self::Posture(e) => write!(f, "the moves do not make a posture: {e:?}"),
             Self::NoSuchJoint(m) => write!(f, "module {m} carries no joint on this robot"),
+            Self::Modules { posture, robot } => {
+                write!(f, "the posture is made for {posture} modules, the robot has {robot}")
+            }
             Self::UnknownParam(name) => write!(f, "no joint parameter is called {name}"),
         }
     }
@@ -163,6 +173,15 @@ impl PostureFile {
         Ok(posture)
     }
 
+    /// [`Self::posture`] for a robot of `modules` modules, refused if the file is made for
+    /// another: its joint numbers and lifted modules mean nothing on a longer or shorter body.
+    pub fn posture_for(&self, modules: usize) -> Result<Posture, PostureFileError> {
+        if self.modules != modules {
+            return Err(PostureFileError::Modules { posture: self.modules, robot: modules });
+        }
+        self.posture()
+    }
+
     /// Each pitch joint's final target, rad (0 for the joints the posture leaves straight).
     pub fn targets(&self) -> Vec<f32> {
         (1..self.modules)
@@ -199,9 +218,10 @@ pub struct PostureSample {
     pub speed: Vec<f32>,
     /// Pitch torque applied, N m.
     pub torque: Vec<f32>,
-    /// The target each joint was last commanded, rad.
+    /// The target each joint was last commanded, rad (empty where the nodes are other processes:
+    /// [`sim_sample`]).
     pub command: Vec<f32>,
-    /// The joint's shaped reference position, rad, and speed, rad/s.
+    /// The joint's shaped reference position, rad, and speed, rad/s (empty like `command`).
     pub reference: Vec<(f32, f32)>,
     /// Every module, head first.
     pub modules: Vec<ModuleState>,
@@ -236,17 +256,8 @@ pub fn run_posture(
 }
 
 fn sample(sil: &Sil) -> PostureSample {
-    let sim = sil.sim();
-    let joints = sim.spec().joints();
-    let states: Vec<_> = (0..joints).map(|j| sim.joint_state(j)).collect();
-    let pitch = Axis::Pitch.index();
     let shapers: Vec<_> = sil.nodes().map(|n| *n.joint(Axis::Pitch).shaper()).collect();
     PostureSample {
-        time: sim.time(),
-        angle: states.iter().map(|(a, _)| a[pitch]).collect(),
-        yaw: states.iter().map(|(a, _)| a[Axis::Yaw.index()]).collect(),
-        speed: states.iter().map(|(_, s)| s[pitch]).collect(),
-        torque: sim.applied().iter().map(|t| t[pitch]).collect(),
         command: shapers.iter().map(|s| s.target()).collect(),
         reference: shapers
             .iter()
@@ -255,6 +266,25 @@ fn sample(sil: &Sil) -> PostureSample {
                 (r.position, r.speed)
             })
             .collect(),
+        ..sim_sample(sil.sim())
+    }
+}
+
+/// What the simulator alone shows of the pitch axis and the body: for a run whose joint nodes are
+/// other processes (`SocketSil`), where their shapers are not visible, so `command` and
+/// `reference` stay empty ([`PostureFigures`] and [`report_figures`] need neither).
+pub fn sim_sample(sim: &Sim) -> PostureSample {
+    let joints = sim.spec().joints();
+    let states: Vec<_> = (0..joints).map(|j| sim.joint_state(j)).collect();
+    let pitch = Axis::Pitch.index();
+    PostureSample {
+        time: sim.time(),
+        angle: states.iter().map(|(a, _)| a[pitch]).collect(),
+        yaw: states.iter().map(|(a, _)| a[Axis::Yaw.index()]).collect(),
+        speed: states.iter().map(|(_, s)| s[pitch]).collect(),
+        torque: sim.applied().iter().map(|t| t[pitch]).collect(),
+        command: Vec::new(),
+        reference: Vec::new(),
         modules: sim.modules(),
     }
 }
@@ -337,7 +367,11 @@ impl PostureFigures {
 /// The planner's moves and the figures of a run, one line each, as `snake posture` and the tests
 /// print them.
 pub fn report(planner: &Planner, f: &PostureFigures) -> String {
-    let deg = |v: &[f32]| v.iter().map(|x| format!("{:.2}", x.to_degrees())).collect::<Vec<_>>().join(" ");
+    format!("{}{}", report_moves(planner), report_figures(f))
+}
+
+/// The planner's moves, one line each: when each was sent, predicted and measured to settle.
+pub fn report_moves(planner: &Planner) -> String {
     let time = |v: Option<f32>| v.map_or("-".to_string(), |v| format!("{v:.2} s"));
     let mut out = String::new();
     for (m, log) in planner.posture().moves().iter().zip(planner.log()) {
@@ -351,6 +385,14 @@ pub fn report(planner: &Planner, f: &PostureFigures) -> String {
             time(log.settled_at),
         );
     }
+    out
+}
+
+/// The figures of a run, one line each (what the simulator measured: the planner's log, in the
+/// brain, may be another process's).
+pub fn report_figures(f: &PostureFigures) -> String {
+    let deg = |v: &[f32]| v.iter().map(|x| format!("{:.2}", x.to_degrees())).collect::<Vec<_>>().join(" ");
+    let mut out = String::new();
     let torque = f.max_torque.iter().map(|t| format!("{t:.2}")).collect::<Vec<_>>().join(" ");
     out += &format!("  final error, deg:    {}\n", deg(&f.final_error));
     out += &format!("  overshoot, deg:      {}\n", deg(&f.overshoot));

@@ -10,10 +10,25 @@ use crate::faulty::FaultArgs;
 #[derive(Debug)]
 pub struct NodeProcesses(Vec<Child>);
 
+/// What the node processes are told beyond their buses and rates.
+#[derive(Clone, Debug, Default)]
+pub struct NodeArgs {
+    /// Faults each node injects into what it sends on the robot bus (its own seed: the fault seed
+    /// and its node id).
+    pub faults: FaultArgs,
+    /// Further `brain-node` arguments (`--posture NAME`).
+    pub brain: Vec<String>,
+}
+
+impl From<FaultArgs> for NodeArgs {
+    fn from(faults: FaultArgs) -> Self {
+        Self { faults, brain: Vec::new() }
+    }
+}
+
 impl NodeProcesses {
     /// Starts `joint_node` for modules 1..`modules` and `brain_node`, on `bus` and `plant`, with the
-    /// joints ticking every `dt` seconds and the brain at `hz`, each injecting `faults` into what it
-    /// sends on the robot bus (its own seed: the fault seed and its node id).
+    /// joints ticking every `dt` seconds and the brain at `hz`, given `args`.
     pub fn start(
         joint_node: &Path,
         brain_node: &Path,
@@ -21,16 +36,16 @@ impl NodeProcesses {
         (bus, plant): (&str, &str),
         dt: f32,
         hz: u32,
-        faults: &FaultArgs,
+        args: &NodeArgs,
     ) -> io::Result<Self> {
-        let faults = faults.to_args();
+        let faults = args.faults.to_args();
         let mut nodes = Self(Vec::new());
         for m in 1..modules {
-            let args = ["--id", &m.to_string(), "--bus", bus, "--plant", plant, "--dt", &dt.to_string()];
-            nodes.0.push(Command::new(joint_node).args(args).args(&faults).spawn()?);
+            let joint = ["--id", &m.to_string(), "--bus", bus, "--plant", plant, "--dt", &dt.to_string()];
+            nodes.0.push(Command::new(joint_node).args(joint).args(&faults).spawn()?);
         }
-        let args = ["--modules", &modules.to_string(), "--bus", bus, "--hz", &hz.to_string()];
-        nodes.0.push(Command::new(brain_node).args(args).args(&faults).spawn()?);
+        let brain = ["--modules", &modules.to_string(), "--bus", bus, "--hz", &hz.to_string()];
+        nodes.0.push(Command::new(brain_node).args(brain).args(&faults).args(&args.brain).spawn()?);
         Ok(nodes)
     }
 }

@@ -78,7 +78,19 @@ impl SocketSil {
     }
 
     /// Runs for `seconds` of simulated time.
-    pub fn run(&mut self, seconds: f64, mut progress: impl FnMut(f64)) -> Result<SilReport, SilError> {
+    pub fn run(&mut self, seconds: f64, progress: impl FnMut(f64)) -> Result<SilReport, SilError> {
+        self.run_with(seconds, progress, |_| {})
+    }
+
+    /// [`Self::run`], handing the simulator to `each_step` after every physics step: the nodes are
+    /// other processes, so what a run measures beyond the report comes from the simulator alone
+    /// (`posture::sim_sample`).
+    pub fn run_with(
+        &mut self,
+        seconds: f64,
+        mut progress: impl FnMut(f64),
+        mut each_step: impl FnMut(&Sim),
+    ) -> Result<SilReport, SilError> {
         let dt = f64::from(self.sim.dt());
         let steps = (seconds / dt).round() as u64;
         let per_period = ((1.0 / (f64::from(self.cfg.control_hz.max(1)) * dt)).round() as u64).max(1);
@@ -99,6 +111,7 @@ impl SocketSil {
             let torques: Vec<[f32; 2]> = answers.into_iter().map(|t| t.unwrap_or([0.0; 2])).collect();
             self.stats.observe(&self.sim, &torques);
             self.sim.step(&torques);
+            each_step(&self.sim);
             // The robot-bus traffic the simulator's socket sees: everything but its own frames.
             while let Some(f) = self.robot.recv(Duration::ZERO)? {
                 self.robot_bits += u64::from(f.bits());

@@ -1,6 +1,8 @@
 //! Postures on the pitch axis, run by the brain's planner over the in-process robot bus against
 //! the simulated robot (`docs/planner.md`).
 
+mod common;
+
 use snake_brain::{Abort, Status};
 use snake_protocol::{Axis, Fault};
 use snake_sil::posture::{MoveSpec, PostureFigures, PostureFile, PostureSample, report, run_posture};
@@ -8,9 +10,7 @@ use snake_sil::{Sil, SilConfig};
 use snake_sim::FaultSpec;
 
 fn run(file: &PostureFile, sil: &mut Sil, seconds: f64) -> Vec<PostureSample> {
-    let samples = run_posture(sil, file, seconds, 1).unwrap();
-    // From the posture's start: before it the robot settles onto its wheels.
-    samples.into_iter().filter(|s| s.time >= file.start_s).collect()
+    common::from_start(file, run_posture(sil, file, seconds, 1).unwrap())
 }
 
 /// Runs the posture `name` for `seconds` and checks every figure the issue asks for.
@@ -23,40 +23,8 @@ fn reaches(name: &str, seconds: f64) {
     println!("{name}: {:?}", planner.status());
     println!("{}", report(planner, &f));
     assert_eq!(planner.status(), Status::Done, "{name}");
-    let one_deg = 1f32.to_radians();
-    let spec = sil.sim().spec();
-    for j in 0..f.final_error.len() {
-        assert!(
-            f.final_error[j] <= one_deg,
-            "{name} joint {}: {} deg off",
-            j + 1,
-            f.final_error[j].to_degrees()
-        );
-        assert!(
-            f.overshoot[j] < one_deg,
-            "{name} joint {}: overshoot {}",
-            j + 1,
-            f.overshoot[j].to_degrees()
-        );
-        assert!(f.drift[j] <= one_deg, "{name} joint {}: a straight joint moved", j + 1);
-        // The yaw joints hold the body straight but give a little while it is lifted and come
-        // back: at most 2.9 deg (arch-11), 0.8 deg at the end.
-        assert!(f.yaw[j] <= 4.0 * one_deg, "{name} yaw {}: {} deg", j + 1, f.yaw[j].to_degrees());
-        // The angle's own rate: the speed the simulator reports runs above it in the arches
-        // (docs/planner.md), up to 70 deg/s on arch-11 while no angle moves faster than 17.
-        assert!(
-            f.max_rate[j] <= spec.speed_limit(),
-            "{name} joint {}: {} deg/s",
-            j + 1,
-            f.max_rate[j].to_degrees()
-        );
-        assert!(f.max_torque[j] <= spec.torque_limit, "{name} joint {}", j + 1);
-    }
+    common::assert_reached(name, &file, &f, sil.sim().spec());
     assert_eq!(sil.sim().clamped(), 0, "{name}: no torque command beyond the limit");
-    assert!(f.lost_contact.is_empty(), "{name}: modules {:?} lost the ground", f.lost_contact);
-    for m in &file.lifted {
-        assert!(!f.final_contact[m - 1], "{name}: module {m} should be off the ground");
-    }
     for n in sil.nodes() {
         assert!(n.joint(Axis::Pitch).faults().is_empty() && n.joint(Axis::Yaw).faults().is_empty());
         assert_eq!(n.counters().rejected, 0, "{name}: every parameter and setpoint accepted");

@@ -3,24 +3,29 @@
 //! --ignored`.
 #![cfg(target_os = "linux")]
 
+mod common;
+
 use std::path::Path;
 use std::process::Command;
 use std::time::Duration;
 
 use snake_protocol::{Message, Mode, Source};
 use snake_sil::faulty::FaultArgs;
-use snake_sil::processes::NodeProcesses;
+use snake_sil::posture::{
+    PostureFigures, PostureFile, PostureSample, report, report_figures, run_posture, sim_sample,
+};
+use snake_sil::processes::{NodeArgs, NodeProcesses};
 use snake_sil::socketcan_bus::SocketCanBus;
 use snake_sil::sockets::SocketSil;
 use snake_sil::{CanBus, Sil, SilConfig};
 
-fn start_faulty_nodes(modules: usize, faults: &FaultArgs) -> NodeProcesses {
+fn start_nodes_with(modules: usize, args: &NodeArgs) -> NodeProcesses {
     let bins = (Path::new(env!("CARGO_BIN_EXE_joint-node")), Path::new(env!("CARGO_BIN_EXE_brain-node")));
-    NodeProcesses::start(bins.0, bins.1, modules, ("vcan0", "vcan1"), 0.001, 100, faults).unwrap()
+    NodeProcesses::start(bins.0, bins.1, modules, ("vcan0", "vcan1"), 0.001, 100, args).unwrap()
 }
 
 fn start_nodes(modules: usize) -> NodeProcesses {
-    start_faulty_nodes(modules, &FaultArgs::default())
+    start_nodes_with(modules, &NodeArgs::default())
 }
 
 /// One 20 s run of nine processes; the distance and the late answers.
@@ -94,7 +99,7 @@ fn an_emergency_stop_sent_with_cansend_is_obeyed() {
 fn faults_injected_by_every_sender_leave_the_robot_safe() {
     // Every process drops, duplicates, delays and corrupts 2 % of what it sends on the robot bus.
     let faults = FaultArgs { drop: 0.02, duplicate: 0.02, delay: 0.02, corrupt: 0.02, fault_seed: 5 };
-    let _nodes = start_faulty_nodes(5, &faults);
+    let _nodes = start_nodes_with(5, &faults.into());
     let cfg = SilConfig::new(5);
     let spec = cfg.spec.clone();
     let mut sil = SocketSil::new(cfg, "vcan0", "vcan1", Duration::from_secs(2)).unwrap();
@@ -134,4 +139,58 @@ fn a_replayed_log_reaches_candump_frame_for_frame() {
         snake_sil::record::parse_candump(&text).unwrap().into_iter().map(|(_, d)| d.frame).collect();
     println!("replayed {sent} frames, candump captured {}", heard.len());
     assert_eq!(heard, log.iter().map(|d| d.frame).collect::<Vec<_>>());
+}
+
+/// The pitch angles of the last sample, deg.
+fn final_angles(samples: &[PostureSample]) -> String {
+    let last = samples.last().map(|s| s.angle.as_slice()).unwrap_or_default();
+    last.iter().map(|a| format!("{:.2}", a.to_degrees())).collect::<Vec<_>>().join(" ")
+}
+
+// Named to sort after the nine-process crawl, which must run first (see above).
+#[test]
+#[ignore = "needs vcan0 and vcan1: run inside the VM (.ci/vm-test.sh)"]
+fn l_shape_7_on_vcan_reaches_every_angle_as_in_process() {
+    let name = "l-shape-7";
+    let seconds = 7.0;
+    let file = PostureFile::find(name).unwrap();
+    let mut inproc = Sil::new(file.sil_config()).unwrap();
+    let reference = common::from_start(&file, run_posture(&mut inproc, &file, seconds, 1).unwrap());
+    let planner = inproc.brain().planner();
+    println!(
+        "{name} in-process: {:?}\n{}",
+        planner.status(),
+        report(planner, &PostureFigures::measure(&file, &reference))
+    );
+
+    // The brain-node prints its planner's moves and end on stderr.
+    let brain = vec!["--posture".to_string(), name.to_string()];
+    let _nodes = start_nodes_with(file.modules, &NodeArgs { brain, ..NodeArgs::default() });
+    let cfg = file.sil_config();
+    let spec = cfg.spec.clone();
+    // As generous as the crawl's: the VM runs seven processes on one emulated core.
+    let mut sil = SocketSil::new(cfg, "vcan0", "vcan1", Duration::from_secs(2)).unwrap();
+    sil.wait_for_nodes(Duration::from_secs(30)).unwrap();
+    let mut samples = Vec::new();
+    let mut clamped = 0;
+    let run = sil
+        .run_with(
+            seconds,
+            |_| {},
+            |sim| {
+                samples.push(sim_sample(sim));
+                clamped = sim.clamped();
+            },
+        )
+        .unwrap();
+    let samples = common::from_start(&file, samples);
+    let f = PostureFigures::measure(&file, &samples);
+    println!("{name} on vcan, {} late answers:\n{}", run.stats.late, report_figures(&f));
+    println!(
+        "{name} final pitch angles, deg: vcan {}; in-process {}",
+        final_angles(&samples),
+        final_angles(&reference)
+    );
+    common::assert_reached(name, &file, &f, &spec);
+    assert_eq!(clamped, 0, "{name}: no torque command beyond the limit");
 }

@@ -3,13 +3,18 @@
 //! `brain-node --modules 9 --bus vcan0`: the brain's control period starts when the estimator's
 //! body state of module 1 arrives (host-sim sends the body states at the control rate, so the
 //! brain follows the simulator's time, as it would follow a motion-capture feed).
+//!
+//! `--posture l-shape-7` (a name from `postures/` or a file) starts that posture at its `start_s`,
+//! counted in periods from the first body state, with the yaw axis standing still as in
+//! `PostureFile::sil_config`; the planner's end (Done, Aborted) goes to stderr.
 
 use std::process::ExitCode;
 use std::time::Duration;
 
 use clap::Parser;
-use snake_brain::{Brain, BrainConfig};
+use snake_brain::{Brain, BrainConfig, Posture, Status};
 use snake_sil::faulty::{FaultArgs, FaultySender};
+use snake_sil::posture::{PostureFile, PostureFileError, report_moves};
 use snake_sil::runner::BrainRunner;
 use snake_sil::socketcan_bus::SocketCanBus;
 
@@ -26,6 +31,10 @@ struct Args {
     /// Control rate, Hz: the rate of the body states.
     #[arg(long, default_value_t = 100)]
     hz: u32,
+    /// A posture file to run on the pitch axis (a name from the shipped postures or a path); the yaw
+    /// axis then stands still.
+    #[arg(long)]
+    posture: Option<String>,
     /// Faults the brain injects into what it sends on the robot bus.
     #[command(flatten)]
     faults: FaultArgs,
@@ -42,18 +51,54 @@ fn main() -> ExitCode {
     }
 }
 
+/// A posture waiting for its start.
+struct Pending {
+    name: String,
+    /// The first period at or after the file's `start_s`.
+    period: u32,
+    posture: Posture,
+}
+
 fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
-    let gait = snake_sil::lockstep::brain_gait(&snake_sil::SilConfig::new(usize::from(args.modules)).gait);
+    let modules = usize::from(args.modules);
+    let hz = args.hz.max(1);
+    let file = args.posture.as_deref().map(PostureFile::find).transpose()?;
+    let mut pending = match &file {
+        Some(f) => Some(Pending {
+            name: f.name.clone(),
+            // Less a nanosecond: a start_s on a period boundary must not slip a period to
+            // rounding (the in-process run starts it on that period).
+            period: (f.start_s * f64::from(hz) - 1e-9).ceil() as u32,
+            posture: f.posture_for(modules)?,
+        }),
+        None => None,
+    };
+    let cfg = file.map_or_else(|| snake_sil::SilConfig::new(modules), |f| f.sil_config());
+    let gait = snake_sil::lockstep::brain_gait(&cfg.gait);
     let brain = Brain::new(BrainConfig { modules: args.modules, gait, lost_after: 5 });
     let robot =
         FaultySender::new(SocketCanBus::open(&args.bus)?, args.faults.faults()?, args.faults.fault_seed);
     let mut runner = BrainRunner::new(brain, robot);
-    let period = 1.0 / args.hz.max(1) as f32;
+    let period = 1.0 / hz as f32;
     let mut periods = 0u32;
+    let mut status = runner.brain.planner().status();
     loop {
         if runner.pump_until_period(Duration::from_millis(50))? {
-            runner.period(periods as f32 * period)?;
+            let t = periods as f32 * period;
+            if let Some(p) = pending.take_if(|p| periods >= p.period) {
+                runner.brain.start_posture(p.posture).map_err(PostureFileError::Posture)?;
+                eprintln!("brain-node: posture {} started at {t:.2} s", p.name);
+            }
+            runner.period(t)?;
             periods += 1;
+            let now = runner.brain.planner().status();
+            if now != status && matches!(now, Status::Done | Status::Aborted(_)) {
+                eprintln!(
+                    "brain-node: posture {now:?} at {t:.2} s\n{}",
+                    report_moves(runner.brain.planner()).trim_end()
+                );
+            }
+            status = now;
         } else if periods == 0 {
             // Waiting for the simulator: say the brain is there.
             runner.heartbeat()?;
