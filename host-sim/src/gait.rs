@@ -5,6 +5,7 @@
 //! from head to tail, which pushes the body forward on anisotropic friction. `γ` turns.
 
 use serde::{Deserialize, Serialize};
+use snake_protocol::Axis;
 
 /// Serpenoid gait parameters.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -65,11 +66,14 @@ impl Serpenoid {
     }
 }
 
-/// A PD on each joint: yaw follows the gait, pitch holds zero.
+/// A PD on each joint: the gait axis (yaw, or pitch for a robot on its side) follows the gait, the
+/// other holds zero.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct GaitDriver {
     /// The gait.
     pub gait: Serpenoid,
+    /// The axis that follows it.
+    pub axis: Axis,
     /// Proportional gain, N m/rad.
     pub kp: f32,
     /// Derivative gain, N m s/rad.
@@ -79,7 +83,7 @@ pub struct GaitDriver {
 impl GaitDriver {
     /// The driver with gains that track the default gait within about a degree.
     pub fn new(gait: Serpenoid) -> Self {
-        Self { gait, kp: 40.0, kd: 1.0 }
+        Self { gait, axis: Axis::Yaw, kp: 40.0, kd: 1.0 }
     }
 
     /// Torques for every joint given their `(angles, speeds)` at time `t`.
@@ -89,9 +93,15 @@ impl GaitDriver {
             .enumerate()
             .map(|(j, (angle, speed))| {
                 let (target, target_speed) = self.gait.reference(j, t);
-                let yaw = self.kp * (target - angle[0]) + self.kd * (target_speed - speed[0]);
-                let pitch = -self.kp * angle[1] - self.kd * speed[1];
-                [yaw, pitch]
+                let mut torques = [0.0; 2];
+                for (a, (torque, (angle, speed))) in
+                    torques.iter_mut().zip(angle.iter().zip(speed)).enumerate()
+                {
+                    let (target, target_speed) =
+                        if a == self.axis.index() { (target, target_speed) } else { (0.0, 0.0) };
+                    *torque = self.kp * (target - angle) + self.kd * (target_speed - speed);
+                }
+                torques
             })
             .collect()
     }

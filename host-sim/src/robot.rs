@@ -29,6 +29,9 @@ pub struct Body {
     pub modules: Vec<RigidBodyHandle>,
     /// Wheel colliders of each module (reference model only).
     pub wheels: Vec<Vec<ColliderHandle>>,
+    /// Each module's shell collider (reference model only): what a robot rolled onto its side
+    /// lies on.
+    pub shells: Vec<ColliderHandle>,
     /// The ground collider (reference model only).
     pub ground: Option<ColliderHandle>,
 }
@@ -121,20 +124,49 @@ pub fn build(
             .build();
         world.insert_impulse_joint(*front, *back, joint);
     }
-    let (wheels, ground) = match spec.ground {
-        GroundModel::Fast => (vec![Vec::new(); n], None),
+    let (wheels, shells, ground) = match spec.ground {
+        GroundModel::Fast => (vec![Vec::new(); n], Vec::new(), None),
         GroundModel::Wheels => {
             let ground = world.insert_collider(
                 ColliderBuilder::halfspace(rapier3d::na::Unit::new_unchecked(Vector::Z))
                     .friction(surface.mu_dynamic)
-                    .friction_combine_rule(CoefficientCombineRule::Min),
+                    .friction_combine_rule(CoefficientCombineRule::Min)
+                    .collision_groups(InteractionGroups::new(GROUND, Group::ALL, InteractionTestMode::And)),
                 None,
             );
             let wheels = modules.iter().map(|&m| add_wheels(world, spec, surface, m)).collect();
-            (wheels, Some(ground))
+            let shells = modules.iter().map(|&m| add_shell(world, spec, surface, m)).collect();
+            (wheels, shells, Some(ground))
         }
     };
-    Body { modules, wheels, ground }
+    Body { modules, wheels, shells, ground }
+}
+
+/// Collision groups: the shells touch only the ground, so they change nothing while the robot
+/// rides its wheels, and adjacent modules' shells, which overlap at a bent joint, never collide.
+const GROUND: Group = Group::GROUP_1;
+const SHELL: Group = Group::GROUP_2;
+const WHEEL: Group = Group::GROUP_3;
+
+/// A module's shell: a box of the module's diameter in section (flat sides, so a robot rolled onto
+/// one rests on it, as a square-section module does), with rounded edges, massless (the module's
+/// mass properties are its own).
+fn add_shell(
+    world: &mut PhysicsWorld,
+    spec: &RobotSpec,
+    surface: &Surface,
+    module: RigidBodyHandle,
+) -> ColliderHandle {
+    let edge = 0.01;
+    let (hx, hr) = (spec.link_length * 0.45 - edge, spec.diameter / 2.0 - edge);
+    world.insert_collider(
+        ColliderBuilder::round_cuboid(hx, hr, hr, edge)
+            .density(0.0)
+            .friction(surface.mu_dynamic)
+            .friction_combine_rule(CoefficientCombineRule::Min)
+            .collision_groups(InteractionGroups::new(SHELL, GROUND, InteractionTestMode::And)),
+        Some(module),
+    )
 }
 
 /// Four wheels on free axles (revolute about the module's y axis).
@@ -155,6 +187,7 @@ fn add_wheels(
                 RigidBodyBuilder::dynamic().pose(pose * Pose::from_translation(axle)).can_sleep(false),
                 ColliderBuilder::cylinder(width / 2.0, rw)
                     .mass(spec.wheel_mass)
+                    .collision_groups(InteractionGroups::new(WHEEL, Group::ALL, InteractionTestMode::And))
                     .friction(surface.mu_dynamic)
                     .friction_combine_rule(CoefficientCombineRule::Min),
             );

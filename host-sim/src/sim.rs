@@ -28,8 +28,11 @@ pub struct ModuleState {
     pub position: Vector,
     /// Velocity, m/s.
     pub velocity: Vector,
-    /// Whether any of its wheels touches the ground.
+    /// Whether any of its wheels (or, rolled over, its shell) touches the ground.
     pub contact: bool,
+    /// Roll about its own long axis, rad: 0 upright, +π/2 lying on its right side (its y axis,
+    /// the pitch joints' axis, pointing up).
+    pub roll: f32,
 }
 
 /// The frame the commanded direction defines: x along it, through `origin`.
@@ -364,8 +367,8 @@ impl Sim {
     fn update_wheel_contacts(&mut self) {
         let Some(ground) = self.body.ground else { return };
         for (i, wheels) in self.body.wheels.iter().enumerate() {
-            let touching = wheels.iter().any(|w| {
-                self.world.narrow_phase.contact_pair(*w, ground).is_some_and(|p| p.has_any_active_contact())
+            let touching = wheels.iter().chain(self.body.shells.get(i)).any(|c| {
+                self.world.narrow_phase.contact_pair(*c, ground).is_some_and(|p| p.has_any_active_contact())
             });
             if let Some(slot) = self.contacts.get_mut(i) {
                 *slot = touching;
@@ -380,6 +383,41 @@ impl Sim {
         }
     }
 
+    /// Rolls the whole robot by `angle` (rad) about its long axis, as if knocked over: every body
+    /// turns about the line along the robot's mean heading through its centre of mass, the robot
+    /// is set down with its lowest module's shell just above the ground, and every body is left at
+    /// rest. Only the wheeled model has shells to lie on; the fast model's contacts are its wheels.
+    pub fn roll_over(&mut self, angle: f32) -> Result<(), SpecError> {
+        if self.spec.ground != GroundModel::Wheels {
+            return Err(SpecError::Invalid("only the wheeled ground model can lie on its side".into()));
+        }
+        let modules: Vec<Pose> = self
+            .body
+            .modules
+            .iter()
+            .filter_map(|h| self.world.bodies.get(*h))
+            .map(|b| *b.position())
+            .collect();
+        let n = modules.len().max(1) as f32;
+        let centre = modules.iter().map(|p| p.translation).fold(Vector::ZERO, |a, t| a + t) / n;
+        let heading = modules.iter().map(|p| p.rotation * Vector::X).fold(Vector::ZERO, |a, d| a + d);
+        let heading = Vector::new(heading.x, heading.y, 0.0).normalize_or(Vector::X);
+        let turn = Rotation::from_axis_angle(heading, angle);
+        let lowest = modules.iter().map(|p| (turn * (p.translation - centre)).z).fold(f32::MAX, f32::min);
+        // A square section rolled by `angle` stands on a corner: half its diagonal, projected.
+        let (s, c) = angle.sin_cos();
+        let half = self.spec.diameter / 2.0 * (s.abs() + c.abs());
+        let lift = Vector::Z * (half + 1e-3 - lowest - centre.z);
+        for (_, b) in self.world.bodies.iter_mut().filter(|(_, b)| b.is_dynamic()) {
+            let pose = *b.position();
+            let translation = centre + turn * (pose.translation - centre) + lift;
+            b.set_position(Pose::from_parts(translation, turn * pose.rotation), true);
+            b.set_linvel(Vector::ZERO, true);
+            b.set_angvel(Vector::ZERO, true);
+        }
+        Ok(())
+    }
+
     /// Every module's state in the commanded frame, head first.
     pub fn modules(&self) -> Vec<ModuleState> {
         self.body
@@ -388,10 +426,12 @@ impl Sim {
             .zip(&self.contacts)
             .filter_map(|(h, contact)| {
                 let b = self.world.bodies.get(*h)?;
+                let (side, up) = (*b.rotation() * Vector::Y, *b.rotation() * Vector::Z);
                 Some(ModuleState {
                     position: self.frame.to_local(b.translation() - self.frame.origin),
                     velocity: self.frame.to_local(b.linvel()),
                     contact: *contact,
+                    roll: side.z.atan2(up.z),
                 })
             })
             .collect()

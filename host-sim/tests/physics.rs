@@ -173,3 +173,53 @@ fn the_shipped_scenarios_load() {
         Sim::new(spec).unwrap();
     }
 }
+
+#[test]
+fn a_robot_rolled_onto_its_side_lies_on_its_shell_and_cannot_crawl() {
+    // On its side the wheels are off the ground and the shells slide with one coefficient in every
+    // direction: the isotropic case of chapter 2, whichever joints undulate in the ground plane.
+    let travel = |roll: f32, axis: Axis| {
+        let mut sim = Sim::new(spec(7, GroundModel::Wheels)).unwrap();
+        sim.roll_over(roll).unwrap();
+        let driver = GaitDriver { axis, ..GaitDriver::new(Serpenoid::default()) };
+        run_gait(
+            &mut sim,
+            &GaitDriver { gait: Serpenoid { amplitude_deg: 0.0, ..driver.gait }, ..driver },
+            0.5,
+            1.0,
+            |_| {},
+        );
+        let modules = sim.modules();
+        let start = sim.centre_of_mass();
+        let mut bent = 0.0f32;
+        let mut rolls = (f32::MAX, f32::MIN);
+        for _ in 0..6 {
+            run_gait(&mut sim, &driver, 1.0, 1.0, |_| {});
+            let heading = |i: usize| {
+                let m = sim.modules();
+                let d = m[i].position - m[i + 1].position;
+                d.y.atan2(d.x)
+            };
+            bent = bent.max((heading(0) - heading(5)).abs());
+            for m in sim.modules() {
+                rolls = (rolls.0.min(m.roll), rolls.1.max(m.roll));
+            }
+        }
+        let moved = (sim.centre_of_mass() - start).truncate().length();
+        (
+            moved,
+            bent.to_degrees(),
+            rolls.0.to_degrees(),
+            rolls.1.to_degrees(),
+            modules.iter().all(|m| m.contact),
+        )
+    };
+    let upright = travel(0.0, Axis::Yaw);
+    let side = travel(core::f32::consts::FRAC_PI_2, Axis::Pitch);
+    println!("upright, yaw undulating: {upright:?}\non its side, pitch undulating: {side:?}");
+    assert!(upright.0 > 0.3, "upright it crawls: {upright:?}");
+    assert!(side.4, "every module lies on the ground on its side");
+    assert!((side.2 - 90.0).abs() < 10.0 && (side.3 - 90.0).abs() < 10.0, "it stays on its side: {side:?}");
+    assert!(side.1 > 10.0, "the pitch joints bend it in the ground plane: {side:?}");
+    assert!(side.0 < 0.1 * upright.0, "on its side it cannot crawl: {side:?} against {upright:?}");
+}

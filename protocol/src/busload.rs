@@ -12,7 +12,7 @@ use crate::fault::{FaultSet, LimitSet};
 use crate::frame::ClassicFrame;
 use crate::id::{ModuleId, Source};
 use crate::message::{BodyState, GROUP_SIZE, GroupIndex, GroupTorque, Heartbeat, JointState, Message, Sync};
-use crate::units::Fixed16;
+use crate::units::{Fixed16, Roll};
 
 /// Bits from start-of-frame to the end of the CRC without data: the part that is stuffed.
 const STUFFED_HEADER_BITS: u32 = 34;
@@ -156,6 +156,7 @@ impl Schedule {
                     vx: Fixed16::ZERO,
                     vy: Fixed16::ZERO,
                     contact: false,
+                    roll: Roll::ZERO,
                 })),
             },
             Line {

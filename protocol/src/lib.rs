@@ -35,7 +35,7 @@
 //! | 4    | NodeCommand       | destination | 2     | command (1 stop, 2 clear faults, 3 gait axis), arg  |
 //! | 5    | Setpoint          | destination | 8     | axis, mode, angle, speed, torque                    |
 //! | 6, 7 | JointState yaw, pitch | source  | 8     | angle, speed, torque, flags: u16 (faults 0..=11, limits 12..=14) |
-//! | 8    | BodyState         | module      | 7     | lateral position, v_x, v_y, contact (0/1)           |
+//! | 8    | BodyState         | module      | 8     | lateral position, v_x, v_y, contact (0/1), roll: i8 (256 per turn) |
 //! | 9    | Heartbeat         | source      | 8     | state, modes (yaw low nibble), uptime s: u16, rejected: u16, bus errors: u16 |
 //! | 10   | ParamRequest      | destination | 3 / 7 | op (0 read, 1 write), axis, param, [value: f32]     |
 //! | 11   | ParamResponse     | source      | 8     | op, status, axis, param, value: f32                 |

@@ -10,7 +10,7 @@ use crate::fault::{FaultSet, LimitSet, pack_flags, unpack_flags};
 use crate::frame::ClassicFrame;
 use crate::id::{CanId, Destination, Function, ModuleId, Source};
 use crate::transfer::{TransferAck, TransferControl, TransferData};
-use crate::units::{Angle, Position, Speed, Torque, Velocity};
+use crate::units::{Angle, Position, Roll, Speed, Torque, Velocity};
 use crate::wire::{Reader, Writer};
 
 /// Modules covered by one [`GroupTorque`] frame.
@@ -166,6 +166,9 @@ pub struct BodyState {
     pub vy: Velocity,
     /// Whether the module touches the ground.
     pub contact: bool,
+    /// Its roll about its own long axis: 0 upright (yaw joint axis vertical), +π/2 rolled onto its
+    /// right side (the pitch joint's axis vertical).
+    pub roll: Roll,
 }
 
 /// Liveness and error counters of a node.
@@ -346,7 +349,7 @@ impl Message {
                 })
             }
             Function::BodyState => {
-                let mut r = Reader::new(data, 7, 7)?;
+                let mut r = Reader::new(data, 8, 8)?;
                 let lateral = Position::from_raw(r.i16()?);
                 let vx = Velocity::from_raw(r.i16()?);
                 let vy = Velocity::from_raw(r.i16()?);
@@ -355,7 +358,8 @@ impl Message {
                     1 => true,
                     other => return Err(DecodeError::BadValue { field: "contact", value: other.into() }),
                 };
-                Message::BodyState(BodyState { module: module()?, lateral, vx, vy, contact })
+                let roll = Roll::from_raw(r.u8()? as i8);
+                Message::BodyState(BodyState { module: module()?, lateral, vx, vy, contact, roll })
             }
             Function::Heartbeat => {
                 let mut r = Reader::new(data, 8, 8)?;
@@ -461,7 +465,11 @@ impl Message {
                 (f, m.source.get())
             }
             Message::BodyState(m) => {
-                w.i16(m.lateral.raw()).i16(m.vx.raw()).i16(m.vy.raw()).u8(m.contact.into());
+                w.i16(m.lateral.raw())
+                    .i16(m.vx.raw())
+                    .i16(m.vy.raw())
+                    .u8(m.contact.into())
+                    .u8(m.roll.raw() as u8);
                 (Function::BodyState, m.module.get())
             }
             Message::Heartbeat(m) => {

@@ -5,7 +5,7 @@ use proptest::prelude::*;
 use crate::busload::{Schedule, frame_bits, stuff_bits, unstuffed_bits, worst_case_bits};
 use crate::plant::{ActuatorFrame, JointSensor, PlantMessage, SensorFrame};
 use crate::transfer::{AckStatus, TransferAck, TransferControl, TransferData, TransferKind};
-use crate::units::{Fixed16, Fixed32};
+use crate::units::{Fixed16, Fixed32, Roll};
 use crate::*;
 
 fn module() -> impl Strategy<Value = ModuleId> {
@@ -76,9 +76,10 @@ fn message() -> impl Strategy<Value = Message> {
                 Message::JointState(JointState { source, axis, angle, speed, torque, faults, limits })
             }
         ),
-        (module(), fixed16(), fixed16(), fixed16(), any::<bool>()).prop_map(
-            |(module, lateral, vx, vy, contact)| {
-                Message::BodyState(BodyState { module, lateral, vx, vy, contact })
+        (module(), fixed16(), fixed16(), fixed16(), any::<bool>(), any::<i8>()).prop_map(
+            |(module, lateral, vx, vy, contact, roll)| {
+                let roll = Roll::from_raw(roll);
+                Message::BodyState(BodyState { module, lateral, vx, vy, contact, roll })
             }
         ),
     ];

@@ -148,6 +148,42 @@ pub type Position = Fixed16<Meter>;
 /// Module velocity on the robot bus.
 pub type Velocity = Fixed16<MeterPerSec>;
 
+/// A roll angle in one byte: a binary angle, 256 counts per turn (1.4 deg), so every byte is a valid
+/// angle and the wrap at half a turn is the integer's own.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub struct Roll(i8);
+
+impl Roll {
+    /// Upright.
+    pub const ZERO: Self = Self(0);
+    const PER_TURN: f32 = 256.0;
+
+    /// The nearest count to `rad`, any angle (wrapped to a half turn either way); NaN reads as 0.
+    pub fn from_si(rad: f32) -> Self {
+        if !rad.is_finite() {
+            return Self::ZERO;
+        }
+        let counts = round_to_i64(rad / core::f32::consts::TAU * Self::PER_TURN);
+        // Keeping the low byte is the wrap to a half turn either way.
+        Self(counts as u8 as i8)
+    }
+
+    /// The angle, rad, in [-π, π).
+    pub fn to_si(self) -> f32 {
+        f32::from(self.0) / Self::PER_TURN * core::f32::consts::TAU
+    }
+
+    /// The wire byte.
+    pub const fn raw(self) -> i8 {
+        self.0
+    }
+
+    /// From the wire byte.
+    pub const fn from_raw(raw: i8) -> Self {
+        Self(raw)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -161,6 +197,16 @@ mod tests {
         assert_eq!(Fixed32::<Rad>::from_si(0.5).unwrap().raw(), 500_000);
         assert_eq!(Angle::from_si(4.0), Err(RangeError::OutOfRange));
         assert_eq!(Angle::from_si(f32::NAN), Err(RangeError::NotFinite));
+    }
+
+    #[test]
+    fn roll_wraps_at_half_a_turn() {
+        assert_eq!(Roll::from_si(core::f32::consts::FRAC_PI_2).raw(), 64);
+        assert_eq!(Roll::from_si(-core::f32::consts::FRAC_PI_2).raw(), -64);
+        assert_eq!(Roll::from_si(core::f32::consts::PI).raw(), -128);
+        assert_eq!(Roll::from_si(3.0 * core::f32::consts::PI).raw(), -128);
+        assert_eq!(Roll::from_si(f32::NAN), Roll::ZERO);
+        assert!((Roll::from_raw(64).to_si() - core::f32::consts::FRAC_PI_2).abs() < 1e-6);
     }
 
     #[test]
