@@ -12,6 +12,7 @@ use snake_protocol::{
 use crate::planner::Planner;
 use crate::policy_gait::{Fallback, POLICY_BLOB_BYTES};
 use crate::posture::{Posture, PostureError};
+use crate::roles::{Lie, mean_roll};
 use crate::serpenoid::Serpenoid;
 use crate::view::{BodyView, Heard, JointView};
 
@@ -21,6 +22,9 @@ pub const MAX_JOINTS: usize = 62;
 const HEARTBEAT_PERIODS: u32 = 10;
 /// Frames the brain can hold for sending: a full period of setpoints and more.
 const TX_QUEUE: usize = 80;
+/// After the axes swap roles, the serpenoid grows from the new gait axis's angles to its full
+/// amplitude over this long, s: one period of the thesis gaits, so no setpoint steps.
+pub const RAMP_S: f32 = 1.0;
 
 /// How the brain runs.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -54,6 +58,8 @@ pub struct Observed {
     pub fallbacks: u32,
     /// Why the last of those periods did.
     pub last_fallback: Option<Fallback>,
+    /// Times the axes swapped roles (the robot rolled onto another face).
+    pub swaps: u32,
 }
 
 /// The brain node. `BLOB` is the largest policy blob it takes over the bus (0 on a brain that only
@@ -77,6 +83,11 @@ pub struct Brain<const BLOB: usize = POLICY_BLOB_BYTES> {
     pub(crate) received: bool,
     /// The pitch axis's planner.
     planner: Planner,
+    /// Which face is down, so which axis takes the gait.
+    lie: Lie,
+    /// When the axes last swapped roles, s, and the gait axis's angles then (in the gait's sense):
+    /// the serpenoid ramps from them.
+    ramp: Option<(f32, Vec<f32, MAX_JOINTS>)>,
 }
 
 impl Brain {
@@ -107,6 +118,8 @@ impl<const BLOB: usize> Brain<BLOB> {
             inbox: Reassembler::new(Source::Brain, &[TransferKind::PolicyBlob]),
             received: false,
             planner: Planner::new(),
+            lie: Lie::Upright,
+            ramp: None,
         }
     }
 
@@ -130,16 +143,11 @@ impl<const BLOB: usize> Brain<BLOB> {
             Message::JointState(s) => {
                 let period = self.period;
                 if let Some(v) = self.view(s.source) {
-                    match s.axis {
-                        Axis::Yaw => {
-                            v.yaw = s.angle;
-                            v.yaw_speed = s.speed;
-                            v.yaw_heard = Heard::at(period);
-                        }
-                        Axis::Pitch => v.pitch = s.angle,
-                    }
-                    if let Some(f) = v.faults.get_mut(s.axis.index()) {
-                        *f = s.faults;
+                    let a = s.axis.index();
+                    let slots =
+                        (v.angle.get_mut(a), v.speed.get_mut(a), v.heard.get_mut(a), v.faults.get_mut(a));
+                    if let (Some(angle), Some(speed), Some(heard), Some(faults)) = slots {
+                        (*angle, *speed, *heard, *faults) = (s.angle, s.speed, Heard::at(period), s.faults);
                     }
                     v.silent = 0;
                 }
@@ -186,14 +194,20 @@ impl<const BLOB: usize> Brain<BLOB> {
     /// the period runs the serpenoid, the safe gait source, and a given policy's period is counted
     /// as a fallback.
     pub fn on_period_with(&mut self, t: f32, policy: Option<&Policy<'_>>) {
+        let rolled = self.update_lie(t);
         if self.period == 0 {
             self.send(Message::NodeCommand(NodeCommand {
                 dest: Destination::All,
                 command: Command::ClearFaults(AxisMask::BOTH),
             }));
-            for m in self.modules() {
-                self.send(position(m, Axis::Pitch, 0.0, 0.0));
+            // The joints boot with yaw as their gait axis: a robot lying otherwise tells them.
+            if self.lie != Lie::Upright {
+                self.send_gait_axis();
             }
+            self.hold_straight();
+        } else if rolled {
+            self.send_gait_axis();
+            self.hold_straight();
         }
         self.send(Message::Sync(Sync { counter: self.period as u8 }));
         if self.period.is_multiple_of(HEARTBEAT_PERIODS) {
@@ -223,12 +237,69 @@ impl<const BLOB: usize> Brain<BLOB> {
     }
 
     fn send_serpenoid(&mut self, t: f32) {
-        for (j, m) in self.modules().enumerate() {
-            let target = self.config.gait.angle(j, t);
-            self.send(position(m, Axis::Yaw, target, 0.0));
+        let (axis, sign) = (self.lie.gait_axis(), self.lie.sign());
+        let ramp = self.ramp.as_ref().map(|(at, from)| ((t - at) / RAMP_S, from));
+        let targets: Vec<f32, MAX_JOINTS> = (0..self.joints.len())
+            .map(|j| {
+                let gait = self.config.gait.angle(j, t);
+                match ramp {
+                    Some((w, from)) if w < 1.0 => {
+                        let from = from.get(j).copied().unwrap_or(0.0);
+                        from + w.max(0.0) * (gait - from)
+                    }
+                    _ => gait,
+                }
+            })
+            .collect();
+        for (m, target) in self.modules().zip(targets) {
+            self.send(position(m, axis, sign * target, 0.0));
         }
         self.sent.clear();
         self.torque_mode = false;
+    }
+
+    /// Follows the robot's roll (the mean of this period's body states): returns whether the lie
+    /// changed, and then drops the posture and starts the serpenoid's ramp from the new gait
+    /// axis's angles.
+    fn update_lie(&mut self, t: f32) -> bool {
+        let period = self.period;
+        let rolls = self.bodies.iter().filter(|b| b.heard.fresh(period)).map(|b| b.roll.to_si());
+        let Some(roll) = mean_roll(rolls) else { return false };
+        let lie = self.lie.after(roll);
+        if lie == self.lie {
+            return false;
+        }
+        self.lie = lie;
+        self.observed.swaps = self.observed.swaps.saturating_add(1);
+        self.planner.on_roll();
+        let (axis, sign) = (lie.gait_axis(), lie.sign());
+        self.ramp = Some((t, self.joints.iter().map(|v| sign * v.angle_of(axis)).collect()));
+        // The policy's switch setpoints go to the new gait axis; its previous torques were the
+        // old axis's.
+        self.torque_mode = false;
+        self.sent.clear();
+        true
+    }
+
+    fn send_gait_axis(&mut self) {
+        self.send(Message::NodeCommand(NodeCommand {
+            dest: Destination::All,
+            command: Command::SetGaitAxis(self.lie.gait_axis()),
+        }));
+    }
+
+    /// Puts every joint of the posture axis in Position mode at 0: each joint plans its shaped
+    /// move from where it is, so leaving Torque mode or a posture does not jump.
+    fn hold_straight(&mut self) {
+        let axis = self.lie.gait_axis().other();
+        for m in self.modules() {
+            self.send(position(m, axis, 0.0, 0.0));
+        }
+    }
+
+    /// Which face of the robot is down.
+    pub fn lie(&self) -> Lie {
+        self.lie
     }
 
     pub(crate) fn modules(&self) -> impl Iterator<Item = ModuleId> + use<BLOB> {
@@ -271,7 +342,7 @@ impl<const BLOB: usize> Brain<BLOB> {
         if !posture.fits(self.config.modules) {
             return Err(PostureError::NoSuchJoint);
         }
-        self.planner.start(posture, self.joints.len());
+        self.planner.start(posture, self.joints.len(), self.lie.gait_axis().other());
         Ok(())
     }
 

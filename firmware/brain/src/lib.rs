@@ -19,15 +19,17 @@ mod brain;
 mod planner;
 mod policy_gait;
 mod posture;
+mod roles;
 mod serpenoid;
 mod view;
 
 #[cfg(test)]
 mod tests;
 
-pub use brain::{Brain, BrainConfig, MAX_JOINTS, Observed};
+pub use brain::{Brain, BrainConfig, MAX_JOINTS, Observed, RAMP_S};
 pub use planner::{Abort, LAG_GRACE_S, MoveLog, Planner, SETTLE_BAND, Status};
 pub use policy_gait::{Fallback, POLICY_BLOB_BYTES};
 pub use posture::{MAX_MOVES, MAX_PARAMS, Move, Posture, PostureError};
+pub use roles::{CAPTURE, Lie};
 pub use serpenoid::Serpenoid;
 pub use view::{BodyView, Heard, JointView, MAX_AGE};

@@ -69,6 +69,9 @@ pub enum Abort {
         /// The module.
         module: ModuleId,
     },
+    /// The robot rolled and the axes swapped roles: the posture axis is another joint now, and
+    /// the one that held the posture straightens to take the gait.
+    Rolled,
 }
 
 /// Where the planner is.
@@ -133,6 +136,8 @@ impl Track {
 #[derive(Clone, Debug, PartialEq)]
 pub struct Planner {
     posture: Posture,
+    /// The joint axis that holds postures: pitch, or yaw on a robot lying on its side.
+    axis: Axis,
     /// Each joint module's unanswered requests, module 1's first.
     pending: Vec<u8, MAX_JOINTS>,
     /// Each pitch joint's last target from the planner (0: the brain's first pitch setpoint).
@@ -168,6 +173,7 @@ impl Planner {
     pub const fn new() -> Self {
         Self {
             posture: Posture::new(),
+            axis: Axis::Pitch,
             pending: Vec::new(),
             held: Vec::new(),
             tracks: Vec::new(),
@@ -181,10 +187,11 @@ impl Planner {
         }
     }
 
-    /// Starts `posture` on a robot with `joints` joint modules from the next period on, replacing
-    /// whatever ran.
-    pub(crate) fn start(&mut self, posture: Posture, joints: usize) {
+    /// Starts `posture` on `axis` (the joints that hold postures now) of a robot with `joints`
+    /// joint modules from the next period on, replacing whatever ran.
+    pub(crate) fn start(&mut self, posture: Posture, joints: usize, axis: Axis) {
         let joints = joints.min(MAX_JOINTS);
+        self.axis = axis;
         while self.held.len() < joints && self.held.push(0.0).is_ok() {}
         let params = (1u8 << posture.params().len()) - 1;
         self.pending = (1..=joints)
@@ -213,6 +220,19 @@ impl Planner {
         self.tries = 1;
     }
 
+    /// Drops the posture when the axes swap roles: the brain straightens the axis it ran on.
+    pub(crate) fn on_roll(&mut self) {
+        self.held.iter_mut().for_each(|h| *h = 0.0);
+        if !matches!(self.status, Status::Idle | Status::Aborted(_)) {
+            self.status = Status::Aborted(Abort::Rolled);
+        }
+    }
+
+    /// The joint axis the posture runs on.
+    pub fn axis(&self) -> Axis {
+        self.axis
+    }
+
     /// Where the planner is.
     pub fn status(&self) -> Status {
         self.status
@@ -233,15 +253,19 @@ impl Planner {
         if self.status != Status::Configuring {
             return;
         }
+        let axis = self.axis;
+        let posture_param = self
+            .posture
+            .params()
+            .iter()
+            .position(|(a, id, _)| (physical(axis, *a), *id) == (r.axis, r.param));
         let Some(pending) = self.pending.get_mut(slot(r.source)) else { return };
         if r.status != ParamStatus::Ok {
             self.status = Status::Aborted(Abort::Refused { module: r.source, status: r.status });
             return;
         }
-        let posture_param =
-            self.posture.params().iter().position(|(a, id, _)| (*a, *id) == (r.axis, r.param));
         let moving = self.posture.moves().iter().position(|m| m.module == r.source);
-        let track = moving.and_then(|i| self.tracks.get_mut(i)).filter(|_| r.axis == Axis::Pitch);
+        let track = moving.and_then(|i| self.tracks.get_mut(i)).filter(|_| r.axis == axis);
         match (track, posture_param) {
             (Some(t), _) if r.write && Some(r.param) == param("accel_limit") => {
                 *pending &= !ACCEL_BIT;
@@ -263,7 +287,7 @@ impl Planner {
         if matches!(self.status, Status::Idle | Status::Aborted(_)) {
             return;
         }
-        if let Some(abort) = faulted(joints) {
+        if let Some(abort) = faulted(joints, self.axis) {
             self.status = Status::Aborted(abort);
             return;
         }
@@ -303,7 +327,7 @@ impl Planner {
                     round_done = false;
                     break;
                 }
-                if let Some(msg) = request(&self.posture, module, bit) {
+                if let Some(msg) = request(&self.posture, self.axis, module, bit) {
                     send(msg);
                 }
                 budget -= 1;
@@ -344,7 +368,7 @@ impl Planner {
         let mirror = &mut track.mirror;
         mirror.retarget(m.target, config.shaper(Some(m.speed)));
         let settle_at = now + mirror.settle_time(SETTLE_BAND);
-        send(position(m.module, Axis::Pitch, m.target, m.speed));
+        send(position(m.module, self.axis, m.target, m.speed));
         if let Some(h) = self.held.get_mut(slot(m.module)) {
             *h = m.target;
         }
@@ -365,7 +389,8 @@ impl Planner {
         let mut outside = None;
         for (m, log) in self.posture.moves().iter().zip(&mut self.log) {
             let Some(view) = joints.get(slot(m.module)) else { continue };
-            let inside = log.sent_at.is_some() && F32Ext::abs(view.pitch.to_si() - m.target) <= SETTLE_BAND;
+            let inside =
+                log.sent_at.is_some() && F32Ext::abs(view.angle_of(self.axis) - m.target) <= SETTLE_BAND;
             log.settled_at = if inside { log.settled_at.or(Some(now)) } else { None };
             if !inside {
                 outside = outside.or(Some(m.module));
@@ -383,17 +408,23 @@ impl Planner {
     }
 }
 
-/// The request of `posture`'s configuration that `bit` stands for, to `module`.
-fn request(posture: &Posture, module: ModuleId, bit: u8) -> Option<Message> {
+/// The joint axis of posture role `role` while postures run on `posture_axis`: a posture's pitch
+/// parameters are for the axis that holds it, its yaw ones for the gait axis.
+fn physical(posture_axis: Axis, role: Axis) -> Axis {
+    if posture_axis == Axis::Pitch { role } else { role.other() }
+}
+
+/// The request of `posture`'s configuration (run on `axis`) that `bit` stands for, to `module`.
+fn request(posture: &Posture, axis: Axis, module: ModuleId, bit: u8) -> Option<Message> {
     let (axis, param, op) = match bit {
         ACCEL_BIT => {
             let m = posture.moves().iter().find(|m| m.module == module)?;
-            (Axis::Pitch, param("accel_limit")?, ParamOp::Write(m.accel))
+            (axis, param("accel_limit")?, ParamOp::Write(m.accel))
         }
-        SPEED_BIT => (Axis::Pitch, param("speed_limit")?, ParamOp::Read),
+        SPEED_BIT => (axis, param("speed_limit")?, ParamOp::Read),
         _ => {
-            let &(axis, id, value) = posture.params().get(usize::try_from(bit.trailing_zeros()).ok()?)?;
-            (axis, id, ParamOp::Write(value))
+            let &(role, id, value) = posture.params().get(usize::try_from(bit.trailing_zeros()).ok()?)?;
+            (physical(axis, role), id, ParamOp::Write(value))
         }
     };
     Some(Message::ParamRequest(ParamRequest { dest: Destination::Module(module), axis, param, op }))
@@ -404,10 +435,10 @@ fn slot(module: ModuleId) -> usize {
     usize::from(module.get()).saturating_sub(1)
 }
 
-/// The first pitch joint that reports a fault.
-fn faulted(joints: &[JointView]) -> Option<Abort> {
+/// The first joint of `axis` that reports a fault.
+fn faulted(joints: &[JointView], axis: Axis) -> Option<Abort> {
     joints.iter().enumerate().find_map(|(i, v)| {
-        let faults = v.faults.get(Axis::Pitch.index()).copied().unwrap_or(FaultSet::EMPTY);
+        let faults = v.faults.get(axis.index()).copied().unwrap_or(FaultSet::EMPTY);
         let module = ModuleId::new(u8::try_from(i + 1).ok()?)?;
         (!faults.is_empty()).then_some(Abort::Fault { module, faults })
     })
@@ -433,7 +464,7 @@ mod tests {
         posture.push(Move { module: module(1), target: 0.3, speed: SPEED, accel: 1.0 }).unwrap();
         let mut p = Planner::new();
         posture.set_param(Axis::Pitch, param("governor_gain").unwrap(), 10.0).unwrap();
-        p.start(posture, 3);
+        p.start(posture, 3, Axis::Pitch);
         p
     }
 
@@ -498,8 +529,8 @@ mod tests {
         assert_eq!(p.status(), Status::Settling);
         // The joints arrive: the posture is done once the last one's prediction has passed.
         let mut arrived = joints;
-        arrived[1].pitch = Fixed16::saturating_from_si(0.5).value;
-        arrived[0].pitch = Fixed16::saturating_from_si(0.3).value;
+        arrived[1].angle[1] = Fixed16::saturating_from_si(0.5).value;
+        arrived[0].angle[1] = Fixed16::saturating_from_si(0.3).value;
         let done_at = p.log()[1].settle_at.unwrap();
         let _ = period(&mut p, done_at - 0.01, &arrived);
         assert_eq!(p.status(), Status::Settling);
@@ -516,7 +547,7 @@ mod tests {
         }
         posture.push(Move { module: module(1), target: 0.3, speed: SPEED, accel: 1.0 }).unwrap();
         let mut p = Planner::new();
-        p.start(posture, 10);
+        p.start(posture, 10, Axis::Pitch);
         let joints = [JointView::UNHEARD; 10];
         let sent: std::vec::Vec<usize> =
             (0..6).map(|k| period(&mut p, k as f32 * 0.01, &joints).len()).collect();

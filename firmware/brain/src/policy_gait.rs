@@ -19,9 +19,7 @@ use heapless::Vec;
 use snake_policy::{BlobError, Layout, MAX_ACTIONS, Observation, Policy, Signal, action};
 use snake_protocol::transfer::{AckStatus, TransferAck, TransferControl, TransferData, TransferKind};
 use snake_protocol::units::{Angle, Speed, Torque};
-use snake_protocol::{
-    Axis, Destination, GROUP_SIZE, GroupIndex, GroupTorque, Message, Mode, ModuleId, Setpoint,
-};
+use snake_protocol::{Destination, GROUP_SIZE, GroupIndex, GroupTorque, Message, Mode, ModuleId, Setpoint};
 
 use crate::brain::Brain;
 
@@ -46,7 +44,9 @@ impl<const BLOB: usize> Brain<BLOB> {
     pub fn observation(&self) -> Result<Observation, Fallback> {
         let layout = Layout::new(self.config.modules).map_err(|_| Fallback::WrongModules)?;
         let stale = |heard: crate::Heard| !heard.fresh(self.period);
-        if let Some(m) = self.joints.iter().position(|v| stale(v.yaw_heard)).and_then(module) {
+        let gait = self.lie().gait_axis().index();
+        let gait_stale = |v: &crate::JointView| v.heard.get(gait).is_none_or(|h| stale(*h));
+        if let Some(m) = self.joints.iter().position(gait_stale).and_then(module) {
             return Err(Fallback::StaleJoint(m));
         }
         if let Some(m) = self.bodies.iter().position(|v| stale(v.heard)).and_then(module) {
@@ -55,15 +55,19 @@ impl<const BLOB: usize> Brain<BLOB> {
         Ok(layout.observe(|signal, i| self.counts(signal, i).unwrap_or(0)))
     }
 
+    /// The policy's inputs in the upright robot's terms: the gait axis's, in the sense of an
+    /// upright yaw joint (`Lie::sign`).
     fn counts(&self, signal: Signal, i: usize) -> Option<i16> {
         let body = self.bodies.get(i);
         let joint = self.joints.get(i);
+        let gait = self.lie().gait_axis().index();
+        let signed = |raw: i16| if self.lie().sign() < 0.0 { raw.saturating_neg() } else { raw };
         match signal {
             Signal::VelocityX => body.map(|b| b.vx.raw()),
             Signal::VelocityY => body.map(|b| b.vy.raw()),
             Signal::LateralPosition => body.map(|b| b.lateral.raw()),
-            Signal::JointAngle => joint.map(|j| j.yaw.raw()),
-            Signal::JointSpeed => joint.map(|j| j.yaw_speed.raw()),
+            Signal::JointAngle => joint.and_then(|j| j.angle.get(gait)).map(|a| signed(a.raw())),
+            Signal::JointSpeed => joint.and_then(|j| j.speed.get(gait)).map(|s| signed(s.raw())),
             Signal::PreviousTorque => self.sent.get(i).map(|t| t.raw()),
         }
     }
@@ -82,15 +86,21 @@ impl<const BLOB: usize> Brain<BLOB> {
         Ok(actions.iter().map(|&a| action::torque(a)).collect())
     }
 
-    /// Queues the policy's torques: setpoints for the yaw joints to enable, then the group frames.
-    pub(crate) fn send_torques(&mut self, torques: &[Torque]) {
+    /// Queues the policy's torques on the gait axis (in its sense, `Lie::sign`): setpoints for the
+    /// joints to enable, then the group frames.
+    pub(crate) fn send_torques(&mut self, policy: &[Torque]) {
+        let axis = self.lie().gait_axis();
+        let signed = |t: &Torque| {
+            if self.lie().sign() < 0.0 { Torque::from_raw(t.raw().saturating_neg()) } else { *t }
+        };
+        let torques: Vec<Torque, MAX_ACTIONS> = policy.iter().map(signed).collect();
         let enable_all = !self.torque_mode;
-        for (j, (m, &torque)) in self.modules().zip(torques).enumerate() {
-            let off = self.joints.get(j).and_then(|v| v.modes.get(Axis::Yaw.index())) == Some(&Mode::Off);
+        for (j, (m, &torque)) in self.modules().zip(&torques).enumerate() {
+            let off = self.joints.get(j).and_then(|v| v.modes.get(axis.index())) == Some(&Mode::Off);
             if enable_all || off {
                 self.send(Message::Setpoint(Setpoint {
                     dest: Destination::Module(m),
-                    axis: Axis::Yaw,
+                    axis,
                     mode: Mode::Torque,
                     position: Angle::ZERO,
                     speed: Speed::ZERO,
@@ -104,7 +114,7 @@ impl<const BLOB: usize> Brain<BLOB> {
             slots.iter_mut().zip(chunk).for_each(|(slot, &t)| *slot = Some(t));
             self.send(Message::GroupTorque(GroupTorque { group, torques: slots }));
         }
-        self.sent = torques.iter().copied().collect();
+        self.sent = policy.iter().copied().collect();
         self.torque_mode = true;
     }
 

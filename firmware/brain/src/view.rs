@@ -2,7 +2,7 @@
 //! state, each stamped with the control period it arrived in, so the policy can tell fresh inputs
 //! from stale ones.
 
-use snake_protocol::units::{Angle, Position, Speed, Velocity};
+use snake_protocol::units::{Angle, Position, Roll, Speed, Velocity};
 use snake_protocol::{BodyState, FaultSet, Mode, NodeState};
 
 /// Inputs older than this many periods are stale: the policy does not run on them. One period of
@@ -25,17 +25,15 @@ impl Heard {
     }
 }
 
-/// What the brain knows of one joint module.
+/// What the brain knows of one joint module; each pair is yaw then pitch (`Axis::index`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct JointView {
-    /// Last yaw angle reported.
-    pub yaw: Angle,
-    /// Last yaw speed reported.
-    pub yaw_speed: Speed,
-    /// When the last yaw state arrived.
-    pub yaw_heard: Heard,
-    /// Last pitch angle reported.
-    pub pitch: Angle,
+    /// Last angles reported.
+    pub angle: [Angle; 2],
+    /// Last speeds reported.
+    pub speed: [Speed; 2],
+    /// When the last state of each arrived.
+    pub heard: [Heard; 2],
     /// Latched faults of yaw and pitch.
     pub faults: [FaultSet; 2],
     /// Node state from its last heartbeat.
@@ -49,15 +47,19 @@ pub struct JointView {
 impl JointView {
     /// A module not heard from yet.
     pub const UNHEARD: Self = Self {
-        yaw: Angle::ZERO,
-        yaw_speed: Speed::ZERO,
-        yaw_heard: Heard(None),
-        pitch: Angle::ZERO,
+        angle: [Angle::ZERO; 2],
+        speed: [Speed::ZERO; 2],
+        heard: [Heard(None); 2],
         faults: [FaultSet::EMPTY; 2],
         state: None,
         modes: [Mode::Off; 2],
         silent: 0,
     };
+
+    /// The last angle of `axis`, rad.
+    pub fn angle_of(&self, axis: snake_protocol::Axis) -> f32 {
+        self.angle.get(axis.index()).map_or(0.0, |a| a.to_si())
+    }
 }
 
 /// One module's motion from the estimator's body-state frames.
@@ -71,6 +73,8 @@ pub struct BodyView {
     pub vy: Velocity,
     /// Whether the module touches the ground.
     pub contact: bool,
+    /// Its roll about its long axis.
+    pub roll: Roll,
     /// When the last body state arrived.
     pub heard: Heard,
 }
@@ -82,11 +86,19 @@ impl BodyView {
         vx: Velocity::ZERO,
         vy: Velocity::ZERO,
         contact: false,
+        roll: Roll::ZERO,
         heard: Heard(None),
     };
 
     pub(crate) fn update(&mut self, s: &BodyState, period: u32) {
-        *self = Self { lateral: s.lateral, vx: s.vx, vy: s.vy, contact: s.contact, heard: Heard::at(period) };
+        *self = Self {
+            lateral: s.lateral,
+            vx: s.vx,
+            vy: s.vy,
+            contact: s.contact,
+            roll: s.roll,
+            heard: Heard::at(period),
+        };
     }
 }
 

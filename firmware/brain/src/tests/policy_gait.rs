@@ -5,13 +5,13 @@ use snake_policy::{
     BlobError, Layer, Layout, MAX_HIDDEN, MAX_MODULES, MAX_WEIGHTS, Policy, Requant, Scratch, action,
 };
 use snake_protocol::transfer::{AckStatus, TransferKind, segments};
-use snake_protocol::units::{Angle, Position, Speed, Torque, Velocity};
+use snake_protocol::units::{Angle, Position, Roll, Speed, Torque, Velocity};
 use snake_protocol::{
     Axis, BodyState, Destination, FaultSet, GroupTorque, Heartbeat, JointState, LimitSet, Message, Mode,
     ModuleId, NodeState, Setpoint, Source,
 };
 
-use crate::{Brain, BrainConfig, Fallback, POLICY_BLOB_BYTES, Serpenoid};
+use crate::{Brain, BrainConfig, Fallback, Lie, POLICY_BLOB_BYTES, Serpenoid};
 
 const N5: &[u8] = include_bytes!("../../../policy/golden/n5_h16.blob");
 const N9: &[u8] = include_bytes!("../../../policy/golden/n9_h32.blob");
@@ -51,6 +51,12 @@ impl Inputs {
 
 /// Feeds `inputs` as the estimator's and the joints' frames, less the skipped ones.
 fn feed(b: &mut Brain, inputs: &Inputs, skip_joint: Option<usize>, skip_body: Option<usize>) {
+    feed_lying(b, inputs, Lie::Upright, skip_joint, skip_body);
+}
+
+/// [`feed`] for a robot lying `lie`: its gait axis reports the joint inputs in its own sense
+/// (`Lie::sign`), the other axis the inputs as they are.
+fn feed_lying(b: &mut Brain, inputs: &Inputs, lie: Lie, skip_joint: Option<usize>, skip_body: Option<usize>) {
     for (i, &[lateral, vx, vy]) in inputs.bodies.iter().enumerate().filter(|(i, _)| Some(*i) != skip_body) {
         let msg = Message::BodyState(BodyState {
             module: module(i),
@@ -58,16 +64,18 @@ fn feed(b: &mut Brain, inputs: &Inputs, skip_joint: Option<usize>, skip_body: Op
             vx: Velocity::from_raw(vx),
             vy: Velocity::from_raw(vy),
             contact: true,
+            roll: Roll::from_si(lie.nominal()),
         });
         b.on_frame(&msg.encode());
     }
     for (j, &[angle, speed]) in inputs.joints.iter().enumerate().filter(|(j, _)| Some(*j) != skip_joint) {
         for axis in Axis::ALL {
+            let sign = if *axis == lie.gait_axis() { lie.sign() as i16 } else { 1 };
             let msg = Message::JointState(JointState {
                 source: module(j),
                 axis: *axis,
-                angle: Angle::from_raw(angle),
-                speed: Speed::from_raw(speed),
+                angle: Angle::from_raw(sign * angle),
+                speed: Speed::from_raw(sign * speed),
                 torque: Torque::ZERO,
                 faults: FaultSet::EMPTY,
                 limits: LimitSet::EMPTY,
@@ -331,4 +339,38 @@ fn the_inbox_holds_the_largest_blob() {
     let len = snake_policy::blob::encode(MAX_MODULES, &layers, &mut buf).unwrap();
     assert!(len <= POLICY_BLOB_BYTES, "{len} bytes");
     assert!(Policy::load(&buf[..len], MAX_MODULES, &mut vec![0; MAX_WEIGHTS]).is_ok());
+}
+
+#[test]
+fn on_its_left_side_the_policy_drives_the_pitch_joints_in_their_sense() {
+    // Lying on its left side the pitch joints' axes point down: the same body motion reads as the
+    // negated angles on them, and the policy's torques go out negated, on the pitch axis.
+    let mut store = vec![0; MAX_WEIGHTS];
+    let (mut upright, mut lying) = (brain(), brain());
+    let policy = upright.load_policy(N5, &mut store).unwrap();
+    for k in 0..5 {
+        let x = Inputs::nth(k);
+        feed(&mut upright, &x, None, None);
+        feed_lying(&mut lying, &x, Lie::LeftSide, None, None);
+        upright.on_period_with(k as f32 * 0.01, Some(&policy));
+        lying.on_period_with(k as f32 * 0.01, Some(&policy));
+        let (a, b) = (drain(&mut upright), drain(&mut lying));
+        assert_eq!(lying.lie(), Lie::LeftSide);
+        let torques = |msgs: &[Message]| -> Vec<i16> {
+            let g = group_torques(msgs)[0];
+            (0..JOINTS).map(|j| g.torque_for(module(j)).unwrap().raw()).collect()
+        };
+        let negated: Vec<i16> = torques(&a).iter().map(|t| t.saturating_neg()).collect();
+        assert_eq!(torques(&b), negated, "period {k}");
+        let torque_setpoints = |msgs: &[Message], axis: Axis| {
+            msgs.iter()
+                .filter(|m| matches!(m, Message::Setpoint(s) if s.axis == axis && s.mode == Mode::Torque))
+                .count()
+        };
+        if k == 0 {
+            assert_eq!(torque_setpoints(&b, Axis::Pitch), JOINTS, "the pitch joints are switched to Torque");
+            assert_eq!(torque_setpoints(&b, Axis::Yaw), 0);
+        }
+    }
+    assert_eq!(lying.observed().fallbacks, 0);
 }

@@ -10,7 +10,7 @@ use std::time::Duration;
 use snake_brain::{Brain, BrainConfig};
 use snake_joint::{JointConfig, Node, NodeConfig};
 use snake_protocol::plant::{JointSensor, PlantMessage, SensorFrame};
-use snake_protocol::units::{Fixed16, Fixed32};
+use snake_protocol::units::{Fixed16, Fixed32, Roll};
 use snake_protocol::{BodyState, Function, ID_MAX, Message, ModuleId, NODE_MAX};
 use snake_sim::gait::Serpenoid;
 use snake_sim::run::{Sample, Summary, sample, summarise};
@@ -277,6 +277,11 @@ impl Sil {
         &self.sim
     }
 
+    /// The simulator, to act on the robot from outside (knock it over, say).
+    pub fn sim_mut(&mut self) -> &mut Sim {
+        &mut self.sim
+    }
+
     /// The joint nodes, module 1 first.
     pub fn nodes(&self) -> impl Iterator<Item = &Node> {
         self.joints.iter().map(|s| &s.runner.node)
@@ -469,6 +474,7 @@ pub fn publish_body_states(sim: &Sim, bus: &mut impl CanBus) -> Result<(), BusEr
             vx: Fixed16::saturating_from_si(m.velocity.x).value,
             vy: Fixed16::saturating_from_si(m.velocity.y).value,
             contact: m.contact,
+            roll: Roll::from_si(m.roll),
         });
         bus.send(&BusFrame::Classic(msg.encode()))?;
     }

@@ -1,0 +1,178 @@
+//! The axes swapping roles when the robot rolls over: the brain's side.
+
+use snake_protocol::units::{Angle, Position, Roll, Speed, Torque, Velocity};
+use snake_protocol::{
+    Axis, BodyState, Command, FaultSet, JointState, LimitSet, Message, Mode, ModuleId, NodeCommand, ParamOp,
+};
+
+use crate::{Abort, Brain, BrainConfig, Lie, Move, Posture, RAMP_S, Serpenoid, Status};
+
+const MODULES: u8 = 5;
+const JOINTS: usize = MODULES as usize - 1;
+const DT: f32 = 0.01;
+
+fn brain() -> Brain {
+    let gait = Serpenoid { amplitude: 0.5, omega: 2.0, phase_lag: 1.0, offset: 0.0 };
+    Brain::new(BrainConfig { modules: MODULES, gait, lost_after: 3 })
+}
+
+fn module(j: usize) -> ModuleId {
+    ModuleId::new(j as u8 + 1).unwrap()
+}
+
+/// One period's frames from the robot: every module at `roll`, the joints at `angles` (yaw,
+/// pitch).
+fn feed(b: &mut Brain, roll_deg: f32, angles: &[[f32; 2]]) {
+    for i in 0..usize::from(MODULES) {
+        let msg = Message::BodyState(BodyState {
+            module: module(i),
+            lateral: Position::ZERO,
+            vx: Velocity::ZERO,
+            vy: Velocity::ZERO,
+            contact: true,
+            roll: Roll::from_si(roll_deg.to_radians()),
+        });
+        b.on_frame(&msg.encode());
+    }
+    for (j, pair) in angles.iter().enumerate() {
+        for axis in Axis::ALL {
+            let msg = Message::JointState(JointState {
+                source: module(j),
+                axis: *axis,
+                angle: Angle::saturating_from_si(pair[axis.index()]).value,
+                speed: Speed::ZERO,
+                torque: Torque::ZERO,
+                faults: FaultSet::EMPTY,
+                limits: LimitSet::EMPTY,
+            });
+            b.on_frame(&msg.encode());
+        }
+    }
+}
+
+fn drain(b: &mut Brain) -> Vec<Message> {
+    std::iter::from_fn(|| b.poll_transmit())
+        .map(|f| Message::decode(f.id().raw(), f.data()).unwrap())
+        .collect()
+}
+
+/// The Position-mode targets sent to `axis`, joint by joint.
+fn targets(msgs: &[Message], axis: Axis) -> Vec<f32> {
+    msgs.iter()
+        .filter_map(|m| match m {
+            Message::Setpoint(s) if s.axis == axis && s.mode == Mode::Position => Some(s.position.to_si()),
+            _ => None,
+        })
+        .collect()
+}
+
+fn gait_axis_commands(msgs: &[Message]) -> Vec<Axis> {
+    msgs.iter()
+        .filter_map(|m| match m {
+            Message::NodeCommand(NodeCommand { command: Command::SetGaitAxis(a), .. }) => Some(*a),
+            _ => None,
+        })
+        .collect()
+}
+
+#[test]
+fn rolled_onto_its_side_the_pitch_joints_take_the_gait_without_a_jump() {
+    let mut b = brain();
+    let gait = b.config.gait;
+    // Upright and crawling: the yaw joints follow the serpenoid, the pitch joints sit at 0.
+    let mut angles = [[0.0f32; 2]; JOINTS];
+    let mut k = 0;
+    while k < 100 {
+        feed(&mut b, 0.0, &angles);
+        b.on_period(k as f32 * DT);
+        let yaw = targets(&drain(&mut b), Axis::Yaw);
+        angles.iter_mut().zip(&yaw).for_each(|(a, y)| *a = [*y, 0.0]);
+        k += 1;
+    }
+    assert_eq!(b.lie(), Lie::Upright);
+    // Knocked onto its right side: the yaw joints are where the gait left them, the pitch
+    // joints a little off 0 from the fall.
+    let fallen: Vec<[f32; 2]> = angles.iter().enumerate().map(|(j, a)| [a[0], 0.05 * j as f32]).collect();
+    let rolled_at = k as f32 * DT;
+    feed(&mut b, 88.0, &fallen);
+    b.on_period(rolled_at);
+    let msgs = drain(&mut b);
+    assert_eq!(b.lie(), Lie::RightSide);
+    assert_eq!(b.observed().swaps, 1);
+    assert_eq!(gait_axis_commands(&msgs), [Axis::Pitch], "the joints route group torques to pitch");
+    assert_eq!(
+        targets(&msgs, Axis::Yaw),
+        [0.0; JOINTS],
+        "the yaw joints straighten, shaped from where they are"
+    );
+    let first = targets(&msgs, Axis::Pitch);
+    for (j, (t, a)) in first.iter().zip(&fallen).enumerate() {
+        assert!((t - a[1]).abs() < 1e-3, "joint {j} starts from its angle: {t} vs {}", a[1]);
+    }
+    // The ramp: no target steps more than the gait itself moves in a period, plus the ramp's share.
+    let mut last = first;
+    let peak_step = gait.amplitude * gait.omega * DT + (gait.amplitude + 0.2) * DT / RAMP_S;
+    let mut worst = 0.0f32;
+    for n in 1..=(2.0 * RAMP_S / DT) as usize {
+        let t = rolled_at + n as f32 * DT;
+        feed(&mut b, 90.0, &fallen);
+        b.on_period(t);
+        let msgs = drain(&mut b);
+        assert!(gait_axis_commands(&msgs).is_empty(), "the swap is sent once");
+        let now = targets(&msgs, Axis::Pitch);
+        assert!(targets(&msgs, Axis::Yaw).is_empty(), "the yaw joints hold, kept alive by the Sync");
+        for (a, b) in now.iter().zip(&last) {
+            worst = worst.max((a - b).abs());
+        }
+        if t >= rolled_at + RAMP_S + DT {
+            for (j, target) in now.iter().enumerate() {
+                assert!((target - gait.angle(j, t)).abs() < 1e-3, "after the ramp, the serpenoid itself");
+            }
+        }
+        last = now;
+    }
+    assert!(worst <= peak_step, "largest step {worst} rad against {peak_step}");
+    // Back upright: yaw takes the gait again.
+    feed(&mut b, 10.0, &fallen);
+    b.on_period(rolled_at + 3.0);
+    let msgs = drain(&mut b);
+    assert_eq!((b.lie(), gait_axis_commands(&msgs)), (Lie::Upright, vec![Axis::Yaw]));
+    assert_eq!(targets(&msgs, Axis::Pitch), [0.0; JOINTS]);
+}
+
+#[test]
+fn a_posture_runs_on_the_vertical_axis_and_a_roll_drops_it() {
+    let mut posture = Posture::new();
+    posture.push(Move { module: module(0), target: 0.3, speed: 0.5, accel: 1.0 }).unwrap();
+    let angles = [[0.0f32; 2]; JOINTS];
+    let accel_axes = |msgs: &[Message]| -> Vec<Axis> {
+        msgs.iter()
+            .filter_map(|m| match m {
+                Message::ParamRequest(r) if matches!(r.op, ParamOp::Write(_)) => Some(r.axis),
+                _ => None,
+            })
+            .collect()
+    };
+    // On its side the yaw joints stand in a vertical plane: they hold postures.
+    let mut b = brain();
+    feed(&mut b, -90.0, &angles);
+    b.on_period(0.0);
+    drain(&mut b);
+    b.start_posture(posture.clone()).unwrap();
+    feed(&mut b, -90.0, &angles);
+    b.on_period(DT);
+    assert_eq!(accel_axes(&drain(&mut b)), [Axis::Yaw]);
+    assert_eq!(b.planner().axis(), Axis::Yaw);
+    // Upright, pitch does; rolling over mid-posture ends it.
+    let mut b = brain();
+    feed(&mut b, 0.0, &angles);
+    b.on_period(0.0);
+    b.start_posture(posture).unwrap();
+    feed(&mut b, 0.0, &angles);
+    b.on_period(DT);
+    assert_eq!(accel_axes(&drain(&mut b)), [Axis::Pitch]);
+    feed(&mut b, 180.0, &angles);
+    b.on_period(2.0 * DT);
+    assert_eq!(b.lie(), Lie::UpsideDown);
+    assert_eq!(b.planner().status(), Status::Aborted(Abort::Rolled));
+}
