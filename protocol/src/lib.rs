@@ -32,7 +32,7 @@
 //! | 1    | Fault             | source      | 3     | axis, faults: u16                                   |
 //! | 2    | Sync              | 0           | 1     | counter                                             |
 //! | 3    | GroupTorque       | group 0..=15| 8     | 4 × torque (i16::MIN = no command)                  |
-//! | 4    | NodeCommand       | destination | 2     | command (1 stop, 2 clear faults, 3 gait axis), arg  |
+//! | 4    | NodeCommand       | destination | 2     | command (1 stop, 2 clear faults, 3 gait axis, 4 load defaults), arg |
 //! | 5    | Setpoint          | destination | 8     | axis, mode, angle, speed, torque                    |
 //! | 6, 7 | JointState yaw, pitch | source  | 8     | angle, speed, torque, flags: u16 (faults 0..=11, limits 12..=14) |
 //! | 8    | BodyState         | module      | 8     | lateral position, v_x, v_y, contact (0/1), roll: i8 (256 per turn) |

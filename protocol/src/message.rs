@@ -102,6 +102,8 @@ pub enum Command {
     ClearFaults(AxisMask),
     /// Choose which physical joint the group torque commands drive (axis-role swap when rolled).
     SetGaitAxis(Axis),
+    /// Put the axes' parameters back to the ones the node booted with (a posture's tuning undone).
+    LoadDefaults(AxisMask),
 }
 
 /// An administrative command for one node or all.
@@ -309,6 +311,7 @@ impl Message {
                     1 => Command::Stop(AxisMask::from_code(arg)?),
                     2 => Command::ClearFaults(AxisMask::from_code(arg)?),
                     3 => Command::SetGaitAxis(Axis::from_code(arg)?),
+                    4 => Command::LoadDefaults(AxisMask::from_code(arg)?),
                     other => {
                         return Err(DecodeError::BadValue { field: "command", value: other.into() });
                     }
@@ -447,6 +450,7 @@ impl Message {
                     Command::Stop(axes) => w.u8(1).u8(axes.bits()),
                     Command::ClearFaults(axes) => w.u8(2).u8(axes.bits()),
                     Command::SetGaitAxis(axis) => w.u8(3).u8(axis as u8),
+                    Command::LoadDefaults(axes) => w.u8(4).u8(axes.bits()),
                 };
                 (Function::NodeCommand, m.dest.node_field())
             }

@@ -54,10 +54,14 @@ fn message() -> impl Strategy<Value = Message> {
                 group: GroupIndex::new(g).unwrap(),
                 torques: ts.map(|t| t.map(Fixed16::from_raw)),
             })),
-        (dest(), 0u8..3, pick(Axis::ALL), 1u8..=3).prop_map(|(dest, c, axis, mask)| {
+        (dest(), 0u8..4, pick(Axis::ALL), 1u8..=3).prop_map(|(dest, c, axis, mask)| {
             let mask = AxisMask::from_code(mask).unwrap();
-            let command =
-                [Command::Stop(mask), Command::ClearFaults(mask), Command::SetGaitAxis(axis)][c as usize];
+            let command = [
+                Command::Stop(mask),
+                Command::ClearFaults(mask),
+                Command::SetGaitAxis(axis),
+                Command::LoadDefaults(mask),
+            ][c as usize];
             Message::NodeCommand(NodeCommand { dest, command })
         }),
         (dest(), pick(Axis::ALL), pick(Mode::ALL), fixed16(), fixed16(), fixed16()).prop_map(

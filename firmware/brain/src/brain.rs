@@ -346,6 +346,12 @@ impl<const BLOB: usize> Brain<BLOB> {
         Ok(())
     }
 
+    /// Takes the running (or reached) posture back to straight and the joints back to their boot
+    /// parameters: the tuning a posture wrote stays otherwise, and a crawl after it would run on it.
+    pub fn release_posture(&mut self) -> Result<(), PostureError> {
+        if self.planner.release(self.joints.len()) { Ok(()) } else { Err(PostureError::NothingToRelease) }
+    }
+
     /// The pitch axis's planner.
     pub fn planner(&self) -> &Planner {
         &self.planner

@@ -22,11 +22,13 @@
 use heapless::Vec;
 use micromath::F32Ext;
 use snake_joint::{JointConfig, PARAMS, Shaper};
-use snake_protocol::{Axis, FaultSet, Message, ModuleId, ParamId, ParamOp, ParamResponse, ParamStatus};
-use snake_protocol::{Destination, ParamRequest};
+use snake_protocol::{
+    Axis, AxisMask, FaultSet, Message, ModuleId, ParamId, ParamOp, ParamResponse, ParamStatus,
+};
+use snake_protocol::{Command, Destination, NodeCommand, ParamRequest};
 
 use crate::brain::{MAX_JOINTS, position};
-use crate::posture::{MAX_MOVES, Posture};
+use crate::posture::{MAX_MOVES, Move, Posture};
 use crate::view::JointView;
 
 /// The band a joint must be predicted to settle in before the next one moves: ±1 deg.
@@ -90,6 +92,9 @@ pub enum Status {
     Settling,
     /// Every joint within the band: the posture holds.
     Done,
+    /// A released posture is back at straight and every joint module has reloaded its boot
+    /// parameters on the axes the posture tuned ([`Brain::release_posture`](crate::Brain::release_posture)).
+    Released,
     /// Stopped.
     Aborted(Abort),
 }
@@ -155,6 +160,9 @@ pub struct Planner {
     /// Periods since the round of parameter requests was complete.
     since_asked: u32,
     tries: u32,
+    /// The axes whose boot parameters the joints reload once this posture is done: set for a
+    /// release.
+    restore: Option<AxisMask>,
 }
 
 impl Default for Planner {
@@ -184,6 +192,7 @@ impl Planner {
             asked: Vec::new(),
             since_asked: 0,
             tries: 0,
+            restore: None,
         }
     }
 
@@ -218,6 +227,33 @@ impl Planner {
         self.asked = core::iter::repeat_n(0, joints).collect();
         self.since_asked = 0;
         self.tries = 1;
+        self.restore = None;
+    }
+
+    /// Takes the posture back: its moves in reverse order, each joint to 0 under the limits it went
+    /// out with; once there, every joint module reloads its boot parameters on the posture axis (the
+    /// moves' shaper accelerations) and on the gait axis if the posture tuned it. `false` when no
+    /// posture ran, or the robot rolled since.
+    pub(crate) fn release(&mut self, joints: usize) -> bool {
+        // After a roll the brain has straightened the posture's axis, which may carry the gait now.
+        if matches!(self.status, Status::Idle | Status::Aborted(Abort::Rolled)) {
+            return false;
+        }
+        let mut back = Posture::new();
+        for m in self.posture.moves().iter().rev() {
+            // The moves were checked when the posture was built: only the target changes.
+            let _ = back.push(Move { target: 0.0, ..*m });
+        }
+        let tuned_gait = self.posture.params().iter().any(|(role, _, _)| *role == Axis::Yaw);
+        let restore = match (self.axis, tuned_gait) {
+            (_, true) => AxisMask::BOTH,
+            (Axis::Pitch, false) => AxisMask::PITCH,
+            (Axis::Yaw, false) => AxisMask::YAW,
+        };
+        let axis = self.axis;
+        self.start(back, joints, axis);
+        self.restore = Some(restore);
+        true
     }
 
     /// Drops the posture when the axes swap roles: the brain straightens the axis it ran on.
@@ -300,6 +336,13 @@ impl Planner {
             self.send_move(next, now, send);
         }
         self.watch(now, joints);
+        if let (Status::Done, Some(axes)) = (self.status, self.restore) {
+            send(Message::NodeCommand(NodeCommand {
+                dest: Destination::All,
+                command: Command::LoadDefaults(axes),
+            }));
+            self.status = Status::Released;
+        }
     }
 
     /// Advances every move's mirror to `now`.
@@ -537,6 +580,56 @@ mod tests {
         let _ = period(&mut p, done_at, &arrived);
         assert_eq!(p.status(), Status::Done);
         assert!(p.log().iter().all(|l| l.settled_at.is_some()));
+    }
+
+    /// Runs `p` on ideal joints (each at its last target at once) from `from` for `seconds`,
+    /// answering every request; returns the moves sent, in order, and the other frames.
+    fn run_ideal(
+        p: &mut Planner,
+        joints: &mut [JointView],
+        from: f32,
+        seconds: f32,
+    ) -> (std::vec::Vec<(u8, f32)>, std::vec::Vec<Message>) {
+        let (mut moves, mut other) = (std::vec::Vec::new(), std::vec::Vec::new());
+        for k in 0..(seconds / 0.01) as usize {
+            let msgs = period(p, from + k as f32 * 0.01, joints);
+            let (requests, rest): (std::vec::Vec<_>, std::vec::Vec<_>) =
+                msgs.into_iter().partition(|m| matches!(m, Message::ParamRequest(_)));
+            answer(p, &requests, 1.0);
+            for m in rest {
+                if let Message::Setpoint(s) = &m {
+                    let Destination::Module(d) = s.dest else { panic!() };
+                    joints[slot(d)].angle[1] = s.position;
+                    moves.push((d.get(), s.position.to_si()));
+                } else {
+                    other.push(m);
+                }
+            }
+        }
+        (moves, other)
+    }
+
+    #[test]
+    fn a_released_posture_comes_back_in_reverse_and_reloads_the_boot_parameters() {
+        let mut p = planner();
+        let mut joints = [JointView::UNHEARD; 3];
+        let (out, _) = run_ideal(&mut p, &mut joints, 0.0, 5.0);
+        assert_eq!(p.status(), Status::Done);
+        assert_eq!(out.iter().map(|m| m.0).collect::<std::vec::Vec<_>>(), [2, 1]);
+        assert!(p.release(3));
+        let (back, other) = run_ideal(&mut p, &mut joints, 5.0, 5.0);
+        assert_eq!(back.iter().map(|m| m.0).collect::<std::vec::Vec<_>>(), [1, 2], "the last move first");
+        assert!(back.iter().all(|m| m.1 == 0.0), "{back:?}");
+        let reloads: std::vec::Vec<_> = other
+            .iter()
+            .filter(|m| matches!(m, Message::NodeCommand(c) if c.command == Command::LoadDefaults(AxisMask::PITCH)))
+            .collect();
+        assert_eq!(reloads.len(), 1, "once, after the joints are back: {other:?}");
+        assert_eq!(p.status(), Status::Released);
+        // Nothing ran, or the robot rolled since: nothing to release.
+        assert!(!Planner::new().release(3));
+        p.on_roll();
+        assert!(!p.release(3));
     }
 
     #[test]

@@ -36,6 +36,8 @@ pub enum PostureError {
     TooManyParams = 6,
     /// The pitch shaper's acceleration is each move's own, not a posture parameter.
     AccelIsPerMove = 7,
+    /// No posture ran, so none can be released.
+    NothingToRelease = 8,
 }
 
 /// Most joint parameters a posture sets.

@@ -60,6 +60,8 @@ struct Channel {
 #[derive(Debug)]
 pub struct Node {
     config: NodeConfig,
+    /// The joints' configuration at boot: what `LoadDefaults` puts back.
+    defaults: JointConfig,
     yaw: Channel,
     pitch: Channel,
     gait: Axis,
@@ -76,6 +78,7 @@ impl Node {
     pub fn new(config: NodeConfig, joint: JointConfig) -> Self {
         Self {
             config,
+            defaults: joint,
             yaw: Channel { joint: Joint::new(joint, config.dt), since_command: 0, reported: FaultSet::EMPTY },
             pitch: Channel {
                 joint: Joint::new(joint, config.dt),
@@ -235,6 +238,12 @@ impl Node {
                 }
             }
             BusCommand::SetGaitAxis(axis) => self.gait = axis,
+            BusCommand::LoadDefaults(axes) => {
+                let defaults = self.defaults;
+                for axis in Axis::ALL.iter().filter(|a| axes.contains(**a)) {
+                    self.joint_mut(*axis).reconfigure(defaults);
+                }
+            }
         }
     }
 

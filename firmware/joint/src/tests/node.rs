@@ -228,6 +228,22 @@ fn parameters_are_range_checked_and_refusals_keep_the_old_value() {
 }
 
 #[test]
+fn load_defaults_puts_back_the_boot_parameters_of_the_axes_named() {
+    let mut rig = Rig::new();
+    for axis in Axis::ALL {
+        assert_eq!(rig.param(*axis, 0, ParamOp::Write(3.0)), (ParamStatus::Ok, 3.0));
+    }
+    rig.send(Message::NodeCommand(NodeCommand {
+        dest: Destination::All,
+        command: BusCommand::LoadDefaults(AxisMask::PITCH),
+    }));
+    assert_eq!(rig.param(Axis::Pitch, 0, ParamOp::Read), (ParamStatus::Ok, 6.5));
+    assert_eq!(rig.param(Axis::Yaw, 0, ParamOp::Read), (ParamStatus::Ok, 3.0), "yaw keeps its tuning");
+    assert_eq!(*rig.node.joint(Axis::Pitch).config(), JointConfig::default());
+    assert!(rig.node.joint(Axis::Pitch).faults().is_empty());
+}
+
+#[test]
 fn a_parameter_set_applies_all_or_nothing() {
     let mut rig = Rig::new();
     let mut buf = [0u8; 256];

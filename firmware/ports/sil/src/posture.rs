@@ -6,6 +6,7 @@
 //! name = "l-shape-7"
 //! modules = 7
 //! start_s = 0.5          # when the brain starts the posture
+//! release_s = 8          # optional: when it takes it back (straight, boot parameters)
 //! speed_deg_s = 40       # shaper speed limit of every move
 //! accel_deg_s2 = 120     # shaper acceleration of the first move ...
 //! accel_ratio = 0.3333   # ... and each next move's, as a fraction of the one before
@@ -51,6 +52,10 @@ pub struct PostureFile {
     /// When the brain starts it, s from the run's start (the joints first settle at 0).
     #[serde(default = "default_start")]
     pub start_s: f64,
+    /// When the brain takes the posture back (`Brain::release_posture`: the moves reversed to 0,
+    /// then the joints' boot parameters), s from the run's start; none: the posture holds.
+    #[serde(default)]
+    pub release_s: Option<f64>,
     /// Shaper speed limit of every move, deg/s.
     pub speed_deg_s: f32,
     /// Shaper acceleration of the first move, deg/s².
@@ -228,7 +233,8 @@ pub struct PostureSample {
 }
 
 /// Runs `file`'s posture on `sil` for `seconds` from the run's start (the brain starts it at
-/// `start_s`), sampling every `every` physics steps.
+/// `start_s`, and releases it at `release_s` if the file says so), sampling every `every` physics
+/// steps.
 pub fn run_posture(
     sil: &mut Sil,
     file: &PostureFile,
@@ -238,6 +244,7 @@ pub fn run_posture(
     let posture = file.posture().map_err(SilError::Posture)?;
     let dt = f64::from(sil.sim().dt());
     let start = (file.start_s / dt).round() as u64;
+    let release = file.release_s.map(|s| (s / dt).round() as u64);
     let steps = (seconds / dt).round() as u64;
     let mut posture = Some(posture);
     let mut samples = Vec::new();
@@ -246,6 +253,9 @@ pub fn run_posture(
             && let Some(p) = posture.take()
         {
             sil.brain_mut().start_posture(p).map_err(|e| SilError::Posture(PostureFileError::Posture(e)))?;
+        }
+        if release == Some(k) {
+            sil.brain_mut().release_posture().map_err(|e| SilError::Posture(PostureFileError::Posture(e)))?;
         }
         sil.step()?;
         if k % every.max(1) == 0 {

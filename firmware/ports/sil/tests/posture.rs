@@ -89,6 +89,35 @@ fn a_pitch_joint_stuck_mid_sequence_stops_the_planner_and_nothing_else_moves() {
     assert!(yaw <= one_deg);
 }
 
+#[test]
+fn a_released_posture_comes_back_straight_on_the_boot_parameters() {
+    let mut file = PostureFile::find("l-shape-7").unwrap();
+    file.release_s = Some(6.0);
+    let mut sil = Sil::new(file.sil_config()).unwrap();
+    let samples = run(&file, &mut sil, 12.0);
+    let planner = sil.brain().planner();
+    println!("{}", report(planner, &PostureFigures::measure(&file, &samples)));
+    assert_eq!(planner.status(), Status::Released);
+    let last = samples.last().unwrap();
+    let deg = |v: &[f32]| v.iter().map(|a| format!("{:.2}", a.to_degrees())).collect::<Vec<_>>().join(" ");
+    println!("at 12 s: pitch {} deg, yaw {} deg", deg(&last.angle), deg(&last.yaw));
+    let one_deg = 1f32.to_radians();
+    assert!(last.angle.iter().chain(&last.yaw).all(|a| a.abs() <= one_deg), "straight again");
+    assert!(last.modules.iter().all(|m| m.contact), "every module back on its wheels");
+    let peak = samples.iter().flat_map(|s| s.torque.iter().map(|t| t.abs())).fold(0.0f32, f32::max);
+    assert!(peak <= sil.sim().spec().torque_limit);
+    assert_eq!(sil.sim().clamped(), 0);
+    // The posture's tuning (pitch and yaw governor and speed P, the moves' accelerations) is gone.
+    let boot = sil.config().joint;
+    for n in sil.nodes() {
+        for axis in Axis::ALL {
+            assert_eq!(*n.joint(*axis).config(), boot, "module {} {axis:?}", n.id().get());
+            assert!(n.joint(*axis).faults().is_empty());
+        }
+        assert_eq!(n.counters().rejected, 0);
+    }
+}
+
 /// Centre-of-mass x (the modules weigh the same) of a sample, m.
 fn com_x(s: &PostureSample) -> f32 {
     s.modules.iter().map(|m| m.position.x).sum::<f32>() / s.modules.len() as f32

@@ -4,9 +4,10 @@
 //! body state of module 1 arrives (host-sim sends the body states at the control rate, so the
 //! brain follows the simulator's time, as it would follow a motion-capture feed).
 //!
-//! `--posture l-shape-7` (a name from `postures/` or a file) starts that posture at its `start_s`,
-//! counted in periods from the first body state, with the yaw axis standing still as in
-//! `PostureFile::sil_config`; the planner's end (Done, Aborted) goes to stderr.
+//! `--posture l-shape-7` (a name from `postures/` or a file) starts that posture at its `start_s`
+//! (and releases it at its `release_s`, if any), counted in periods from the first body state, with
+//! the yaw axis standing still as in `PostureFile::sil_config`; the planner's end (Done, Released,
+//! Aborted) goes to stderr.
 
 use std::process::ExitCode;
 use std::time::Duration;
@@ -57,6 +58,14 @@ struct Pending {
     /// The first period at or after the file's `start_s`.
     period: u32,
     posture: Posture,
+    /// The first period at or after its `release_s`, if it has one.
+    release: Option<u32>,
+}
+
+/// The first period at or after `seconds`, less a nanosecond: a time on a period boundary must not
+/// slip a period to rounding (the in-process run acts on that period).
+fn period_at(seconds: f64, hz: u32) -> u32 {
+    (seconds * f64::from(hz) - 1e-9).ceil() as u32
 }
 
 fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
@@ -66,10 +75,9 @@ fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
     let mut pending = match &file {
         Some(f) => Some(Pending {
             name: f.name.clone(),
-            // Less a nanosecond: a start_s on a period boundary must not slip a period to
-            // rounding (the in-process run starts it on that period).
-            period: (f.start_s * f64::from(hz) - 1e-9).ceil() as u32,
+            period: period_at(f.start_s, hz),
             posture: f.posture_for(modules)?,
+            release: f.release_s.map(|s| period_at(s, hz)),
         }),
         None => None,
     };
@@ -82,6 +90,7 @@ fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
     let period = 1.0 / hz as f32;
     let mut periods = 0u32;
     let mut status = runner.brain.planner().status();
+    let mut release = pending.as_ref().and_then(|p| p.release);
     loop {
         if runner.pump_until_period(Duration::from_millis(50))? {
             let t = periods as f32 * period;
@@ -89,10 +98,14 @@ fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
                 runner.brain.start_posture(p.posture).map_err(PostureFileError::Posture)?;
                 eprintln!("brain-node: posture {} started at {t:.2} s", p.name);
             }
+            if pending.is_none() && release.take_if(|r| periods >= *r).is_some() {
+                runner.brain.release_posture().map_err(PostureFileError::Posture)?;
+                eprintln!("brain-node: posture released at {t:.2} s");
+            }
             runner.period(t)?;
             periods += 1;
             let now = runner.brain.planner().status();
-            if now != status && matches!(now, Status::Done | Status::Aborted(_)) {
+            if now != status && matches!(now, Status::Done | Status::Released | Status::Aborted(_)) {
                 eprintln!(
                     "brain-node: posture {now:?} at {t:.2} s\n{}",
                     report_moves(runner.brain.planner()).trim_end()
