@@ -193,6 +193,7 @@ fn a_robot_rolled_onto_its_side_lies_on_its_shell_and_cannot_crawl() {
         let start = sim.centre_of_mass();
         let mut bent = 0.0f32;
         let mut rolls = (f32::MAX, f32::MIN);
+        let (mut heights, mut touching) = ((f32::MAX, f32::MIN), true);
         for _ in 0..6 {
             run_gait(&mut sim, &driver, 1.0, 1.0, |_| {});
             let heading = |i: usize| {
@@ -203,6 +204,8 @@ fn a_robot_rolled_onto_its_side_lies_on_its_shell_and_cannot_crawl() {
             bent = bent.max((heading(0) - heading(5)).abs());
             for m in sim.modules() {
                 rolls = (rolls.0.min(m.roll), rolls.1.max(m.roll));
+                heights = (heights.0.min(m.position.z), heights.1.max(m.position.z));
+                touching &= m.contact;
             }
         }
         let moved = (sim.centre_of_mass() - start).truncate().length();
@@ -211,7 +214,8 @@ fn a_robot_rolled_onto_its_side_lies_on_its_shell_and_cannot_crawl() {
             bent.to_degrees(),
             rolls.0.to_degrees(),
             rolls.1.to_degrees(),
-            modules.iter().all(|m| m.contact),
+            touching && modules.iter().all(|m| m.contact),
+            heights,
         )
     };
     let upright = travel(0.0, Axis::Yaw);
@@ -219,6 +223,11 @@ fn a_robot_rolled_onto_its_side_lies_on_its_shell_and_cannot_crawl() {
     println!("upright, yaw undulating: {upright:?}\non its side, pitch undulating: {side:?}");
     assert!(upright.0 > 0.3, "upright it crawls: {upright:?}");
     assert!(side.4, "every module lies on the ground on its side");
+    // On its wheels a module's axis rides 90 mm up; lying on its shell, half the 130 mm section.
+    let spec = spec(7, GroundModel::Wheels);
+    let (half, ride) = (spec.diameter / 2.0, spec.diameter / 2.0 + spec.wheel_radius);
+    assert!(upright.5.0 > ride - 0.01, "upright on its wheels: {upright:?}");
+    assert!((side.5.0 - half).abs() < 0.005 && (side.5.1 - half).abs() < 0.005, "on its shells: {side:?}");
     assert!((side.2 - 90.0).abs() < 10.0 && (side.3 - 90.0).abs() < 10.0, "it stays on its side: {side:?}");
     assert!(side.1 > 10.0, "the pitch joints bend it in the ground plane: {side:?}");
     assert!(side.0 < 0.1 * upright.0, "on its side it cannot crawl: {side:?} against {upright:?}");

@@ -72,16 +72,16 @@ pub struct Brain<const BLOB: usize = POLICY_BLOB_BYTES> {
     pub(crate) period: u32,
     pub(crate) observed: Observed,
     tx: Deque<ClassicFrame, TX_QUEUE>,
-    /// The yaw torques sent last period, the policy's previous-torque input (zero after a
-    /// serpenoid period: the brain then sent no torque).
+    /// The torques the policy commanded last period (in the upright robot's sense), its
+    /// previous-torque input (zero after a serpenoid period: the brain then sent no torque).
     pub(crate) sent: Vec<Torque, { snake_policy::MAX_ACTIONS }>,
-    /// Whether the last period's yaw commands were the policy's (the joints are in Torque mode).
+    /// Whether the last period's gait commands were the policy's (the gait axis is in Torque mode).
     pub(crate) torque_mode: bool,
     pub(crate) scratch: Scratch,
     pub(crate) inbox: Reassembler<BLOB>,
     /// A policy blob arrived complete and waits for [`Brain::load_received`].
     pub(crate) received: bool,
-    /// The pitch axis's planner.
+    /// The posture axis's planner.
     planner: Planner,
     /// Which face is down, so which axis takes the gait.
     lie: Lie,
@@ -184,12 +184,13 @@ impl<const BLOB: usize> Brain<BLOB> {
     }
 
     /// Starts a control period at `t` seconds: queues the Sync and the serpenoid's setpoints. The
-    /// first period first clears faults everywhere and puts every pitch joint in Position mode at 0.
+    /// first period first clears faults everywhere, tells the nodes their gait axis and puts every
+    /// joint of the posture axis (pitch, upright) in Position mode at 0.
     pub fn on_period(&mut self, t: f32) {
         self.on_period_with(t, None);
     }
 
-    /// [`Brain::on_period`] with the yaw joints driven by `policy` when one is given and its inputs
+    /// [`Brain::on_period`] with the gait axis driven by `policy` when one is given and its inputs
     /// are fresh ([`Brain::observation`]): the policy's torques go out as Torque commands. Otherwise,
     /// the period runs the serpenoid, the safe gait source, and a given policy's period is counted
     /// as a fallback.
@@ -200,10 +201,8 @@ impl<const BLOB: usize> Brain<BLOB> {
                 dest: Destination::All,
                 command: Command::ClearFaults(AxisMask::BOTH),
             }));
-            // The joints boot with yaw as their gait axis: a robot lying otherwise tells them.
-            if self.lie != Lie::Upright {
-                self.send_gait_axis();
-            }
+            // Always: the nodes may have kept another gait axis from before the brain's restart.
+            self.send_gait_axis();
             self.hold_straight();
         } else if rolled {
             self.send_gait_axis();
@@ -214,7 +213,7 @@ impl<const BLOB: usize> Brain<BLOB> {
             self.heartbeat();
         }
         match policy.map(|p| self.policy_torques(p)) {
-            Some(Ok(torques)) => self.send_torques(&torques),
+            Some(Ok(torques)) => self.send_torques(&torques, rolled),
             Some(Err(why)) => {
                 self.observed.fallbacks = self.observed.fallbacks.saturating_add(1);
                 self.observed.last_fallback = Some(why);
@@ -259,8 +258,9 @@ impl<const BLOB: usize> Brain<BLOB> {
     }
 
     /// Follows the robot's roll (the mean of this period's body states): returns whether the lie
-    /// changed, and then drops the posture and starts the serpenoid's ramp from the new gait
-    /// axis's angles.
+    /// changed, and then drops the posture (the joints reload their boot parameters on the axes
+    /// it tuned) and starts the serpenoid's ramp from the new gait axis's angles. In the first
+    /// period it is how the robot was found, not a swap.
     fn update_lie(&mut self, t: f32) -> bool {
         let period = self.period;
         let rolls = self.bodies.iter().filter(|b| b.heard.fresh(period)).map(|b| b.roll.to_si());
@@ -270,8 +270,17 @@ impl<const BLOB: usize> Brain<BLOB> {
             return false;
         }
         self.lie = lie;
-        self.observed.swaps = self.observed.swaps.saturating_add(1);
-        self.planner.on_roll();
+        if period == 0 {
+            self.planner.on_boot_lie(lie);
+        } else {
+            self.observed.swaps = self.observed.swaps.saturating_add(1);
+            if let Some(axes) = self.planner.on_roll() {
+                self.send(Message::NodeCommand(NodeCommand {
+                    dest: Destination::All,
+                    command: Command::LoadDefaults(axes),
+                }));
+            }
+        }
         let (axis, sign) = (lie.gait_axis(), lie.sign());
         self.ramp = Some((t, self.joints.iter().map(|v| sign * v.angle_of(axis)).collect()));
         // The policy's switch setpoints go to the new gait axis; its previous torques were the
@@ -336,13 +345,13 @@ impl<const BLOB: usize> Brain<BLOB> {
         push(&mut self.tx, &mut self.observed, msg);
     }
 
-    /// Runs `posture` on the pitch axis from the next period on (the planner's Status says how it
-    /// goes), replacing the one running; the yaw axis keeps its gait source.
+    /// Runs `posture` on the posture axis (pitch, upright) from the next period on (the planner's
+    /// Status says how it goes), replacing the one running; the gait axis keeps its gait source.
     pub fn start_posture(&mut self, posture: Posture) -> Result<(), PostureError> {
         if !posture.fits(self.config.modules) {
             return Err(PostureError::NoSuchJoint);
         }
-        self.planner.start(posture, self.joints.len(), self.lie.gait_axis().other());
+        self.planner.start(posture, self.joints.len(), self.lie);
         Ok(())
     }
 
@@ -352,7 +361,7 @@ impl<const BLOB: usize> Brain<BLOB> {
         if self.planner.release(self.joints.len()) { Ok(()) } else { Err(PostureError::NothingToRelease) }
     }
 
-    /// The pitch axis's planner.
+    /// The posture axis's planner.
     pub fn planner(&self) -> &Planner {
         &self.planner
     }
@@ -400,10 +409,14 @@ mod tests {
         let first = drain(&mut b);
         assert!(matches!(first[0], Message::NodeCommand(_)));
         assert!(matches!(
-            first[6],
+            first[1],
+            Message::NodeCommand(NodeCommand { command: Command::SetGaitAxis(Axis::Yaw), .. })
+        ));
+        assert!(matches!(
+            first[7],
             Message::Heartbeat(Heartbeat { source: Source::Brain, state: NodeState::Boot, .. })
         ));
-        assert_eq!(first.len(), 1 + 4 + 1 + 1 + 4);
+        assert_eq!(first.len(), 2 + 4 + 1 + 1 + 4);
         b.on_period(0.25);
         let msgs = drain(&mut b);
         assert_eq!(msgs.len(), 1 + 4, "no heartbeat until the tenth period");

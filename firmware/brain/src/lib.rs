@@ -9,8 +9,9 @@
 //!   it reads is fresh (see `policy_gait.rs`).
 //!
 //! The pitch joints hold a posture, kept alive by the Sync: straight, or one the planner
-//! (`planner.rs`) runs joint by joint on the shaper's settle prediction ([`Brain::start_posture`]). The brain watches joint
-//! states, body states, heartbeats and fault frames and counts what goes wrong.
+//! (`planner.rs`) runs joint by joint on the shaper's settle prediction ([`Brain::start_posture`]).
+//! On a robot rolled onto its side the two axes swap these roles (`roles.rs`). The brain watches
+//! joint states, body states, heartbeats and fault frames and counts what goes wrong.
 #![cfg_attr(not(test), no_std)]
 #![cfg_attr(test, allow(clippy::unwrap_used, clippy::expect_used, clippy::panic, clippy::indexing_slicing))]
 #![warn(missing_docs)]

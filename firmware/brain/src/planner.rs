@@ -1,6 +1,7 @@
-//! The high-level planner of the pitch axis (thesis section 5.2): it runs a [`Posture`] one joint
-//! at a time over the robot bus, in Position mode, and sends the next joint's setpoint when the
-//! previous one is predicted to settle within [`SETTLE_BAND`] of its target.
+//! The high-level planner of the posture axis (thesis section 5.2: the pitch joints, or the yaw
+//! joints of a robot on its side, `roles.rs`): it runs a [`Posture`] one joint at a time over the
+//! robot bus, in Position mode, and sends the next joint's setpoint when the previous one is
+//! predicted to settle within [`SETTLE_BAND`] of its target.
 //!
 //! The prediction is the joint's own: the planner runs a mirror of each moving joint's
 //! `snake_joint::Shaper`, retargeted as the joint retargets its own in Position mode (from its
@@ -14,7 +15,7 @@
 //! frames, and starts only when every joint has answered: parameter frames rank below setpoints on
 //! the bus, so writing them in the same period as the setpoint would shape it with the old value.
 //!
-//! Any fault on a pitch joint, a refused parameter, a joint that does not answer, or a joint
+//! Any fault on a joint of the posture axis, a refused parameter, a joint that does not answer, or a joint
 //! outside the band after the sequence stops the planner: no further setpoint goes out, the joints
 //! already commanded hold their targets (the brain's Sync keeps them alive), and the reason is kept
 //! in [`Status::Aborted`].
@@ -29,6 +30,7 @@ use snake_protocol::{Command, Destination, NodeCommand, ParamRequest};
 
 use crate::brain::{MAX_JOINTS, position};
 use crate::posture::{MAX_MOVES, Move, Posture};
+use crate::roles::Lie;
 use crate::view::JointView;
 
 /// The band a joint must be predicted to settle in before the next one moves: ±1 deg.
@@ -47,7 +49,7 @@ const REQUESTS_PER_PERIOD: usize = 8;
 /// Why the planner stopped a sequence.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Abort {
-    /// A pitch joint reported a fault (a stuck joint, for one).
+    /// A joint of the posture axis reported a fault (a stuck joint, for one).
     Fault {
         /// The module.
         module: ModuleId,
@@ -141,11 +143,13 @@ impl Track {
 #[derive(Clone, Debug, PartialEq)]
 pub struct Planner {
     posture: Posture,
-    /// The joint axis that holds postures: pitch, or yaw on a robot lying on its side.
-    axis: Axis,
+    /// How the robot lay when the posture started: which axis holds it (pitch, or yaw on a side)
+    /// and in which sense.
+    lie: Lie,
     /// Each joint module's unanswered requests, module 1's first.
     pending: Vec<u8, MAX_JOINTS>,
-    /// Each pitch joint's last target from the planner (0: the brain's first pitch setpoint).
+    /// Each posture-axis joint's last target from the planner, in the joint's sense (0: the brain's
+    /// first setpoint, or its straightening after a roll).
     held: Vec<f32, MAX_JOINTS>,
     /// Each move's joint, in the posture's order.
     tracks: Vec<Track, MAX_MOVES>,
@@ -181,7 +185,7 @@ impl Planner {
     pub const fn new() -> Self {
         Self {
             posture: Posture::new(),
-            axis: Axis::Pitch,
+            lie: Lie::Upright,
             pending: Vec::new(),
             held: Vec::new(),
             tracks: Vec::new(),
@@ -196,11 +200,11 @@ impl Planner {
         }
     }
 
-    /// Starts `posture` on `axis` (the joints that hold postures now) of a robot with `joints`
-    /// joint modules from the next period on, replacing whatever ran.
-    pub(crate) fn start(&mut self, posture: Posture, joints: usize, axis: Axis) {
+    /// Starts `posture` on a robot with `joints` joint modules lying `lie` from the next period
+    /// on, replacing whatever ran.
+    pub(crate) fn start(&mut self, posture: Posture, joints: usize, lie: Lie) {
         let joints = joints.min(MAX_JOINTS);
-        self.axis = axis;
+        self.lie = lie;
         while self.held.len() < joints && self.held.push(0.0).is_ok() {}
         let params = (1u8 << posture.params().len()) - 1;
         self.pending = (1..=joints)
@@ -244,29 +248,46 @@ impl Planner {
             // The moves were checked when the posture was built: only the target changes.
             let _ = back.push(Move { target: 0.0, ..*m });
         }
-        let tuned_gait = self.posture.params().iter().any(|(role, _, _)| *role == Axis::Yaw);
-        let restore = match (self.axis, tuned_gait) {
-            (_, true) => AxisMask::BOTH,
-            (Axis::Pitch, false) => AxisMask::PITCH,
-            (Axis::Yaw, false) => AxisMask::YAW,
-        };
-        let axis = self.axis;
-        self.start(back, joints, axis);
+        // A release of a release restores what the first one would have.
+        let restore = self.restore.unwrap_or_else(|| self.tuned());
+        let lie = self.lie;
+        self.start(back, joints, lie);
         self.restore = Some(restore);
         true
     }
 
-    /// Drops the posture when the axes swap roles: the brain straightens the axis it ran on.
-    pub(crate) fn on_roll(&mut self) {
+    /// The axes the posture wrote parameters to: the posture axis (each move's `accel_limit`), and
+    /// the gait axis if it tuned that too.
+    fn tuned(&self) -> AxisMask {
+        let tuned_gait = self.posture.params().iter().any(|(role, _, _)| *role == Axis::Yaw);
+        match (self.axis(), tuned_gait) {
+            (_, true) => AxisMask::BOTH,
+            (Axis::Pitch, false) => AxisMask::PITCH,
+            (Axis::Yaw, false) => AxisMask::YAW,
+        }
+    }
+
+    /// Drops the posture when the axes swap roles: the brain straightens the axis it ran on, and
+    /// has the joints reload their boot parameters on the axes returned (the posture's tuning would
+    /// otherwise stay on an axis that may carry the gait now).
+    pub(crate) fn on_roll(&mut self) -> Option<AxisMask> {
         self.held.iter_mut().for_each(|h| *h = 0.0);
+        let tuned = (self.status != Status::Idle).then(|| self.restore.unwrap_or_else(|| self.tuned()));
         if !matches!(self.status, Status::Idle | Status::Aborted(_)) {
             self.status = Status::Aborted(Abort::Rolled);
         }
+        tuned
+    }
+
+    /// At the brain's first period, on a robot found lying `lie`: a posture started before it has
+    /// sent nothing yet, so it runs on the axis the lie gives.
+    pub(crate) fn on_boot_lie(&mut self, lie: Lie) {
+        self.lie = lie;
     }
 
     /// The joint axis the posture runs on.
     pub fn axis(&self) -> Axis {
-        self.axis
+        self.lie.gait_axis().other()
     }
 
     /// Where the planner is.
@@ -289,7 +310,7 @@ impl Planner {
         if self.status != Status::Configuring {
             return;
         }
-        let axis = self.axis;
+        let axis = self.axis();
         let posture_param = self
             .posture
             .params()
@@ -323,7 +344,7 @@ impl Planner {
         if matches!(self.status, Status::Idle | Status::Aborted(_)) {
             return;
         }
-        if let Some(abort) = faulted(joints, self.axis) {
+        if let Some(abort) = faulted(joints, self.axis()) {
             self.status = Status::Aborted(abort);
             return;
         }
@@ -357,6 +378,7 @@ impl Planner {
     }
 
     fn configure(&mut self, send: &mut impl FnMut(Message)) {
+        let axis = self.axis();
         let mut budget = REQUESTS_PER_PERIOD;
         let mut first_waiting = None;
         let mut round_done = true;
@@ -370,7 +392,7 @@ impl Planner {
                     round_done = false;
                     break;
                 }
-                if let Some(msg) = request(&self.posture, self.axis, module, bit) {
+                if let Some(msg) = request(&self.posture, axis, module, bit) {
                     send(msg);
                 }
                 budget -= 1;
@@ -408,12 +430,13 @@ impl Planner {
             return;
         };
         // The joint, in Position mode, retargets from its own reference: so does its mirror.
+        let target = self.lie.lift_sign() * m.target;
         let mirror = &mut track.mirror;
-        mirror.retarget(m.target, config.shaper(Some(m.speed)));
+        mirror.retarget(target, config.shaper(Some(m.speed)));
         let settle_at = now + mirror.settle_time(SETTLE_BAND);
-        send(position(m.module, self.axis, m.target, m.speed));
+        send(position(m.module, self.lie.gait_axis().other(), target, m.speed));
         if let Some(h) = self.held.get_mut(slot(m.module)) {
-            *h = m.target;
+            *h = target;
         }
         if let Some(log) = self.log.get_mut(next) {
             log.sent_at = Some(now);
@@ -430,10 +453,11 @@ impl Planner {
     /// Tracks which joints sit in the band and decides when the posture is reached or lost.
     fn watch(&mut self, now: f32, joints: &[JointView]) {
         let mut outside = None;
+        let (axis, sign) = (self.axis(), self.lie.lift_sign());
         for (m, log) in self.posture.moves().iter().zip(&mut self.log) {
             let Some(view) = joints.get(slot(m.module)) else { continue };
             let inside =
-                log.sent_at.is_some() && F32Ext::abs(view.angle_of(self.axis) - m.target) <= SETTLE_BAND;
+                log.sent_at.is_some() && F32Ext::abs(view.angle_of(axis) - sign * m.target) <= SETTLE_BAND;
             log.settled_at = if inside { log.settled_at.or(Some(now)) } else { None };
             if !inside {
                 outside = outside.or(Some(m.module));
@@ -507,7 +531,7 @@ mod tests {
         posture.push(Move { module: module(1), target: 0.3, speed: SPEED, accel: 1.0 }).unwrap();
         let mut p = Planner::new();
         posture.set_param(Axis::Pitch, param("governor_gain").unwrap(), 10.0).unwrap();
-        p.start(posture, 3, Axis::Pitch);
+        p.start(posture, 3, Lie::Upright);
         p
     }
 
@@ -640,7 +664,7 @@ mod tests {
         }
         posture.push(Move { module: module(1), target: 0.3, speed: SPEED, accel: 1.0 }).unwrap();
         let mut p = Planner::new();
-        p.start(posture, 10, Axis::Pitch);
+        p.start(posture, 10, Lie::Upright);
         let joints = [JointView::UNHEARD; 10];
         let sent: std::vec::Vec<usize> =
             (0..6).map(|k| period(&mut p, k as f32 * 0.01, &joints).len()).collect();

@@ -22,6 +22,7 @@ use snake_protocol::units::{Angle, Speed, Torque};
 use snake_protocol::{Destination, GROUP_SIZE, GroupIndex, GroupTorque, Message, Mode, ModuleId, Setpoint};
 
 use crate::brain::Brain;
+use crate::roles::Lie;
 
 /// Bus inbox of [`Brain::new`]: the largest blob (16 modules, 64x64 hidden layers, every varint at
 /// its longest) is 12,609 bytes (test).
@@ -61,7 +62,7 @@ impl<const BLOB: usize> Brain<BLOB> {
         let body = self.bodies.get(i);
         let joint = self.joints.get(i);
         let gait = self.lie().gait_axis().index();
-        let signed = |raw: i16| if self.lie().sign() < 0.0 { raw.saturating_neg() } else { raw };
+        let signed = |raw: i16| in_sense(self.lie(), raw);
         match signal {
             Signal::VelocityX => body.map(|b| b.vx.raw()),
             Signal::VelocityY => body.map(|b| b.vy.raw()),
@@ -86,14 +87,12 @@ impl<const BLOB: usize> Brain<BLOB> {
         Ok(actions.iter().map(|&a| action::torque(a)).collect())
     }
 
-    /// Queues the policy's torques on the gait axis (in its sense, `Lie::sign`): setpoints for the
-    /// joints to enable, then the group frames.
-    pub(crate) fn send_torques(&mut self, policy: &[Torque]) {
+    /// Queues the policy's torques on the gait axis (in its sense, `Lie::sign`): Torque-mode
+    /// setpoints for the joints to enable, then the group frames, except while `swapping` axes.
+    pub(crate) fn send_torques(&mut self, policy: &[Torque], swapping: bool) {
         let axis = self.lie().gait_axis();
-        let signed = |t: &Torque| {
-            if self.lie().sign() < 0.0 { Torque::from_raw(t.raw().saturating_neg()) } else { *t }
-        };
-        let torques: Vec<Torque, MAX_ACTIONS> = policy.iter().map(signed).collect();
+        let torques: Vec<Torque, MAX_ACTIONS> =
+            policy.iter().map(|t| Torque::from_raw(in_sense(self.lie(), t.raw()))).collect();
         let enable_all = !self.torque_mode;
         for (j, (m, &torque)) in self.modules().zip(&torques).enumerate() {
             let off = self.joints.get(j).and_then(|v| v.modes.get(axis.index())) == Some(&Mode::Off);
@@ -108,7 +107,11 @@ impl<const BLOB: usize> Brain<BLOB> {
                 }));
             }
         }
-        for (g, chunk) in torques.chunks(GROUP_SIZE).enumerate() {
+        // In the period the axes swap, the setpoints carry all the torques. Group frames outrank
+        // setpoints and the swap itself on the bus: they would reach a node before its new gait
+        // axis, and drive the old one, still in Torque mode, for a tick.
+        let groups = if swapping { 0 } else { torques.len() };
+        for (g, chunk) in torques.get(..groups).unwrap_or_default().chunks(GROUP_SIZE).enumerate() {
             let Some(group) = u8::try_from(g).ok().and_then(GroupIndex::new) else { break };
             let mut slots = [None; GROUP_SIZE];
             slots.iter_mut().zip(chunk).for_each(|(slot, &t)| *slot = Some(t));
@@ -172,6 +175,11 @@ impl<const BLOB: usize> Brain<BLOB> {
         }
         self.send(Message::TransferAck(ack));
     }
+}
+
+/// A gait-axis count between the upright robot's sense and the joint's (`Lie::sign`).
+fn in_sense(lie: Lie, raw: i16) -> i16 {
+    if lie.mirrors_gait() { raw.saturating_neg() } else { raw }
 }
 
 /// The module of joint or module index `index`.

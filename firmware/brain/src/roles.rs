@@ -3,9 +3,10 @@
 //!
 //! Upright, the yaw joints bend the body in the ground plane and the pitch joints lift it. Rolled
 //! a quarter turn onto a side, the pitch joints' axes stand vertical and take the gait, and the yaw
-//! joints lift. The sense of the ground-plane angle flips with the side, and upside down: the gait
-//! axis's angles, speeds and torques are multiplied by [`Lie::sign`] between the joints and the
-//! gait source (the serpenoid or the policy), which stays in the upright robot's terms.
+//! joints lift. The senses flip with the side, and upside down: the gait axis's angles, speeds and
+//! torques are multiplied by [`Lie::sign`] between the joints and the gait source (the serpenoid or
+//! the policy), and a posture's targets by [`Lie::lift_sign`], so both stay in the upright robot's
+//! terms (a positive posture angle raises the modules in front of the joint).
 
 use core::f32::consts::{FRAC_PI_2, PI};
 
@@ -60,6 +61,22 @@ impl Lie {
         }
     }
 
+    /// +1 where a positive angle of the posture axis raises the modules in front of the joint, as an
+    /// upright pitch joint does, -1 where it lowers them. The posture axis turns about the
+    /// horizontal across the body: +y upright and on the left side, -y on the right side and upside
+    /// down.
+    pub fn lift_sign(self) -> f32 {
+        match self {
+            Lie::Upright | Lie::LeftSide => 1.0,
+            Lie::RightSide | Lie::UpsideDown => -1.0,
+        }
+    }
+
+    /// Whether the gait axis turns the other way from an upright yaw joint.
+    pub(crate) fn mirrors_gait(self) -> bool {
+        self.sign() < 0.0
+    }
+
     /// The lie after a roll estimate of `roll` rad: the lie whose nominal angle is within
     /// [`CAPTURE`] of it, else this one.
     pub fn after(self, roll: f32) -> Self {
@@ -75,14 +92,16 @@ fn wrap(angle: f32) -> f32 {
 }
 
 /// The mean of `rolls` (rad) on the circle, so rolls either side of ±180 deg average to 180, not 0;
-/// `None` for none.
+/// `None` for none, or for rolls that disagree (half the modules at +90 deg and half at -90 have no
+/// mean worth acting on: the resultant is shorter than half their number).
 pub(crate) fn mean_roll(rolls: impl Iterator<Item = f32>) -> Option<f32> {
     let (mut s, mut c, mut n) = (0.0f32, 0.0f32, 0u32);
     for r in rolls {
         let (sin, cos) = F32Ext::sin_cos(r);
         (s, c, n) = (s + sin, c + cos, n + 1);
     }
-    (n > 0).then(|| F32Ext::atan2(s, c))
+    let agree = F32Ext::sqrt(s * s + c * c) >= 0.5 * n as f32;
+    (n > 0 && agree).then(|| F32Ext::atan2(s, c))
 }
 
 #[cfg(test)]
@@ -100,6 +119,7 @@ mod tests {
         assert_eq!(Lie::Upright.after(deg(185.0)), Lie::UpsideDown);
         assert_eq!(Lie::UpsideDown.after(deg(-80.0)), Lie::LeftSide);
         assert_eq!((Lie::LeftSide.gait_axis(), Lie::LeftSide.sign()), (Axis::Pitch, -1.0));
+        assert_eq!((Lie::RightSide.lift_sign(), Lie::UpsideDown.lift_sign()), (-1.0, -1.0));
     }
 
     #[test]
@@ -107,5 +127,7 @@ mod tests {
         let m = mean_roll([179.0f32.to_radians(), -179.0f32.to_radians()].into_iter()).unwrap();
         assert!(F32Ext::abs(F32Ext::abs(m) - PI) < 1e-3, "{m}");
         assert_eq!(mean_roll(core::iter::empty()), None);
+        let split = [90.0f32.to_radians(), -90.0f32.to_radians()];
+        assert_eq!(mean_roll(split.into_iter()), None, "no mean of opposite sides");
     }
 }

@@ -7,8 +7,8 @@ use snake_policy::{
 use snake_protocol::transfer::{AckStatus, TransferKind, segments};
 use snake_protocol::units::{Angle, Position, Roll, Speed, Torque, Velocity};
 use snake_protocol::{
-    Axis, BodyState, Destination, FaultSet, GroupTorque, Heartbeat, JointState, LimitSet, Message, Mode,
-    ModuleId, NodeState, Setpoint, Source,
+    Axis, BodyState, Command, Destination, FaultSet, GroupTorque, Heartbeat, JointState, LimitSet, Message,
+    Mode, ModuleId, NodeCommand, NodeState, Setpoint, Source,
 };
 
 use crate::{Brain, BrainConfig, Fallback, Lie, POLICY_BLOB_BYTES, Serpenoid};
@@ -114,6 +114,21 @@ fn yaw_setpoints(msgs: &[Message]) -> Vec<Setpoint> {
         .collect()
 }
 
+/// The torque each joint of `axis` was commanded this period: the group frames', or in a period
+/// that swaps the axes, the Torque-mode setpoints' (which then carry them all).
+fn torques_sent(msgs: &[Message], axis: Axis) -> Vec<Torque> {
+    match group_torques(msgs).first() {
+        Some(g) => (0..JOINTS).map(|j| g.torque_for(module(j)).unwrap()).collect(),
+        None => msgs
+            .iter()
+            .filter_map(|m| match m {
+                Message::Setpoint(s) if s.axis == axis && s.mode == Mode::Torque => Some(s.torque),
+                _ => None,
+            })
+            .collect(),
+    }
+}
+
 fn group_torques(msgs: &[Message]) -> Vec<GroupTorque> {
     msgs.iter()
         .filter_map(|m| match m {
@@ -177,8 +192,7 @@ fn a_loaded_blob_drives_torque_commands_with_the_policys_actions() {
         let msgs = drain(&mut b);
         let groups = group_torques(&msgs);
         assert_eq!(groups.len(), 1, "four joints fit one group frame");
-        let sent: Vec<Torque> = (0..JOINTS).map(|j| groups[0].torque_for(module(j)).unwrap()).collect();
-        assert_eq!(sent, expected);
+        assert_eq!(torques_sent(&msgs, Axis::Yaw), expected);
         let setpoints = yaw_setpoints(&msgs);
         match k {
             // The switch, then joints whose heartbeat still says Off, get a Torque-mode setpoint.
@@ -281,7 +295,7 @@ fn stale_inputs_fall_back_to_the_serpenoid_and_are_counted() {
         b.on_period_with(k as f32 * 0.01, Some(&policy));
         drain(b)
     };
-    let torque = |msgs: &[Message]| group_torques(msgs).len() == 1;
+    let torque = |msgs: &[Message]| torques_sent(msgs, Axis::Yaw).len() == JOINTS;
     let serpenoid = |msgs: &[Message]| {
         group_torques(msgs).is_empty() && yaw_setpoints(msgs).iter().all(|s| s.mode == Mode::Position)
     };
@@ -356,12 +370,11 @@ fn on_its_left_side_the_policy_drives_the_pitch_joints_in_their_sense() {
         lying.on_period_with(k as f32 * 0.01, Some(&policy));
         let (a, b) = (drain(&mut upright), drain(&mut lying));
         assert_eq!(lying.lie(), Lie::LeftSide);
-        let torques = |msgs: &[Message]| -> Vec<i16> {
-            let g = group_torques(msgs)[0];
-            (0..JOINTS).map(|j| g.torque_for(module(j)).unwrap().raw()).collect()
-        };
-        let negated: Vec<i16> = torques(&a).iter().map(|t| t.saturating_neg()).collect();
-        assert_eq!(torques(&b), negated, "period {k}");
+        let raw =
+            |msgs: &[Message], axis| torques_sent(msgs, axis).iter().map(|t| t.raw()).collect::<Vec<_>>();
+        let negated: Vec<i16> = raw(&a, Axis::Yaw).iter().map(|t| t.saturating_neg()).collect();
+        assert_eq!(raw(&b, Axis::Pitch), negated, "period {k}");
+        assert_eq!(negated.len(), JOINTS);
         let torque_setpoints = |msgs: &[Message], axis: Axis| {
             msgs.iter()
                 .filter(|m| matches!(m, Message::Setpoint(s) if s.axis == axis && s.mode == Mode::Torque))
@@ -370,7 +383,41 @@ fn on_its_left_side_the_policy_drives_the_pitch_joints_in_their_sense() {
         if k == 0 {
             assert_eq!(torque_setpoints(&b, Axis::Pitch), JOINTS, "the pitch joints are switched to Torque");
             assert_eq!(torque_setpoints(&b, Axis::Yaw), 0);
+            let gait_axis = b.iter().find_map(|m| match m {
+                Message::NodeCommand(NodeCommand { command: Command::SetGaitAxis(a), .. }) => Some(*a),
+                _ => None,
+            });
+            assert_eq!(gait_axis, Some(Axis::Pitch), "the nodes are told at boot");
         }
     }
     assert_eq!(lying.observed().fallbacks, 0);
+}
+
+#[test]
+fn a_policy_rolled_over_mid_crawl_moves_to_the_pitch_joints_without_a_stray_group_frame() {
+    let mut b = brain();
+    let mut store = vec![0; MAX_WEIGHTS];
+    let policy = b.load_policy(N5, &mut store).unwrap();
+    for k in 0..3 {
+        feed(&mut b, &Inputs::nth(k), None, None);
+        b.on_period_with(k as f32 * 0.01, Some(&policy));
+        drain(&mut b);
+    }
+    feed_lying(&mut b, &Inputs::nth(3), Lie::LeftSide, None, None);
+    b.on_period_with(0.03, Some(&policy));
+    let swap = drain(&mut b);
+    assert_eq!(b.observed().swaps, 1);
+    assert!(group_torques(&swap).is_empty(), "group frames would reach the old gait axis first");
+    assert_eq!(torques_sent(&swap, Axis::Pitch).len(), JOINTS, "the pitch joints switch to Torque");
+    let held: Vec<_> = swap
+        .iter()
+        .filter(|m| matches!(m, Message::Setpoint(s) if s.axis == Axis::Yaw && s.mode == Mode::Position))
+        .collect();
+    assert_eq!(held.len(), JOINTS, "the yaw joints leave Torque mode for Position at 0");
+    feed_lying(&mut b, &Inputs::nth(4), Lie::LeftSide, None, None);
+    heartbeats(&mut b, [Mode::Position, Mode::Torque]);
+    b.on_period_with(0.04, Some(&policy));
+    let next = drain(&mut b);
+    assert_eq!(group_torques(&next).len(), 1, "then the group frames, now for pitch");
+    assert_eq!(b.observed().fallbacks, 0);
 }

@@ -2,10 +2,11 @@
 
 use snake_protocol::units::{Angle, Position, Roll, Speed, Torque, Velocity};
 use snake_protocol::{
-    Axis, BodyState, Command, FaultSet, JointState, LimitSet, Message, Mode, ModuleId, NodeCommand, ParamOp,
+    Axis, AxisMask, BodyState, Command, Destination, FaultSet, JointState, LimitSet, Message, Mode, ModuleId,
+    NodeCommand, ParamOp, ParamResponse, ParamStatus,
 };
 
-use crate::{Abort, Brain, BrainConfig, Lie, Move, Posture, RAMP_S, Serpenoid, Status};
+use crate::{Abort, Brain, BrainConfig, Lie, Move, Posture, PostureError, RAMP_S, Serpenoid, Status};
 
 const MODULES: u8 = 5;
 const JOINTS: usize = MODULES as usize - 1;
@@ -140,39 +141,85 @@ fn rolled_onto_its_side_the_pitch_joints_take_the_gait_without_a_jump() {
     assert_eq!(targets(&msgs, Axis::Pitch), [0.0; JOINTS]);
 }
 
-#[test]
-fn a_posture_runs_on_the_vertical_axis_and_a_roll_drops_it() {
+/// Answers every parameter request in `msgs` as a joint would: Ok, with the value written (1.0
+/// for a read).
+fn answer(b: &mut Brain, msgs: &[Message]) {
+    for m in msgs {
+        let Message::ParamRequest(r) = m else { continue };
+        let Destination::Module(source) = r.dest else { continue };
+        let (write, value) = match r.op {
+            ParamOp::Write(v) => (true, v),
+            ParamOp::Read => (false, 1.0),
+        };
+        let status = ParamStatus::Ok;
+        let msg = Message::ParamResponse(ParamResponse {
+            source,
+            axis: r.axis,
+            param: r.param,
+            write,
+            status,
+            value,
+        });
+        b.on_frame(&msg.encode());
+    }
+}
+
+/// The moves a brain lying at `roll_deg` sends for a posture raising joint 1 by 0.3 rad: (axis,
+/// target) of each.
+fn posture_moves(roll_deg: f32) -> (Brain, Vec<(Axis, f32)>) {
     let mut posture = Posture::new();
     posture.push(Move { module: module(0), target: 0.3, speed: 0.5, accel: 1.0 }).unwrap();
+    posture.set_param(Axis::Pitch, snake_joint::PARAMS[0].id, 5.0).unwrap();
     let angles = [[0.0f32; 2]; JOINTS];
-    let accel_axes = |msgs: &[Message]| -> Vec<Axis> {
-        msgs.iter()
-            .filter_map(|m| match m {
-                Message::ParamRequest(r) if matches!(r.op, ParamOp::Write(_)) => Some(r.axis),
-                _ => None,
-            })
-            .collect()
-    };
-    // On its side the yaw joints stand in a vertical plane: they hold postures.
     let mut b = brain();
-    feed(&mut b, -90.0, &angles);
-    b.on_period(0.0);
-    drain(&mut b);
-    b.start_posture(posture.clone()).unwrap();
-    feed(&mut b, -90.0, &angles);
-    b.on_period(DT);
-    assert_eq!(accel_axes(&drain(&mut b)), [Axis::Yaw]);
-    assert_eq!(b.planner().axis(), Axis::Yaw);
-    // Upright, pitch does; rolling over mid-posture ends it.
-    let mut b = brain();
-    feed(&mut b, 0.0, &angles);
-    b.on_period(0.0);
     b.start_posture(posture).unwrap();
-    feed(&mut b, 0.0, &angles);
-    b.on_period(DT);
-    assert_eq!(accel_axes(&drain(&mut b)), [Axis::Pitch]);
-    feed(&mut b, 180.0, &angles);
-    b.on_period(2.0 * DT);
+    let mut moves = Vec::new();
+    for k in 0..5 {
+        feed(&mut b, roll_deg, &angles);
+        b.on_period(k as f32 * DT);
+        let msgs = drain(&mut b);
+        answer(&mut b, &msgs);
+        moves.extend(msgs.iter().filter_map(|m| match m {
+            Message::Setpoint(s) if s.dest == Destination::Module(module(0)) && s.speed.raw() != 0 => {
+                Some((s.axis, s.position.to_si()))
+            }
+            _ => None,
+        }));
+    }
+    (b, moves)
+}
+
+#[test]
+fn a_posture_runs_on_the_vertical_axis_in_the_sense_that_raises_the_front() {
+    // Started before the first period: the brain finds the robot's lie then, and counts no swap.
+    let close = |moves: &[(Axis, f32)], axis: Axis, target: f32| {
+        moves.len() == 1 && moves[0].0 == axis && (moves[0].1 - target).abs() < 1e-3
+    };
+    let (upright, moves) = posture_moves(0.0);
+    assert!(close(&moves, Axis::Pitch, 0.3), "{moves:?}");
+    assert_eq!(upright.planner().axis(), Axis::Pitch);
+    // On its right side the yaw joints' axes point along -y: raising the front is a negative angle.
+    let (right, moves) = posture_moves(90.0);
+    assert!(close(&moves, Axis::Yaw, -0.3), "{moves:?}");
+    assert_eq!((right.planner().axis(), right.observed().swaps), (Axis::Yaw, 0));
+    let (_, moves) = posture_moves(-90.0);
+    assert!(close(&moves, Axis::Yaw, 0.3), "{moves:?}");
+    let (_, moves) = posture_moves(180.0);
+    assert!(close(&moves, Axis::Pitch, -0.3), "{moves:?}");
+}
+
+#[test]
+fn a_roll_mid_posture_drops_it_and_reloads_the_boot_parameters() {
+    let (mut b, moves) = posture_moves(0.0);
+    assert_eq!(moves.len(), 1);
+    feed(&mut b, 180.0, &[[0.0; 2]; JOINTS]);
+    b.on_period(1.0);
+    let msgs = drain(&mut b);
     assert_eq!(b.lie(), Lie::UpsideDown);
     assert_eq!(b.planner().status(), Status::Aborted(Abort::Rolled));
+    let reload = msgs.iter().any(|m| {
+        matches!(m, Message::NodeCommand(NodeCommand { command: Command::LoadDefaults(AxisMask::PITCH), .. }))
+    });
+    assert!(reload, "the posture's tuning goes: {msgs:?}");
+    assert_eq!(b.release_posture(), Err(PostureError::NothingToRelease));
 }

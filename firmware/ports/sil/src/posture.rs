@@ -109,6 +109,13 @@ pub enum PostureFileError {
     },
     /// No joint parameter has this name.
     UnknownParam(String),
+    /// `release_s` is not after `start_s`.
+    ReleaseBeforeStart {
+        /// The file's `start_s`.
+        start_s: f64,
+        /// Its `release_s`.
+        release_s: f64,
+    },
 }
 
 impl std::fmt::Display for PostureFileError {
@@ -122,6 +129,9 @@ impl std::fmt::Display for PostureFileError {
                 write!(f, "the posture is made for {posture} modules, the robot has {robot}")
             }
             Self::UnknownParam(name) => write!(f, "no joint parameter is called {name}"),
+            Self::ReleaseBeforeStart { start_s, release_s } => {
+                write!(f, "release_s ({release_s} s) must come after start_s ({start_s} s)")
+            }
         }
     }
 }
@@ -151,6 +161,9 @@ impl PostureFile {
 
     /// The posture the brain runs, with each move's acceleration from the ratio rule.
     pub fn posture(&self) -> Result<Posture, PostureFileError> {
+        if let Some(release_s) = self.release_s.filter(|r| r.is_nan() || *r <= self.start_s) {
+            return Err(PostureFileError::ReleaseBeforeStart { start_s: self.start_s, release_s });
+        }
         let mut posture = Posture::new();
         for (axis, params) in [(Axis::Pitch, &self.params), (Axis::Yaw, &self.yaw_params)] {
             if let Some(name) = params.keys().find(|n| !PARAMS.iter().any(|p| p.name == n.as_str())) {

@@ -2,8 +2,9 @@
 //! onto its side, and the brain, reading the roll in the estimator's body states, hands the gait
 //! to the pitch joints (now in the ground plane) and straightens the yaw joints (now vertical).
 
-use snake_brain::Lie;
+use snake_brain::{Lie, Status};
 use snake_protocol::Axis;
+use snake_sil::posture::{PostureFile, run_posture};
 use snake_sil::{Sil, SilConfig};
 use snake_sim::GroundModel;
 
@@ -49,6 +50,7 @@ fn knocked_onto_its_side_the_robot_undulates_on_its_pitch_joints() {
     let mut history =
         std::collections::VecDeque::from([[angles(&sil, Axis::Yaw), angles(&sil, Axis::Pitch)]]);
     let (mut straight, mut on_side) = (0.0f32, None);
+    let mut rolls = (f32::MAX, f32::MIN);
     // Per pitch joint: Σ angle·gait, Σ angle², Σ gait², range of the angle.
     let mut fit = vec![(0.0f32, 0.0f32, 0.0f32, f32::MAX, f32::MIN); joints];
     for _ in 0..steps(8.0) {
@@ -66,8 +68,13 @@ fn knocked_onto_its_side_the_robot_undulates_on_its_pitch_joints() {
                     peak_rate[a] = peak_rate[a].max((x - p).abs() / (window as f64 * dt) as f32);
                 }
             }
-            for torque in sil.sim().applied() {
+            for torque in sil.sim().applied().iter().filter(|_| settled) {
                 peak_torque[a] = peak_torque[a].max(torque[a].abs());
+            }
+        }
+        if settled {
+            for m in sil.sim().modules() {
+                rolls = (rolls.0.min(m.roll.to_degrees()), rolls.1.max(m.roll.to_degrees()));
             }
         }
         // Two seconds after the fall: the ramp is over and the yaw joints have straightened.
@@ -87,12 +94,13 @@ fn knocked_onto_its_side_the_robot_undulates_on_its_pitch_joints() {
     // against the gait's.
     let correlation: Vec<f32> = fit.iter().map(|f| f.0 / (f.1 * f.2).sqrt()).collect();
     let swing: Vec<f32> = fit.iter().map(|f| (f.4 - f.3) / (2.0 * gait.amplitude)).collect();
-    let rolls: Vec<f32> = sil.sim().modules().iter().map(|m| m.roll.to_degrees()).collect();
     let spec = sil.sim().spec();
     println!(
-        "upright {upright_speed:.3} m/s, on its side {side_speed:.4} m/s; lie {:?}, swaps {}; rolls {rolls:.1?} deg",
+        "upright {upright_speed:.3} m/s, on its side {side_speed:.4} m/s; lie {:?}, swaps {}; rolls {:.1}..{:.1} deg",
         sil.brain().lie(),
-        sil.brain().observed().swaps
+        sil.brain().observed().swaps,
+        rolls.0,
+        rolls.1
     );
     println!(
         "pitch joints against the gait: correlation {correlation:.2?}, swing {swing:.2?}; yaw within {:.2} deg of straight",
@@ -107,7 +115,10 @@ fn knocked_onto_its_side_the_robot_undulates_on_its_pitch_joints() {
     );
     assert_eq!(sil.brain().lie(), Lie::RightSide);
     assert_eq!(sil.brain().observed().swaps, 1, "one swap, no chatter");
-    assert!(rolls.iter().all(|r| (r - 90.0).abs() < 15.0), "it stays on its side: {rolls:?}");
+    assert!(
+        (rolls.0 - 90.0).abs() < 15.0 && (rolls.1 - 90.0).abs() < 15.0,
+        "it stays on its side: {rolls:?}"
+    );
     // Every pitch joint swings most of the gait's amplitude; the end joints, with the least body
     // to drag, follow it closely, the middle ones lag (correlation 1: in phase).
     for j in 0..joints {
@@ -125,4 +136,45 @@ fn knocked_onto_its_side_the_robot_undulates_on_its_pitch_joints() {
     assert!(upright_speed > 0.05, "it crawled upright: {upright_speed} m/s");
     // Chapter 2: the shells slide alike in every direction, so undulating on its side gets it nowhere.
     assert!(side_speed < 0.2 * upright_speed, "{side_speed} m/s on its side against {upright_speed} upright");
+}
+
+#[test]
+fn on_its_side_the_yaw_joints_raise_the_head() {
+    // head-up-9's posture on 7 modules: joint 1 to 30 deg, the lifting axis tuned. Lying on its
+    // right side, the yaw joints stand in the vertical plane, their axes along -y: the brain sends
+    // -30 deg to yaw joint 1, and the head must go up.
+    let mut file = PostureFile::find("head-up-9").unwrap();
+    file.modules = 7;
+    let mut sil = Sil::new(file.sil_config()).unwrap();
+    sil.sim_mut().roll_over(core::f32::consts::FRAC_PI_2).unwrap();
+    let head_z = |sil: &Sil| sil.sim().modules()[0].position.z;
+    // Let it settle on its shells first.
+    for _ in 0..250 {
+        sil.step().unwrap();
+    }
+    let before = head_z(&sil);
+    file.start_s = 0.5;
+    let samples = run_posture(&mut sil, &file, 5.5, 10).unwrap();
+    let planner = sil.brain().planner();
+    let yaw1 = sil.sim().joint_state(0).0[Axis::Yaw.index()];
+    let rise = head_z(&sil) - before;
+    let others_down = samples.last().unwrap().modules.iter().skip(1).all(|m| m.contact);
+    let peak = samples.iter().flat_map(|s| s.torque.iter().map(|t| t.abs())).fold(0.0f32, f32::max);
+    println!(
+        "on its side: planner {:?} on {:?}, yaw joint 1 at {:.2} deg, head up {:.3} m, pitch torque peak {peak:.2} N m",
+        planner.status(),
+        planner.axis(),
+        yaw1.to_degrees(),
+        rise
+    );
+    assert_eq!(sil.brain().lie(), Lie::RightSide);
+    // The brain's first period runs before the first body states: it swaps once, at its second.
+    assert_eq!(sil.brain().observed().swaps, 1);
+    assert_eq!((planner.status(), planner.axis()), (Status::Done, Axis::Yaw));
+    assert!((yaw1 + 30f32.to_radians()).abs() <= 1f32.to_radians(), "{} deg", yaw1.to_degrees());
+    // Module 1's centre sits half a link in front of the joint: sin 30 deg of that, about 47 mm.
+    let expected = sil.sim().spec().link_length / 2.0 * 0.5;
+    assert!((rise - expected).abs() < 0.4 * expected, "the head rose {rise} m, expected about {expected}");
+    assert!(others_down, "the other modules stay on the ground");
+    assert_eq!(sil.sim().clamped(), 0);
 }

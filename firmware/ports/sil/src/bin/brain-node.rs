@@ -99,8 +99,11 @@ fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
                 eprintln!("brain-node: posture {} started at {t:.2} s", p.name);
             }
             if pending.is_none() && release.take_if(|r| periods >= *r).is_some() {
-                runner.brain.release_posture().map_err(PostureFileError::Posture)?;
-                eprintln!("brain-node: posture released at {t:.2} s");
+                // A robot that rolled since has nothing to release: the brain goes on.
+                match runner.brain.release_posture() {
+                    Ok(()) => eprintln!("brain-node: posture released at {t:.2} s"),
+                    Err(e) => eprintln!("brain-node: posture not released at {t:.2} s: {e:?}"),
+                }
             }
             runner.period(t)?;
             periods += 1;
