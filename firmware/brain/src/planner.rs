@@ -544,20 +544,7 @@ mod tests {
     fn answer(p: &mut Planner, requests: &[Message], speed_limit: f32) {
         for r in requests {
             let Message::ParamRequest(r) = r else { panic!("{r:?}") };
-            let Destination::Module(source) = r.dest else { panic!() };
-            let (write, value) = match r.op {
-                ParamOp::Write(v) => (true, v),
-                ParamOp::Read => (false, speed_limit),
-            };
-            let status = ParamStatus::Ok;
-            p.on_param_response(&ParamResponse {
-                source,
-                axis: r.axis,
-                param: r.param,
-                write,
-                status,
-                value,
-            });
+            p.on_param_response(&crate::tests::ok_answer(r, speed_limit).unwrap());
         }
     }
 

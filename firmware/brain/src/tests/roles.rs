@@ -3,7 +3,7 @@
 use snake_protocol::units::{Angle, Position, Roll, Speed, Torque, Velocity};
 use snake_protocol::{
     Axis, AxisMask, BodyState, Command, Destination, FaultSet, JointState, LimitSet, Message, Mode, ModuleId,
-    NodeCommand, ParamOp, ParamResponse, ParamStatus,
+    NodeCommand,
 };
 
 use crate::{Abort, Brain, BrainConfig, Lie, Move, Posture, PostureError, RAMP_S, Serpenoid, Status};
@@ -145,22 +145,11 @@ fn rolled_onto_its_side_the_pitch_joints_take_the_gait_without_a_jump() {
 /// for a read).
 fn answer(b: &mut Brain, msgs: &[Message]) {
     for m in msgs {
-        let Message::ParamRequest(r) = m else { continue };
-        let Destination::Module(source) = r.dest else { continue };
-        let (write, value) = match r.op {
-            ParamOp::Write(v) => (true, v),
-            ParamOp::Read => (false, 1.0),
-        };
-        let status = ParamStatus::Ok;
-        let msg = Message::ParamResponse(ParamResponse {
-            source,
-            axis: r.axis,
-            param: r.param,
-            write,
-            status,
-            value,
-        });
-        b.on_frame(&msg.encode());
+        if let Message::ParamRequest(r) = m
+            && let Some(a) = crate::tests::ok_answer(r, 1.0)
+        {
+            b.on_frame(&Message::ParamResponse(a).encode());
+        }
     }
 }
 
