@@ -7,7 +7,7 @@ use std::path::PathBuf;
 use indicatif::{ProgressBar, ProgressStyle};
 use snake_sil::faulty::FaultArgs;
 use snake_sil::record::{write_candump, write_pcap};
-use snake_sil::{Babbler, Crash, Sil, SilConfig};
+use snake_sil::{Babbler, Crash, KnockOver, Sil, SilConfig};
 use snake_sim::{GroundModel, RobotSpec, SurfaceChoice, report};
 
 #[derive(Debug, clap::Args)]
@@ -69,6 +69,10 @@ pub struct Args {
     /// Crash a module's node: MODULE@SECONDS, or MODULE@SECONDS-RESTART.
     #[arg(long)]
     crash: Vec<String>,
+    /// Knock the robot onto its right side at this second (in-process, `--ground wheels`): the
+    /// brain hands the gait to the pitch joints, docs/planner.md.
+    #[arg(long)]
+    knock_over: Option<f64>,
     /// Also log the plant link (16 frames per module per millisecond: large).
     #[arg(long)]
     plant_log: bool,
@@ -157,6 +161,10 @@ pub fn exec(args: &Args) -> Result<(), String> {
     cfg.robot_faults = args.faults().faults()?;
     cfg.babbler = args.babble_from.map(|from_s| Babbler { id: 0x07F, from_s, until_s: f64::INFINITY });
     cfg.crashes = args.crash.iter().map(|c| crash(c)).collect::<Result<_, _>>()?;
+    cfg.knock_over = args.knock_over.map(|at_s| KnockOver { at_s, roll_deg: 90.0 });
+    if sockets && cfg.knock_over.is_some() {
+        return Err("--knock-over pushes the simulated robot in-process only; drop --bus/--plant".into());
+    }
     if sockets {
         return sockets::run(args, cfg);
     }
@@ -201,8 +209,13 @@ pub fn exec(args: &Args) -> Result<(), String> {
     );
     let brain = sil.brain().observed();
     println!(
-        "brain            {} fault reports, {} nodes lost, {} undecodable frames, {} periods on the serpenoid for stale inputs",
-        brain.fault_reports, brain.lost, brain.undecodable, brain.fallbacks
+        "brain            {} fault reports, {} nodes lost, {} undecodable frames, {} periods on the serpenoid for stale inputs, {} axis swaps (lying {:?})",
+        brain.fault_reports,
+        brain.lost,
+        brain.undecodable,
+        brain.fallbacks,
+        brain.swaps,
+        sil.brain().lie()
     );
     for n in sil.nodes() {
         let (yaw, pitch) = (n.joint(snake_protocol::Axis::Yaw), n.joint(snake_protocol::Axis::Pitch));

@@ -23,4 +23,4 @@ pub mod sockets;
 
 pub use bus::{BusError, CanBus};
 pub use frame::BusFrame;
-pub use lockstep::{Babbler, Crash, Sil, SilConfig, SilError, SilReport, SilStats};
+pub use lockstep::{Babbler, Crash, KnockOver, Sil, SilConfig, SilError, SilReport, SilStats};

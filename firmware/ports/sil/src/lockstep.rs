@@ -14,7 +14,7 @@ use snake_protocol::units::{Fixed16, Fixed32, Roll};
 use snake_protocol::{BodyState, Function, ID_MAX, Message, ModuleId, NODE_MAX};
 use snake_sim::gait::Serpenoid;
 use snake_sim::run::{Sample, Summary, sample, summarise};
-use snake_sim::{JointReading, RobotSpec, Sim, SpecError};
+use snake_sim::{GroundModel, JointReading, RobotSpec, Sim, SpecError};
 
 use crate::bus::{BusError, CanBus};
 use crate::frame::BusFrame;
@@ -43,6 +43,16 @@ pub struct Crash {
     pub restart_s: Option<f64>,
 }
 
+/// A push that knocks the robot over (`Sim::roll_over`): the disturbance the brain's axis-role
+/// swap answers. Only the wheeled ground model has shells to lie on.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct KnockOver {
+    /// When, s.
+    pub at_s: f64,
+    /// By how much it rolls, deg (+90: onto its right side).
+    pub roll_deg: f32,
+}
+
 /// Everything a software-in-the-loop run needs.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SilConfig {
@@ -62,6 +72,8 @@ pub struct SilConfig {
     pub babbler: Option<Babbler>,
     /// Nodes that crash.
     pub crashes: Vec<Crash>,
+    /// A push that knocks the robot over, if any.
+    pub knock_over: Option<KnockOver>,
     /// The joints' firmware parameters.
     pub joint: JointConfig,
     /// Keep every robot-bus frame for logs.
@@ -85,6 +97,7 @@ impl SilConfig {
             robot_faults: LinkFaults::default(),
             babbler: None,
             crashes: Vec::new(),
+            knock_over: None,
             joint: JointConfig::robot(),
             record: false,
             record_plant: false,
@@ -217,6 +230,10 @@ impl Sil {
         cfg.gait
             .validate(cfg.spec.joint_range_deg, cfg.spec.speed_limit_deg_s)
             .map_err(|e| SilError::Spec(SpecError::Invalid(e)))?;
+        if cfg.knock_over.is_some() && cfg.spec.ground != GroundModel::Wheels {
+            let why = "knocking the robot over needs the wheeled ground model (its modules' shells)";
+            return Err(SilError::Spec(SpecError::Invalid(why.into())));
+        }
         let sim = Sim::new(cfg.spec.clone()).map_err(SilError::Spec)?;
         let clock = Clock::default();
         let robot =
@@ -334,6 +351,9 @@ impl Sil {
         let window = Duration::from_secs_f64(0.9 * dt);
         self.clock.set(t, t + window.as_secs_f64());
         self.crashes(t);
+        if let Some(push) = self.cfg.knock_over.filter(|p| t <= p.at_s && p.at_s < t + dt) {
+            self.sim.roll_over(push.roll_deg.to_radians()).map_err(SilError::Spec)?;
+        }
         if k.is_multiple_of(self.steps_per_period()) {
             self.publish_body_states()?;
             self.brain.period(t as f32)?;

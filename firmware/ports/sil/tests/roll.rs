@@ -5,7 +5,7 @@
 use snake_brain::{Lie, Status};
 use snake_protocol::Axis;
 use snake_sil::posture::{PostureFile, run_posture};
-use snake_sil::{Sil, SilConfig};
+use snake_sil::{KnockOver, Sil, SilConfig};
 use snake_sim::GroundModel;
 
 /// True angles of every joint of `axis`, rad.
@@ -22,6 +22,7 @@ fn knocked_onto_its_side_the_robot_undulates_on_its_pitch_joints() {
     // On its side the shells drag in every direction: at the upright gait's 30 deg the middle
     // joints fall far behind (docs/planner.md); 15 deg they mostly follow.
     cfg.gait.amplitude_deg = 15.0;
+    cfg.knock_over = Some(KnockOver { at_s: 10.0, roll_deg: 90.0 });
     let mut sil = Sil::new(cfg).unwrap();
     let dt = f64::from(sil.sim().dt());
     let steps = |s: f64| (s / dt).round() as usize;
@@ -38,7 +39,6 @@ fn knocked_onto_its_side_the_robot_undulates_on_its_pitch_joints() {
     };
     assert_eq!(sil.brain().lie(), Lie::Upright);
     let rolled_at = sil.sim().time();
-    sil.sim_mut().roll_over(core::f32::consts::FRAC_PI_2).unwrap();
 
     let gait = snake_sil::lockstep::brain_gait(&sil.config().gait);
     let joints = sil.sim().spec().joints();
