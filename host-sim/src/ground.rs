@@ -1,11 +1,16 @@
-//! The fast ground model: no rapier contacts; each wheel's contact point gets an explicit normal
-//! force and a friction constraint.
+//! The fast ground model: no rapier contacts; each wheel's contact point gets a normal force and
+//! each axle a friction constraint.
 //!
 //! Normal force: the thesis's spring-damper (eq. 3.1), `f_n = s(d) (k d + b d')`, with `s` a smooth
-//! ramp over the 1e-4 m transition width of table 3.3. An explicit spring of stiffness `k` on a
-//! contact mass `m` is stable only while `sqrt(k/m) dt < 2`, so stiffness is capped at `m / dt²` and
-//! damping at `m / (2 dt)`: at dt 1 ms the thesis surfaces are below the caps, at 5 ms the contact is
-//! softer than the thesis's (penetration is reported).
+//! ramp over the 1e-4 m transition width of table 3.3. The spring is explicit, per wheel: stable
+//! while `sqrt(k/m) dt < 2` for the contact mass `m`, so stiffness is capped at `m / dt²` (at dt
+//! 1 ms the thesis surfaces are below the cap, at 5 ms the contact is softer than the thesis's and
+//! penetration is reported). The damper is implicit, per axle: a vertical velocity motor of gain
+//! `2b` in the axle's friction joint, its force capped at the springs' so the ground never pulls
+//! a wheel down. Explicit, the damper had to be capped at `m / (2 dt)`, and a module's pitch
+//! joint, which presses its wheels into the ground, saw a lighter load at the control rate than on
+//! rapier's implicit contacts: its 1 kHz speed loop rang at a gain that holds on the wheeled model
+//! (docs/sim.md, joint scale).
 //!
 //! Friction is anisotropic, as passive wheels make it: the coefficient is `rolling_resistance` along
 //! the module axis, where the wheel rolls, and `mu` across it, where it slides; in between the
@@ -46,21 +51,20 @@ impl FastGround {
         let contact_mass = module_mass / points as f32;
         Self {
             stiffness: surface.stiffness.min(contact_mass / (dt * dt)),
-            damping: surface.damping.min(contact_mass / (2.0 * dt)),
+            damping: surface.damping,
             mu: surface.mu_dynamic,
             rolling,
         }
     }
 
-    /// Normal force (N) and penetration (m) of a contact point at `point` moving at `velocity`;
-    /// the ground is the plane z = 0.
-    pub fn normal(&self, point: Vector, velocity: Vector) -> (f32, f32) {
+    /// The spring's normal force (N) and the penetration (m) of a contact point at `point`; the
+    /// ground is the plane z = 0.
+    pub fn normal(&self, point: Vector) -> (f32, f32) {
         let depth = -point.z;
         if depth <= 0.0 {
             return (0.0, 0.0);
         }
-        let ramp = smoothstep(depth / TRANSITION);
-        ((ramp * (self.stiffness * depth - self.damping * velocity.z)).max(0.0), depth)
+        (smoothstep(depth / TRANSITION) * self.stiffness * depth, depth)
     }
 
     /// A friction joint for the contact point `local` of a module (`body1` = module, `body2` =
@@ -74,18 +78,22 @@ impl FastGround {
             .motor_model(JointAxis::LinY, MotorModel::ForceBased)
             .motor_velocity(JointAxis::LinY, 0.0, FRICTION_GAIN)
             .motor_max_force(JointAxis::LinY, 0.0)
+            .motor_model(JointAxis::LinZ, MotorModel::ForceBased)
+            .motor_max_force(JointAxis::LinZ, 0.0)
             .contacts_enabled(false)
             .build()
     }
 
-    /// Sets a friction joint for normal force `normal` at world point `at`, where the contact moves
-    /// at `velocity` given in the module's frame.
+    /// Sets the friction joint of the contact point `local` of a module at `pose`, for its wheels'
+    /// spring force `normal`, where the contact moves at `velocity` given in the module's frame.
+    /// The joint's axes are the world's: friction in the ground plane, the damper vertical (along
+    /// a tilted module's own axes they would push it sideways as it bounces).
     pub fn update_friction(
         &self,
         joint: &mut GenericJoint,
         local: Vector,
         normal: f32,
-        at: Vector,
+        pose: &Pose,
         velocity: Vector,
     ) {
         let (mt, mn) = (self.rolling, self.mu);
@@ -96,10 +104,19 @@ impl FastGround {
             dissipation.normalize()
         };
         let across = Vector::new(-d.y, d.x, 0.0);
-        joint.set_local_frame1(Pose::from_parts(local, Rotation::from_rotation_z(d.y.atan2(d.x))));
-        joint.set_local_anchor2(at);
-        joint.set_motor_max_force(JointAxis::LinX, self.radius(d) * normal);
-        joint.set_motor_max_force(JointAxis::LinY, self.radius(across) * normal);
+        let world = pose.rotation * d;
+        let frame = pose.rotation.inverse() * Rotation::from_rotation_z(world.y.atan2(world.x));
+        joint.set_local_frame1(Pose::from_parts(local, frame));
+        joint.set_local_anchor2(*pose * local);
+        // Friction holds to the whole normal force: the springs' and what the damper will add at
+        // the contact's present vertical speed.
+        let damper = (-2.0 * self.damping * world_velocity_z(pose, velocity)).clamp(-normal, normal);
+        let pressed = normal + damper;
+        joint.set_motor_max_force(JointAxis::LinX, self.radius(d) * pressed);
+        joint.set_motor_max_force(JointAxis::LinY, self.radius(across) * pressed);
+        // Both wheels' dampers, pulling no harder than their springs push.
+        joint.set_motor_velocity(JointAxis::LinZ, 0.0, 2.0 * self.damping);
+        joint.set_motor_max_force(JointAxis::LinZ, normal);
     }
 
     /// Radius of the friction ellipse in the horizontal direction `d` (module frame).
@@ -115,6 +132,10 @@ impl FastGround {
 /// the module axes.
 const SLIDING: f32 = 1e-4;
 
+fn world_velocity_z(pose: &Pose, velocity: Vector) -> f32 {
+    (pose.rotation * velocity).z
+}
+
 fn smoothstep(x: f32) -> f32 {
     let x = x.clamp(0.0, 1.0);
     x * x * (3.0 - 2.0 * x)
@@ -125,17 +146,24 @@ mod tests {
     use super::*;
 
     #[test]
-    fn normal_force_is_the_spring_damper() {
+    fn normal_force_is_the_spring() {
         let g = FastGround::new(&Surface::TRAINING, 0.01, 0.7, 4, 0.001);
-        assert_eq!(g.normal(Vector::new(0.0, 0.0, 0.01), Vector::ZERO), (0.0, 0.0));
-        let (f, d) = g.normal(Vector::new(0.0, 0.0, -0.001), Vector::ZERO);
+        assert_eq!(g.normal(Vector::new(0.0, 0.0, 0.01)), (0.0, 0.0));
+        let (f, d) = g.normal(Vector::new(0.0, 0.0, -0.001));
         assert!((f - 10.0).abs() < 1e-3 && d == 0.001);
-        // Pulling out of the ground lowers it, never below zero.
-        let (f, _) = g.normal(Vector::new(0.0, 0.0, -0.001), Vector::new(0.0, 0.0, 0.1));
-        assert!((f - 6.0).abs() < 1e-3);
-        assert_eq!(g.normal(Vector::new(0.0, 0.0, -0.001), Vector::new(0.0, 0.0, 1.0)).0, 0.0);
         // Within the transition width the force ramps in: half way at half the width.
-        assert!((g.normal(Vector::new(0.0, 0.0, -0.5e-4), Vector::ZERO).0 - 0.5 * 1e4 * 0.5e-4).abs() < 1e-5);
+        assert!((g.normal(Vector::new(0.0, 0.0, -0.5e-4)).0 - 0.5 * 1e4 * 0.5e-4).abs() < 1e-5);
+    }
+
+    #[test]
+    fn the_damper_is_capped_at_the_springs() {
+        let g = FastGround::new(&Surface::TRAINING, 0.01, 0.7, 4, 0.001);
+        let mut joint = FastGround::friction_joint(Vector::ZERO);
+        g.update_friction(&mut joint, Vector::ZERO, 3.0, &Pose::IDENTITY, Vector::ZERO);
+        let z = joint.motor(JointAxis::LinZ).map(|m| (m.damping, m.max_force));
+        assert_eq!(z, Some((80.0, 3.0)), "both wheels' 40 N s/m, no pull beyond the springs' 3 N");
+        g.update_friction(&mut joint, Vector::ZERO, 0.0, &Pose::IDENTITY, Vector::ZERO);
+        assert_eq!(joint.motor(JointAxis::LinZ).map(|m| m.max_force), Some(0.0), "off the ground");
     }
 
     #[test]
@@ -153,7 +181,7 @@ mod tests {
     #[test]
     fn large_steps_cap_the_stiffness() {
         let g = FastGround::new(&Surface::UNSEEN_2, 0.0, 0.7, 4, 0.005);
-        let (f, _) = g.normal(Vector::new(0.0, 0.0, -0.001), Vector::ZERO);
+        let (f, _) = g.normal(Vector::new(0.0, 0.0, -0.001));
         assert!((f - 0.175 / 25e-6 * 0.001).abs() < 1e-2, "capped at m/dt²: {f}");
     }
 }

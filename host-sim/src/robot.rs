@@ -57,6 +57,33 @@ pub fn chain_poses(spec: &RobotSpec, angles: &[[f32; 2]]) -> Vec<Pose> {
     poses
 }
 
+/// A module's body without its wheels: a solid cylinder along x.
+fn module_body(spec: &RobotSpec) -> MassProperties {
+    let mass = spec.module_mass - 4.0 * spec.wheel_mass;
+    let (r, l) = (spec.diameter / 2.0, spec.link_length * 0.9);
+    let ixx = 0.5 * mass * r * r;
+    let iyy = mass * (3.0 * r * r + l * l) / 12.0;
+    MassProperties::new(Vector::ZERO, mass, Vector::new(ixx, iyy, iyy))
+}
+
+/// The body with its four wheels' mass where the wheels are (the fast model has no wheel bodies).
+/// Lumped into the cylinder instead, the wheels' 0.08 kg lowered the module's pitch inertia by a
+/// fifth (2.4e-3 against 3.0e-3 kg m²), and the pitch joints' 1 kHz speed loop rang on the
+/// fast model at gains that hold on the wheeled one.
+fn module_with_wheels(spec: &RobotSpec) -> MassProperties {
+    let (rw, width) = (spec.wheel_radius, 0.01);
+    // A wheel: a thin disc about its axle (y).
+    let disc = Vector::new(
+        spec.wheel_mass * (3.0 * rw * rw + width * width) / 12.0,
+        0.5 * spec.wheel_mass * rw * rw,
+        spec.wheel_mass * (3.0 * rw * rw + width * width) / 12.0,
+    );
+    wheel_contacts(spec).iter().fold(module_body(spec), |props, contact| {
+        let axle = Vector::new(contact.x, contact.y, contact.z + rw);
+        props + MassProperties::new(axle, spec.wheel_mass, disc)
+    })
+}
+
 /// How one joint axis is built.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum AxisSetup {
@@ -76,15 +103,10 @@ pub fn build(
     axes: &[[AxisSetup; 2]],
 ) -> Body {
     let n = spec.modules;
-    let body_mass = match spec.ground {
-        GroundModel::Fast => spec.module_mass,
-        GroundModel::Wheels => spec.module_mass - 4.0 * spec.wheel_mass,
+    let props = match spec.ground {
+        GroundModel::Fast => module_with_wheels(spec),
+        GroundModel::Wheels => module_body(spec),
     };
-    // A solid cylinder along x: radius r, length l.
-    let (r, l) = (spec.diameter / 2.0, spec.link_length * 0.9);
-    let ixx = 0.5 * body_mass * r * r;
-    let iyy = body_mass * (3.0 * r * r + l * l) / 12.0;
-    let props = MassProperties::new(Vector::ZERO, body_mass, Vector::new(ixx, iyy, iyy));
     let modules: Vec<RigidBodyHandle> = chain_poses(spec, angles)
         .into_iter()
         .take(n)

@@ -72,6 +72,9 @@ pub struct Sim {
     faults: Vec<[AxisFaults; 2]>,
     applied: Vec<[f32; 2]>,
     commanded: Vec<[f32; 2]>,
+    /// Each joint's `[yaw, pitch]` angles after the last step, and their rates over it.
+    angles: Vec<[f32; 2]>,
+    rates: Vec<[f32; 2]>,
     frame: CommandedFrame,
     rng: ChaCha8Rng,
     steps: u64,
@@ -173,11 +176,13 @@ impl Sim {
             None => Vec::new(),
         };
         let head = world.bodies.get(body.modules[0]).map_or(Vector::ZERO, |b| b.translation());
-        Ok(Self {
+        let mut sim = Self {
             rng: ChaCha8Rng::seed_from_u64(spec.seed),
             contacts: vec![false; spec.modules],
             applied: vec![[0.0; 2]; joints],
             commanded: vec![[0.0; 2]; joints],
+            angles: vec![[0.0; 2]; joints],
+            rates: vec![[0.0; 2]; joints],
             frame: CommandedFrame { origin: Vector::new(head.x, head.y, 0.0), heading: 0.0 },
             faults,
             surface,
@@ -190,7 +195,9 @@ impl Sim {
             energy: 0.0,
             clamped: 0,
             max_depth: 0.0,
-        })
+        };
+        sim.angles = (0..joints).map(|j| sim.measure_angles(j)).collect();
+        Ok(sim)
     }
 
     /// Sets the yaw joint speeds (rad/s, one per joint) by spinning each module about the vertical,
@@ -206,6 +213,9 @@ impl Sim {
             if let Some(b) = self.world.bodies.get_mut(*h) {
                 b.set_angvel(Vector::new(0.0, 0.0, w - mean), true);
             }
+        }
+        for (rate, s) in self.rates.iter_mut().zip(speeds) {
+            rate[0] = *s;
         }
     }
 
@@ -269,15 +279,21 @@ impl Sim {
         self.body.modules.get(i).and_then(|h| self.world.bodies.get(*h))
     }
 
-    /// True `[yaw, pitch]` angles and speeds of joint `j`, rad and rad/s.
+    /// True `[yaw, pitch]` angles of joint `j` after the last step, and their rates over that
+    /// step (the angle's change over dt), rad and rad/s.
+    ///
+    /// The rate is what an encoder measures, not the relative velocity the solver ends the step
+    /// with: the two part wherever position correction works against the joints or contacts, and
+    /// a 1 kHz speed loop fed the solver's velocity sees up to twice the motion there is (a pitch
+    /// joint on the fast ground model then limit-cycles at full torque, docs/sim.md).
     pub fn joint_state(&self, j: usize) -> ([f32; 2], [f32; 2]) {
-        let (Some(front), Some(back)) = (self.module(j), self.module(j + 1)) else {
-            return ([0.0; 2], [0.0; 2]);
-        };
+        (self.angles.get(j).copied().unwrap_or([0.0; 2]), self.rates.get(j).copied().unwrap_or([0.0; 2]))
+    }
+
+    fn measure_angles(&self, j: usize) -> [f32; 2] {
+        let (Some(front), Some(back)) = (self.module(j), self.module(j + 1)) else { return [0.0; 2] };
         let (yaw, pitch, _) = relative_angles(front, back);
-        let w = front.rotation().inverse() * (back.angvel() - front.angvel());
-        let pitch_axis = Rotation::from_rotation_z(yaw) * Vector::Y;
-        ([yaw, pitch], [w.z, w.dot(pitch_axis)])
+        [yaw, pitch]
     }
 
     /// Steps the physics once with `torques` (`[yaw, pitch]` motor torque per joint, N m). Each is
@@ -298,10 +314,8 @@ impl Sim {
                 self.commanded[j][a] = c2;
             }
             self.applied[j] = applied;
-            let (angles, speeds) = self.joint_state(j);
-            self.energy += f64::from((applied[0] * speeds[0]).abs() + (applied[1] * speeds[1]).abs())
-                * f64::from(self.spec.dt);
-            self.apply_joint_torque(j, angles[0], applied);
+            let yaw = self.angles.get(j).map_or(0.0, |a| a[0]);
+            self.apply_joint_torque(j, yaw, applied);
         }
         if let Some(ground) = self.fast {
             self.apply_ground(&ground);
@@ -317,7 +331,28 @@ impl Sim {
         if self.fast.is_none() {
             self.update_wheel_contacts();
         }
+        self.update_joints();
         self.steps += 1;
+    }
+
+    /// New angles and rates, and the work the motors did over the step: with the torque held
+    /// through the step, `|τ Δθ|` per axis.
+    fn update_joints(&mut self) {
+        let dt = self.spec.dt;
+        for j in 0..self.angles.len() {
+            let now = self.measure_angles(j);
+            let (Some(before), Some(rate), Some(torque)) =
+                (self.angles.get(j).copied(), self.rates.get_mut(j), self.applied.get(j))
+            else {
+                continue;
+            };
+            let moved = [now[0] - before[0], now[1] - before[1]];
+            *rate = [moved[0] / dt, moved[1] / dt];
+            self.energy += f64::from((torque[0] * moved[0]).abs() + (torque[1] * moved[1]).abs());
+            if let Some(a) = self.angles.get_mut(j) {
+                *a = now;
+            }
+        }
     }
 
     fn apply_joint_torque(&mut self, j: usize, yaw: f32, [t_yaw, t_pitch]: [f32; 2]) {
@@ -342,7 +377,7 @@ impl Sim {
             let mut load = [0.0f32; 2];
             for (k, p) in wheels.iter().enumerate() {
                 let world_point = pose * *p;
-                let (normal, depth) = ground.normal(world_point, b.velocity_at_point(world_point));
+                let (normal, depth) = ground.normal(world_point);
                 if normal > 0.0 {
                     touching = true;
                     self.max_depth = self.max_depth.max(depth);
@@ -355,7 +390,7 @@ impl Sim {
             let velocities = axles.map(|p| pose.rotation.inverse() * b.velocity_at_point(pose * p));
             for (((p, joint), normal), v) in axles.iter().zip(joints).zip(load).zip(velocities) {
                 if let Some(j) = self.world.impulse_joints.get_mut(*joint, false) {
-                    ground.update_friction(&mut j.data, *p, normal, pose * *p, v);
+                    ground.update_friction(&mut j.data, *p, normal, &pose, v);
                 }
             }
             if let Some(slot) = self.contacts.get_mut(i) {
@@ -415,6 +450,7 @@ impl Sim {
             b.set_linvel(Vector::ZERO, true);
             b.set_angvel(Vector::ZERO, true);
         }
+        self.rates.iter_mut().for_each(|r| *r = [0.0; 2]);
         Ok(())
     }
 

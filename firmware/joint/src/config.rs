@@ -184,28 +184,30 @@ impl JointConfig {
         if ordered { Ok(()) } else { Err(ParamError::Inconsistent) }
     }
 
-    /// The joints' parameters for the simulated robot, found by measurement (`docs/sil.md`); the SIL runs and the RL environment both use it. A module's
-    /// joint drives two light modules held sideways by their wheels: a stick-slip load whose inertia
-    /// seen at the joint is, while sliding, so small (about 1e-3 kg m²) that a 1 kHz speed loop is
-    /// stable only for a P gain below about 2 N m s/rad. So the speed loop runs at P 2, I 20 without D,
-    /// the limiter's speed governor (itself a speed feedback) at gain 1 (at the defaults' 4 it rings at
-    /// the Nyquist rate whenever a release from sticking overshoots the speed limit), and the gains are
-    /// not scheduled: eq. 5.1 lowers them at large errors, which on this load lets the joints lag the
-    /// gait by 10 degrees. Releases from sticking whip joints past the speed limit for an instant (the
-    /// built-in PD gait shows the same), so the over-speed fault waits for 5 times the limit, and the
-    /// stuck fault for half the torque limit.
+    /// The joints' parameters for the robot, found by measurement in the loop (`docs/sil.md`); the
+    /// SIL runs and the RL environment both use it. The firmware defaults, with eq. 5.1's gain
+    /// schedule on for the position loop (K 20 /rad, c 2) and the speed loop's I (K 4 s/rad, c 2),
+    /// except:
+    /// - the speed loop's P fixed at 4 N m s/rad: scheduled down to 2 at large errors, it let the
+    ///   yaw joints of a robot knocked onto its side, which then hold the body up, fall at
+    ///   78 deg/s while they straightened, and the pitch joints drag behind the gait there;
+    /// - the limiter's speed governor at gain 4 rather than 10: it is a speed feedback, and a joint
+    ///   drives two 0.7 kg links held sideways by Coulomb friction, about 3e-3 kg m² while they
+    ///   slide, on which gain 10 rings at the Nyquist rate (`gain dt / J` over 1);
+    /// - the stuck fault at 3 N m held for 100 ms: at 2 N m (a third of the torque limit) the pitch
+    ///   joints of a robot lying on its side, dragging its shells at μ 3, are flagged while they
+    ///   stick, and at the defaults' 40 ms a healthy yaw joint held by its wheels' friction was;
+    /// - the over-speed fault at 5 times the limit: full torque takes that light load from rest to
+    ///   twice the limit within one 1 ms tick, before the governor can act; a policy in Torque mode
+    ///   reaches 2.3 times the limit, and at 2.5 a robot knocked over latches the fault. The plant
+    ///   has no reflected rotor inertia yet, which on a geared joint bounds that acceleration;
+    /// - the notch stays off: the simulated robot has no structural resonance to notch.
     pub fn robot() -> Self {
         Self {
-            spd_kp_min: 2.0,
-            spd_kp_max: 2.0,
-            spd_ki_min: 20.0,
-            spd_ki_max: 20.0,
-            spd_kd: 0.0,
-            pos_kp_min: 20.0,
-            pos_kp_max: 20.0,
-            pos_ki_max: 0.0,
-            governor_gain: 1.0,
+            spd_kp_min: 4.0,
+            governor_gain: 4.0,
             stuck_torque: 3.0,
+            stuck_s: 0.1,
             overspeed_factor: 5.0,
             ..JointConfig::default()
         }

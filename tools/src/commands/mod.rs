@@ -65,3 +65,16 @@ impl Command {
         }
     }
 }
+
+/// One subcommand's arguments parsed from `line`, as the command line would give them.
+#[cfg(test)]
+fn parse<A: clap::Args>(line: &str) -> A {
+    #[derive(Parser)]
+    struct One<A: clap::Args> {
+        #[command(flatten)]
+        args: A,
+    }
+    One::<A>::try_parse_from(std::iter::once("snake").chain(line.split_whitespace()))
+        .unwrap_or_else(|e| unreachable!("{line}: {e}"))
+        .args
+}

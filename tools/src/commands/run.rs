@@ -12,13 +12,14 @@ use snake_sim::{GroundModel, RobotSpec, SurfaceChoice, report};
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Modules in the robot.
-    #[arg(long, default_value_t = 9, value_parser = clap::value_parser!(u8).range(4..=63))]
-    modules: u8,
+    /// Modules in the robot (default: the spec's, or 9).
+    #[arg(long, value_parser = clap::value_parser!(u8).range(4..=63))]
+    modules: Option<u8>,
     /// Simulated seconds.
     #[arg(long, default_value_t = 20.0)]
     seconds: f64,
-    /// Robot spec (TOML) instead of the thesis robot; --modules then only overrides its count.
+    /// Robot spec (TOML) instead of the thesis robot. What it sets stands unless a flag given here
+    /// (--modules, --surface, --ground, --seed) overrides it.
     #[arg(long)]
     spec: Option<PathBuf>,
     /// Surface (training, unseen-1, unseen-2, unseen-3).
@@ -48,9 +49,9 @@ pub struct Args {
     /// serpenoid).
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..=1000))]
     control_hz: Option<u32>,
-    /// Seed of the run (sensor noise, bus faults).
-    #[arg(long, default_value_t = 0)]
-    seed: u64,
+    /// Seed of the run (sensor noise, bus faults; default: the spec's, or 0).
+    #[arg(long)]
+    seed: Option<u64>,
     /// Robot-bus frames lost, per frame.
     #[arg(long, default_value_t = 0.0)]
     drop: f64,
@@ -87,14 +88,15 @@ const SHIPPED_POLICY: &[u8] = include_bytes!("../../../experiments/td3-n9-zero/p
 const SHIPPED_MODULES: usize = 9;
 
 impl Args {
-    /// The robot-bus fault options, as the hub and the node processes both take them.
-    fn faults(&self) -> FaultArgs {
+    /// The robot-bus fault options, as the hub and the node processes both take them, seeded
+    /// with the run's seed.
+    fn faults(&self, seed: u64) -> FaultArgs {
         FaultArgs {
             drop: self.drop,
             duplicate: self.duplicate,
             delay: self.delay,
             corrupt: self.corrupt,
-            fault_seed: self.seed,
+            fault_seed: seed,
         }
     }
 }
@@ -110,6 +112,27 @@ fn crash(text: &str) -> Result<Crash, String> {
     Ok(Crash { module, at_s: at.parse().map_err(|_| bad())?, restart_s: restart })
 }
 
+/// The robot of the run: the spec's (or the thesis robot), with what the flags given override.
+fn robot_spec(args: &Args) -> Result<RobotSpec, String> {
+    let mut spec = match &args.spec {
+        Some(path) => RobotSpec::load(path).map_err(|e| e.to_string())?,
+        None => RobotSpec::default(),
+    };
+    if let Some(m) = args.modules {
+        spec.modules = usize::from(m);
+    }
+    if let Some(seed) = args.seed {
+        spec.seed = seed;
+    }
+    if let Some(s) = &args.surface {
+        spec.surface = SurfaceChoice::Named(s.clone());
+    }
+    if let Some(g) = &args.ground {
+        spec.ground = if g == "wheels" { GroundModel::Wheels } else { GroundModel::Fast };
+    }
+    Ok(spec)
+}
+
 pub fn exec(args: &Args) -> Result<(), String> {
     let sockets = match (args.bus.as_str(), args.plant.as_str()) {
         ("inproc", "inproc") => false,
@@ -119,7 +142,8 @@ pub fn exec(args: &Args) -> Result<(), String> {
     if !(args.seconds.is_finite() && args.seconds > 0.0) {
         return Err(format!("--seconds {}: must be positive", args.seconds));
     }
-    let modules = usize::from(args.modules);
+    let spec = robot_spec(args)?;
+    let modules = spec.modules;
     let policy = match args.gait.as_deref() {
         Some(g) => g == "policy",
         None => args.policy.is_some() || (modules == SHIPPED_MODULES && !sockets),
@@ -143,22 +167,12 @@ pub fn exec(args: &Args) -> Result<(), String> {
     } else {
         SilConfig::new(modules)
     };
-    if let Some(path) = &args.spec {
-        cfg.spec = RobotSpec::load(path).map_err(|e| e.to_string())?;
-        cfg.spec.modules = usize::from(args.modules);
-    }
-    if let Some(s) = &args.surface {
-        cfg.spec.surface = SurfaceChoice::Named(s.clone());
-    }
-    if let Some(g) = &args.ground {
-        cfg.spec.ground = if g == "wheels" { GroundModel::Wheels } else { GroundModel::Fast };
-    }
-    cfg.spec.seed = args.seed;
+    cfg.spec = spec;
     if let Some(hz) = args.control_hz {
         cfg.control_hz = hz;
         cfg.joint.watchdog_s = cfg.joint.watchdog_s.max(3.0 / hz as f32);
     }
-    cfg.robot_faults = args.faults().faults()?;
+    cfg.robot_faults = args.faults(cfg.spec.seed).faults()?;
     cfg.babbler = args.babble_from.map(|from_s| Babbler { id: 0x07F, from_s, until_s: f64::INFINITY });
     cfg.crashes = args.crash.iter().map(|c| crash(c)).collect::<Result<_, _>>()?;
     cfg.knock_over = args.knock_over.map(|at_s| KnockOver { at_s, roll_deg: 90.0 });
@@ -186,7 +200,7 @@ pub fn exec(args: &Args) -> Result<(), String> {
 
     println!(
         "{} modules, joint firmware at {:.0} Hz, brain at {} Hz running {}, in lockstep",
-        args.modules,
+        sil.sim().spec().modules,
         1.0 / sil.sim().dt(),
         sil.config().control_hz,
         if sil.has_policy() { "the policy (Torque mode)" } else { "the serpenoid (Position mode)" }
@@ -268,6 +282,7 @@ mod sockets {
     }
 
     pub fn run(args: &Args, cfg: SilConfig) -> Result<(), String> {
+        let modules = cfg.spec.modules;
         let (joint_node, brain_node) = (binary("joint-node")?, binary("brain-node")?);
         let buses = (args.bus.as_str(), args.plant.as_str());
         let nodes = NodeProcesses::start(
@@ -277,7 +292,7 @@ mod sockets {
             buses,
             cfg.spec.dt,
             cfg.control_hz,
-            &args.faults().into(),
+            &args.faults(cfg.spec.seed).into(),
         )
         .map_err(|e| format!("cannot start the node processes: {e}"))?;
         let mut sil = SocketSil::new(cfg, &args.bus, &args.plant, Duration::from_millis(50))
@@ -285,7 +300,7 @@ mod sockets {
         sil.wait_for_nodes(Duration::from_secs(20)).map_err(|e| e.to_string())?;
         let report = sil.run(args.seconds, |_| {}).map_err(|e| e.to_string())?;
         drop(nodes);
-        println!("{} processes on {} and {}, in lockstep", args.modules, args.bus, args.plant);
+        println!("{modules} processes on {} and {}, in lockstep", args.bus, args.plant);
         println!("{}", report.summary);
         println!(
             "robot bus        {:.1} % of 1 Mbit/s, as the simulator's socket saw it",
@@ -320,4 +335,25 @@ fn write_outputs(
         )?;
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use snake_sim::{GroundModel, SurfaceChoice};
+
+    use super::super::parse;
+    use super::{Args, robot_spec};
+
+    const DEFECTIVE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../host-sim/scenarios/defective-11.toml");
+
+    #[test]
+    fn the_spec_stands_unless_a_flag_overrides_it() {
+        let spec = robot_spec(&parse::<Args>(&format!("--spec {DEFECTIVE}"))).unwrap();
+        assert_eq!((spec.modules, spec.faults.len()), (11, 3), "the spec's 11 modules and faults");
+        let line = format!("--spec {DEFECTIVE} --modules 13 --seed 7 --surface unseen-2 --ground wheels");
+        let spec = robot_spec(&parse::<Args>(&line)).unwrap();
+        assert_eq!((spec.modules, spec.seed, spec.ground), (13, 7, GroundModel::Wheels));
+        assert_eq!(spec.surface, SurfaceChoice::Named("unseen-2".into()));
+        assert_eq!(robot_spec(&parse::<Args>("")).unwrap().modules, 9, "the thesis robot");
+    }
 }

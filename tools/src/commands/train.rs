@@ -166,19 +166,7 @@ fn finish(args: &Args, trainer: &Trainer<Crawl>, progress: &Progress) -> Result<
 
 #[cfg(test)]
 mod tests {
-    use clap::Parser;
-
-    use super::super::eval;
-
-    #[derive(Parser)]
-    struct Cli<A: clap::Args> {
-        #[command(flatten)]
-        args: A,
-    }
-
-    fn parse<A: clap::Args>(line: &str) -> A {
-        Cli::<A>::try_parse_from(std::iter::once("snake").chain(line.split_whitespace())).unwrap().args
-    }
+    use super::super::{eval, parse};
 
     /// The whole pipeline on a small budget: train, checkpoint, resume, export both forms, and
     /// evaluate them; the quantized policy drives the robot as the float one does.
