@@ -250,8 +250,10 @@ impl<const BLOB: usize> Brain<BLOB> {
                 }
             })
             .collect();
-        for (m, target) in self.modules().zip(targets) {
-            self.send(position(m, axis, sign * target, 0.0));
+        for (j, (m, target)) in self.modules().zip(targets).enumerate() {
+            if self.commandable(j, axis) {
+                self.send(position(m, axis, sign * target, 0.0));
+            }
         }
         self.sent.clear();
         self.torque_mode = false;
@@ -301,9 +303,18 @@ impl<const BLOB: usize> Brain<BLOB> {
     /// move from where it is, so leaving Torque mode or a posture does not jump.
     fn hold_straight(&mut self) {
         let axis = self.lie.gait_axis().other();
-        for m in self.modules() {
-            self.send(position(m, axis, 0.0, 0.0));
+        for (j, m) in self.modules().enumerate() {
+            if self.commandable(j, axis) {
+                self.send(position(m, axis, 0.0, 0.0));
+            }
         }
+    }
+
+    /// Whether joint `j`'s `axis` takes commands: not while it reports a latched fault. A faulted
+    /// joint refuses every setpoint until its faults are cleared; sending them anyway only loads
+    /// the bus (two unpowered joints of an 11-module robot took it from 48 % to 51 %).
+    pub(crate) fn commandable(&self, j: usize, axis: Axis) -> bool {
+        self.joints.get(j).and_then(|v| v.faults.get(axis.index())).is_none_or(|f| f.is_empty())
     }
 
     /// Which face of the robot is down.

@@ -96,7 +96,7 @@ impl<const BLOB: usize> Brain<BLOB> {
         let enable_all = !self.torque_mode;
         for (j, (m, &torque)) in self.modules().zip(&torques).enumerate() {
             let off = self.joints.get(j).and_then(|v| v.modes.get(axis.index())) == Some(&Mode::Off);
-            if enable_all || off {
+            if (enable_all || off) && self.commandable(j, axis) {
                 self.send(Message::Setpoint(Setpoint {
                     dest: Destination::Module(m),
                     axis,

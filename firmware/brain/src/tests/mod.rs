@@ -1,6 +1,7 @@
 //! Tests over the brain and the firmware around it: the policy gait source driven by bus frames,
-//! the axes' roles; and what the unit tests share.
+//! the axes' roles, faulted joints; and what the unit tests share.
 
+mod faults;
 mod policy_gait;
 mod roles;
 
