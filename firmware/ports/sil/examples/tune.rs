@@ -6,15 +6,15 @@
 //!
 //! runs the 9-module shipped policy (`GAIT` = `policy`) or the serpenoid against `GROUND` (`fast`,
 //! `wheels`) with `JointConfig::robot()`, the named parameters changed (`base=default` starts from
-//! `JointConfig::default()`). It prints the distance, lateral drift, energy, the yaw joints' RMS
-//! tracking error against the gait over the second half, the peak joint speed and torque, the
-//! longest push without travel, and every latched fault. With `trace=J` it also prints joint J's
-//! angles, speeds and torques (yaw, then pitch) every millisecond as CSV, the summary then going to
-//! stderr.
+//! `JointConfig::default()`; `surface=NAME` and `seed=S` set the robot's). It prints the distance,
+//! lateral drift, energy, the yaw joints' RMS tracking error against the gait over the second
+//! half, the peak joint speed and torque, the longest push without travel, and every latched
+//! fault. With `trace=J` it also prints joint J's angles, speeds and torques (yaw, then pitch)
+//! every millisecond as CSV, the summary then going to stderr.
 use snake_joint::{JointConfig, PARAMS};
 use snake_protocol::Axis;
 use snake_sil::{Sil, SilConfig};
-use snake_sim::GroundModel;
+use snake_sim::{GroundModel, SurfaceChoice};
 
 /// Torques above which a push without travel is timed: what a travel-based stuck detector must
 /// wait out on a healthy robot.
@@ -40,6 +40,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         match k {
             "base" => joint = JointConfig::default(),
             "trace" => trace = Some(v.parse::<usize>()?.checked_sub(1).ok_or("trace=J: J from 1")?),
+            "surface" => cfg.spec.surface = SurfaceChoice::Named(v.into()),
+            "seed" => cfg.spec.seed = v.parse()?,
             _ => {
                 let info = PARAMS.iter().find(|p| p.name == k).ok_or(format!("no parameter {k}"))?;
                 joint.set(info.id, v.parse()?).map_err(|e| format!("{k}: {e:?}"))?;
