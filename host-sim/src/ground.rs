@@ -110,7 +110,7 @@ impl FastGround {
         joint.set_local_anchor2(*pose * local);
         // Friction holds to the whole normal force: the springs' and what the damper will add at
         // the contact's present vertical speed.
-        let damper = (-2.0 * self.damping * world_velocity_z(pose, velocity)).clamp(-normal, normal);
+        let damper = (-2.0 * self.damping * (pose.rotation * velocity).z).clamp(-normal, normal);
         let pressed = normal + damper;
         joint.set_motor_max_force(JointAxis::LinX, self.radius(d) * pressed);
         joint.set_motor_max_force(JointAxis::LinY, self.radius(across) * pressed);
@@ -131,10 +131,6 @@ impl FastGround {
 /// Below this contact speed, m/s, the contact is taken as sticking and the friction frame stays on
 /// the module axes.
 const SLIDING: f32 = 1e-4;
-
-fn world_velocity_z(pose: &Pose, velocity: Vector) -> f32 {
-    (pose.rotation * velocity).z
-}
 
 fn smoothstep(x: f32) -> f32 {
     let x = x.clamp(0.0, 1.0);
