@@ -6,19 +6,21 @@
 //!
 //! runs the 9-module shipped policy (`GAIT` = `policy`) or the serpenoid against `GROUND` (`fast`,
 //! `wheels`) with `JointConfig::robot()`, the named parameters changed (`base=default` starts from
-//! `JointConfig::default()`; `surface=NAME` and `seed=S` set the robot's). It prints the distance,
-//! lateral drift, energy, the yaw joints' RMS tracking error against the gait over the second
-//! half, the peak joint speed and torque, the longest push without travel, and every latched
-//! fault. With `trace=J` it also prints joint J's angles, speeds and torques (yaw, then pitch)
+//! `JointConfig::default()`; `surface=NAME` and `seed=S` set the robot's; `stuck=M:DEG` locks module
+//! M's yaw joint at DEG and `unpowered=M` cuts its motor; `blob=FILE` picks another policy). It
+//! prints the distance, lateral drift, energy, the yaw joints' RMS tracking error against the gait
+//! over the second half, the peak joint speed and torque, the longest push without travel, and
+//! every latched fault with the time it latched. With `trace=J` it also prints joint J's angles, speeds and torques (yaw, then pitch)
 //! every millisecond as CSV, the summary then going to stderr.
 use snake_joint::{JointConfig, PARAMS};
 use snake_protocol::Axis;
 use snake_sil::{Sil, SilConfig};
-use snake_sim::{GroundModel, SurfaceChoice};
+use snake_sim::{FaultSpec, GroundModel, SurfaceChoice};
 
-/// Torques above which a push without travel is timed: what a travel-based stuck detector must
-/// wait out on a healthy robot.
-const PUSH: [f32; 3] = [1.0, 2.0, 3.0];
+/// Travels, deg, below which a push above 2 N m (a third of the torque limit) is timed: what a
+/// travel-based stuck detector must wait out on a healthy robot.
+const TRAVEL: [f32; 4] = [0.05, 0.1, 0.2, 0.5];
+const PUSH: f32 = 2.0;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -29,15 +31,25 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let policy = args.get(1).map(String::as_str) == Some("policy");
     let seconds: f64 = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(20.0);
     let modules: usize = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(9);
-    let mut cfg = if policy {
-        SilConfig::with_policy(modules, std::fs::read("experiments/td3-n9-zero/policy.blob")?)
-    } else {
-        SilConfig::new(modules)
-    };
+    let blob =
+        args.iter().find_map(|a| a.strip_prefix("blob=")).unwrap_or("experiments/td3-n9-zero/policy.blob");
+    let mut cfg =
+        if policy { SilConfig::with_policy(modules, std::fs::read(blob)?) } else { SilConfig::new(modules) };
     let (mut joint, mut trace) = (JointConfig::robot(), None);
     for kv in args.iter().skip(4) {
         let (k, v) = kv.split_once('=').ok_or(format!("{kv}: expected name=value"))?;
         match k {
+            "blob" => {}
+            "stuck" => {
+                let (m, a) = v.split_once(':').ok_or("stuck=M:DEG")?;
+                cfg.spec.faults.push(FaultSpec::Stuck {
+                    module: m.parse()?,
+                    axis: Axis::Yaw,
+                    angle_deg: a.parse()?,
+                    tolerance_deg: 0.02,
+                });
+            }
+            "unpowered" => cfg.spec.faults.push(FaultSpec::Unpowered { module: v.parse()?, axis: Axis::Yaw }),
             "base" => joint = JointConfig::default(),
             "trace" => trace = Some(v.parse::<usize>()?.checked_sub(1).ok_or("trace=J: J from 1")?),
             "surface" => cfg.spec.surface = SurfaceChoice::Named(v.into()),
@@ -57,17 +69,34 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let start = sil.sim().centre_of_mass();
     let (mut sq, mut count) = (0.0f64, 0u64);
     // Per yaw joint and torque: the angle where the present push without travel began, its length.
-    let mut still = vec![[(0.0f32, 0.0f64); PUSH.len()]; modules - 1];
-    let mut longest = [0.0f64; PUSH.len()];
+    let mut still = vec![[(0.0f32, 0.0f64); TRAVEL.len()]; modules - 1];
+    let mut longest = [0.0f64; TRAVEL.len()];
+    let mut latched = vec![[None; 2]; modules];
+    // The largest tracking error a yaw joint reached while pushing without 0.1 deg of travel.
+    let mut held_error = 0.0f32;
     for k in 0..(seconds / dt).round() as u64 {
         sil.step()?;
         let t = sil.sim().time();
+        for (n, at) in sil.nodes().zip(&mut latched) {
+            for (axis, at) in [Axis::Yaw, Axis::Pitch].into_iter().zip(at) {
+                if at.is_none() && !n.joint(axis).faults().is_empty() {
+                    *at = Some(t);
+                }
+            }
+        }
+        let references: Vec<f32> =
+            sil.nodes().map(|n| n.joint(Axis::Yaw).shaper().reference().position).collect();
         for (j, pushes) in still.iter_mut().enumerate() {
             let (angle, speed) = sil.sim().joint_state(j);
             let torque = sil.sim().applied().get(j).copied().unwrap_or_default();
-            for ((from, held), (limit, most)) in pushes.iter_mut().zip(PUSH.iter().zip(&mut longest)) {
-                if torque[0].abs() > *limit && (angle[0] - *from).abs() < 0.5f32.to_radians() {
-                    *held += dt;
+            if pushes[1].1 > 0.0 && !policy {
+                held_error = held_error.max((references[j] - angle[0]).abs());
+            }
+            for ((from, held), (travel, most)) in pushes.iter_mut().zip(TRAVEL.iter().zip(&mut longest)) {
+                if (angle[0] - *from).abs() < travel.to_radians() {
+                    if torque[0].abs() > PUSH {
+                        *held += dt;
+                    }
                     *most = most.max(*held);
                 } else {
                     (*from, *held) = (angle[0], 0.0);
@@ -90,7 +119,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let stats = sil.stats();
     let mut summary = format!(
         "distance {:.3} m, drift {:.3} m, energy {:.1} J, rms error {:.2} deg, max speed {:.1} deg/s, \
-         max torque {:.2} N m, longest push without 0.5 deg of travel {:.0}/{:.0}/{:.0} ms above 1/2/3 N m",
+         max torque {:.2} N m, longest push above 2 N m without 0.05/0.1/0.2/0.5 deg of travel \
+         {:.0}/{:.0}/{:.0}/{:.0} ms, largest error then {:.1} deg",
         moved.x,
         s.centre_of_mass().y,
         s.energy(),
@@ -100,12 +130,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         longest[0] * 1e3,
         longest[1] * 1e3,
         longest[2] * 1e3,
+        longest[3] * 1e3,
+        held_error.to_degrees(),
     );
-    for n in sil.nodes() {
-        for axis in [Axis::Yaw, Axis::Pitch] {
+    for (n, at) in sil.nodes().zip(&latched) {
+        for (axis, at) in [Axis::Yaw, Axis::Pitch].into_iter().zip(at) {
             let f = n.joint(axis).faults();
-            if !f.is_empty() {
-                summary += &format!(" | m{} {axis:?} {:?}", n.id().get(), f.iter().collect::<Vec<_>>());
+            if let Some(t) = at {
+                summary +=
+                    &format!(" | m{} {axis:?} {:?} at {t:.3} s", n.id().get(), f.iter().collect::<Vec<_>>());
             }
         }
     }

@@ -1,14 +1,12 @@
 //! The firmware in the loop against the simulated robot, on the in-process buses.
 
-use std::path::Path;
-
 use snake_protocol::{Axis, Fault, Mode};
 use snake_sil::hub::LinkFaults;
 use snake_sil::record::write_candump;
 use snake_sil::{Babbler, Crash, Sil, SilConfig};
 use snake_sim::gait::GaitDriver;
 use snake_sim::run::run_gait;
-use snake_sim::{GroundModel, RobotSpec, Sim};
+use snake_sim::{GroundModel, Sim};
 
 /// The robot's limits with the margins its own transients need (the built-in gait shows them too).
 fn assert_safe(sil: &Sil) {
@@ -74,45 +72,6 @@ fn the_ground_models_agree_under_the_firmware() {
         assert!((distance - 1.0).abs() < 0.05, "distance fast / wheels {distance}");
         assert!((energy - 1.0).abs() < 0.15, "energy fast / wheels {energy}");
     }
-}
-
-/// The thesis's defective robot (section 5.1.5) under the serpenoid: each faulty joint is flagged
-/// within 300 ms, with its own fault, and from then on the brain leaves it alone.
-#[test]
-fn the_defective_robots_faulty_joints_are_flagged_and_left_alone() {
-    let spec = RobotSpec::load(Path::new(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../../host-sim/scenarios/defective-11.toml"
-    )))
-    .unwrap();
-    let mut cfg = SilConfig::new(spec.modules);
-    cfg.spec = spec;
-    let mut sil = Sil::new(cfg).unwrap();
-    let mut flagged = [None; 10];
-    while sil.sim().time() < 1.0 {
-        sil.step().unwrap();
-        for (n, at) in sil.nodes().zip(&mut flagged) {
-            if at.is_none() && !n.joint(Axis::Yaw).faults().is_empty() {
-                *at = Some(sil.sim().time());
-            }
-        }
-    }
-    let report = sil.run(4.0, |_| {}).unwrap();
-    let expected = [(3, Fault::Stuck), (5, Fault::Unpowered), (7, Fault::Stuck)];
-    for (n, at) in sil.nodes().zip(flagged) {
-        let (id, faults) = (n.id().get(), n.joint(Axis::Yaw).faults());
-        println!("module {id:>2}: {faults:?} at {at:?} s, {} frames refused", n.counters().rejected);
-        match expected.iter().find(|(m, _)| *m == id) {
-            Some((_, fault)) => {
-                assert!(faults.contains(*fault), "module {id}: {faults:?}");
-                assert!(at.is_some_and(|t| t <= 0.3), "module {id} flagged at {at:?} s");
-                // What was in flight while the fault latched, and nothing after.
-                assert!(n.counters().rejected <= 3, "module {id}: {} refused", n.counters().rejected);
-            }
-            None => assert!(faults.is_empty(), "module {id}: {faults:?}"),
-        }
-    }
-    assert!(report.robot_load < 0.5, "robot bus {:.1} %", report.robot_load * 100.0);
 }
 
 fn log(seed: u64) -> Vec<u8> {

@@ -1,0 +1,131 @@
+//! Stuck and unpowered joints found by the joint firmware in the loop (docs/faults.md): on any
+//! module, at any stuck angle, for N = 5 to 11, under the serpenoid (Position mode) and under the
+//! shipped 9-module policy (Torque mode), alone and combined; once flagged, the brain leaves them
+//! alone.
+
+use std::path::Path;
+
+use snake_protocol::{Axis, Fault};
+use snake_sil::{Sil, SilConfig};
+use snake_sim::{FaultSpec, RobotSpec};
+
+/// When each yaw joint first latched a fault, by module, over `seconds`.
+fn flag_times(sil: &mut Sil, seconds: f64) -> Vec<Option<f64>> {
+    let mut flagged = vec![None; sil.nodes().count()];
+    while sil.sim().time() < seconds {
+        sil.step().unwrap();
+        for (n, at) in sil.nodes().zip(&mut flagged) {
+            if at.is_none() && !n.joint(Axis::Yaw).faults().is_empty() {
+                *at = Some(sil.sim().time());
+            }
+        }
+    }
+    flagged
+}
+
+fn stuck(module: usize, angle_deg: f32) -> FaultSpec {
+    FaultSpec::Stuck { module, axis: Axis::Yaw, angle_deg, tolerance_deg: 0.02 }
+}
+
+/// Runs `cfg` with `faults` and checks that each faulty joint is flagged first, with its own fault,
+/// within `within` s. Returns the healthy joints flagged after it (none was, in any run here).
+fn check(mut cfg: SilConfig, faults: &[(FaultSpec, Fault)], within: f64) -> Vec<usize> {
+    let label = format!("N {}, {:?}", cfg.spec.modules, faults.iter().map(|f| &f.0).collect::<Vec<_>>());
+    cfg.spec.faults = faults.iter().map(|f| f.0.clone()).collect();
+    let mut sil = Sil::new(cfg).unwrap();
+    let flagged = flag_times(&mut sil, within + 0.05);
+    let mut faulty_by = 0.0f64;
+    let mut faulty = Vec::new();
+    for (spec, fault) in faults {
+        let (FaultSpec::Stuck { module, .. } | FaultSpec::Unpowered { module, .. }) = *spec else { continue };
+        let node = sil.nodes().nth(module - 1).unwrap();
+        let found = node.joint(Axis::Yaw).faults();
+        assert!(found.contains(*fault), "{label}: module {module} {found:?}");
+        let at = flagged[module - 1].unwrap();
+        assert!(at <= within, "{label}: module {module} flagged at {at:.3} s");
+        faulty_by = faulty_by.max(at);
+        faulty.push(module);
+    }
+    let held: Vec<usize> =
+        (1..=flagged.len()).filter(|m| !faulty.contains(m) && flagged[m - 1].is_some()).collect();
+    for m in &held {
+        let at = flagged[m - 1].unwrap();
+        assert!(
+            at > faulty_by - 0.05,
+            "{label}: healthy module {m} flagged at {at:.3} s, before the faulty ones"
+        );
+    }
+    held
+}
+
+/// The serpenoid: a yaw joint stuck at −35 to 35 deg on the first, a middle or the last joint, for
+/// N = 5, 7, 9 and 11. Measured over 60 such runs (`--example tune`): every one flagged at
+/// 0.18-0.21 s, and no healthy joint.
+#[test]
+fn a_stuck_joint_is_flagged_under_the_serpenoid_at_any_angle_on_any_module() {
+    for n in [5, 7, 9, 11] {
+        for angle in [-35.0, 0.0, 15.0] {
+            for module in [1, n / 2, n - 1] {
+                let held = check(SilConfig::new(n), &[(stuck(module, angle), Fault::Stuck)], 0.3);
+                assert!(held.is_empty(), "N {n}, module {module} at {angle} deg: {held:?} flagged too");
+            }
+        }
+    }
+}
+
+/// The README's policy (9 modules) in Torque mode, a yaw joint stuck at −30 to 20 deg on the first,
+/// a middle or the last joint, and combined with an unpowered one. Measured (`--example tune`):
+/// flagged at 0.12-0.30 s. The 5-module policy is not covered: with a joint stuck straight on
+/// module 2 it is flagged at 0.48 s, on module 4 not within 1.5 s, as that policy pushes the joint
+/// under `stuck_torque` (docs/faults.md).
+#[test]
+fn a_stuck_joint_is_flagged_under_the_shipped_policy() {
+    let blob = include_bytes!("../../../../experiments/td3-n9-zero/policy.blob");
+    for angle in [-30.0, 0.0, 20.0] {
+        for module in [1, 4, 8] {
+            let held = check(
+                SilConfig::with_policy(9, blob.to_vec()),
+                &[(stuck(module, angle), Fault::Stuck)],
+                0.31,
+            );
+            assert!(held.is_empty(), "module {module} at {angle} deg: {held:?} flagged too");
+        }
+    }
+    let faults = [
+        (stuck(2, -20.0), Fault::Stuck),
+        (FaultSpec::Unpowered { module: 6, axis: Axis::Yaw }, Fault::Unpowered),
+    ];
+    let held = check(SilConfig::with_policy(9, blob.to_vec()), &faults, 0.31);
+    assert!(held.is_empty(), "{held:?}");
+}
+
+/// The thesis's defective robot (section 5.1.5) under the serpenoid: each faulty joint flagged,
+/// with its own fault, and from then on the brain leaves it alone.
+#[test]
+fn the_defective_robots_faulty_joints_are_flagged_and_left_alone() {
+    let spec = RobotSpec::load(Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../../host-sim/scenarios/defective-11.toml"
+    )))
+    .unwrap();
+    let mut cfg = SilConfig::new(spec.modules);
+    cfg.spec = spec;
+    let mut sil = Sil::new(cfg).unwrap();
+    let flagged = flag_times(&mut sil, 1.0);
+    let report = sil.run(4.0, |_| {}).unwrap();
+    let expected = [(3, Fault::Stuck, 0.3), (5, Fault::Unpowered, 0.1), (7, Fault::Stuck, 0.3)];
+    for (n, at) in sil.nodes().zip(flagged) {
+        let (id, faults) = (n.id().get(), n.joint(Axis::Yaw).faults());
+        println!("module {id:>2}: {faults:?} at {at:?} s, {} frames refused", n.counters().rejected);
+        match expected.iter().find(|(m, ..)| *m == id) {
+            Some((_, fault, within)) => {
+                assert!(faults.contains(*fault), "module {id}: {faults:?}");
+                assert!(at.is_some_and(|t| t <= *within), "module {id} flagged at {at:?} s");
+                // What was in flight while the fault latched, and nothing after.
+                assert!(n.counters().rejected <= 3, "module {id}: {} refused", n.counters().rejected);
+            }
+            None => assert!(faults.is_empty(), "module {id}: {faults:?}"),
+        }
+    }
+    assert!(report.robot_load < 0.5, "robot bus {:.1} %", report.robot_load * 100.0);
+}
