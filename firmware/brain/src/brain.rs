@@ -14,6 +14,7 @@ use crate::policy_gait::{Fallback, POLICY_BLOB_BYTES};
 use crate::posture::{Posture, PostureError};
 use crate::roles::{Lie, mean_roll};
 use crate::serpenoid::Serpenoid;
+use crate::steering::{Steerer, Steering};
 use crate::view::{BodyView, Heard, JointView};
 
 /// Most joint modules a brain drives (a 63-module robot).
@@ -35,6 +36,9 @@ pub struct BrainConfig {
     pub gait: Serpenoid,
     /// Periods of silence (no joint state) after which a node counts as lost.
     pub lost_after: u32,
+    /// Line-of-sight steering of the serpenoid onto the commanded line (None: the offset stays the
+    /// gait's own).
+    pub steering: Option<Steering>,
 }
 
 /// What the brain has seen go wrong.
@@ -88,6 +92,9 @@ pub struct Brain<const BLOB: usize = POLICY_BLOB_BYTES> {
     /// When the axes last swapped roles, s, and the gait axis's angles then (in the gait's sense):
     /// the serpenoid ramps from them.
     ramp: Option<(f32, Vec<f32, MAX_JOINTS>)>,
+    /// The serpenoid's steering, and when it last ran, s.
+    steerer: Steerer,
+    steered_at: Option<f32>,
 }
 
 impl Brain {
@@ -120,6 +127,8 @@ impl<const BLOB: usize> Brain<BLOB> {
             planner: Planner::new(),
             lie: Lie::Upright,
             ramp: None,
+            steerer: Steerer::default(),
+            steered_at: None,
         }
     }
 
@@ -237,10 +246,11 @@ impl<const BLOB: usize> Brain<BLOB> {
 
     fn send_serpenoid(&mut self, t: f32) {
         let (axis, sign) = (self.lie.gait_axis(), self.lie.sign());
+        let steer = self.steer(t);
         let ramp = self.ramp.as_ref().map(|(at, from)| ((t - at) / RAMP_S, from));
         let targets: Vec<f32, MAX_JOINTS> = (0..self.joints.len())
             .map(|j| {
-                let gait = self.config.gait.angle(j, t);
+                let gait = self.config.gait.angle(j, t) + steer;
                 match ramp {
                     Some((w, from)) if w < 1.0 => {
                         let from = from.get(j).copied().unwrap_or(0.0);
@@ -257,6 +267,30 @@ impl<const BLOB: usize> Brain<BLOB> {
         }
         self.sent.clear();
         self.torque_mode = false;
+    }
+
+    /// The steering's joint offset for this period, from the mean of the fresh body states (the
+    /// centre of mass: the modules weigh the same); without fresh ones the offset holds. A gait
+    /// that does not undulate does not steer: its offset would only bend the standing body.
+    fn steer(&mut self, t: f32) -> f32 {
+        let Some(steering) = self.config.steering.filter(|_| self.config.gait.amplitude != 0.0) else {
+            return 0.0;
+        };
+        let period = self.period;
+        let (mut n, mut sum) = (0u16, [0.0f32; 3]);
+        for b in self.bodies.iter().filter(|b| b.heard.fresh(period)) {
+            n += 1;
+            sum[0] += b.lateral.to_si();
+            sum[1] += b.vx.to_si();
+            sum[2] += b.vy.to_si();
+        }
+        let dt = self.steered_at.map_or(0.0, |at| t - at);
+        if n == 0 || dt < 0.0 {
+            return self.steerer.offset();
+        }
+        self.steered_at = Some(t);
+        let n = f32::from(n);
+        self.steerer.update(&steering, sum[0] / n, [sum[1] / n, sum[2] / n], dt)
     }
 
     /// Follows the robot's roll (the mean of this period's body states): returns whether the lie
@@ -404,7 +438,7 @@ mod tests {
 
     fn brain() -> Brain {
         let gait = Serpenoid { amplitude: 0.5, omega: 2.0, phase_lag: 1.0, offset: 0.0 };
-        Brain::new(BrainConfig { modules: 5, gait, lost_after: 3 })
+        Brain::new(BrainConfig { modules: 5, gait, lost_after: 3, steering: None })
     }
 
     fn drain(b: &mut Brain) -> std::vec::Vec<Message> {

@@ -3,7 +3,8 @@
 //! Each control period the brain sends a Sync, then the gait's commands. The yaw joints follow one
 //! of two gait sources:
 //! - the serpenoid `θ_j(t) = A sin(2π f t - j β) + γ`, sent as position setpoints that the joints
-//!   shape and follow: the default, and the safe source the brain falls back to;
+//!   shape and follow: the default, and the safe source the brain falls back to. With
+//!   [`Steering`] its offset `γ` also turns the body back onto the commanded line (`steering.rs`);
 //! - a trained policy (`snake_policy`, integer inference), whose torques go out as Torque commands
 //!   (group torque frames), when the caller passes one to [`Brain::on_period_with`] and every input
 //!   it reads is fresh (see `policy_gait.rs`).
@@ -22,6 +23,7 @@ mod policy_gait;
 mod posture;
 mod roles;
 mod serpenoid;
+mod steering;
 mod view;
 
 #[cfg(test)]
@@ -33,4 +35,5 @@ pub use policy_gait::{Fallback, POLICY_BLOB_BYTES};
 pub use posture::{MAX_MOVES, MAX_PARAMS, Move, Posture, PostureError};
 pub use roles::{CAPTURE, Lie};
 pub use serpenoid::Serpenoid;
+pub use steering::{Steerer, Steering};
 pub use view::{BodyView, Heard, JointView, MAX_AGE};

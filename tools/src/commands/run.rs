@@ -41,6 +41,9 @@ pub struct Args {
     /// where there is one (--policy, or the shipped one for 9 modules), else the serpenoid.
     #[arg(long, value_parser = ["policy", "serpenoid"])]
     gait: Option<String>,
+    /// Let the serpenoid drift: no line-of-sight steering through its offset (docs/sil.md).
+    #[arg(long)]
+    no_steering: bool,
     /// The policy blob (`snake train` writes one); default: the shipped 9-module policy
     /// (experiments/td3-n9-zero).
     #[arg(long)]
@@ -176,6 +179,9 @@ pub fn exec(args: &Args) -> Result<(), String> {
     cfg.babbler = args.babble_from.map(|from_s| Babbler { id: 0x07F, from_s, until_s: f64::INFINITY });
     cfg.crashes = args.crash.iter().map(|c| crash(c)).collect::<Result<_, _>>()?;
     cfg.knock_over = args.knock_over.map(|at_s| KnockOver { at_s, roll_deg: 90.0 });
+    if args.no_steering {
+        cfg.steering = None;
+    }
     if sockets && cfg.knock_over.is_some() {
         return Err("--knock-over pushes the simulated robot in-process only; drop --bus/--plant".into());
     }
@@ -263,7 +269,7 @@ mod sockets {
     use std::time::Duration;
 
     use snake_sil::SilConfig;
-    use snake_sil::processes::NodeProcesses;
+    use snake_sil::processes::{NodeArgs, NodeProcesses};
     use snake_sil::sockets::SocketSil;
 
     use super::Args;
@@ -285,6 +291,10 @@ mod sockets {
         let modules = cfg.spec.modules;
         let (joint_node, brain_node) = (binary("joint-node")?, binary("brain-node")?);
         let buses = (args.bus.as_str(), args.plant.as_str());
+        let mut node_args: NodeArgs = args.faults(cfg.spec.seed).into();
+        if cfg.steering.is_none() {
+            node_args.brain.push("--no-steering".into());
+        }
         let nodes = NodeProcesses::start(
             &joint_node,
             &brain_node,
@@ -292,7 +302,7 @@ mod sockets {
             buses,
             cfg.spec.dt,
             cfg.control_hz,
-            &args.faults(cfg.spec.seed).into(),
+            &node_args,
         )
         .map_err(|e| format!("cannot start the node processes: {e}"))?;
         let mut sil = SocketSil::new(cfg, &args.bus, &args.plant, Duration::from_millis(50))

@@ -20,7 +20,7 @@ const JOINTS: usize = MODULES as usize - 1;
 
 fn brain() -> Brain {
     let gait = Serpenoid { amplitude: 0.5, omega: 2.0, phase_lag: 1.0, offset: 0.0 };
-    Brain::new(BrainConfig { modules: MODULES, gait, lost_after: 3 })
+    Brain::new(BrainConfig { modules: MODULES, gait, lost_after: 3, steering: None })
 }
 
 fn module(i: usize) -> ModuleId {
@@ -276,7 +276,7 @@ fn a_corrupted_blob_over_the_bus_is_refused_and_the_brain_stays_on_the_serpenoid
 #[test]
 fn a_brain_without_an_inbox_refuses_every_transfer() {
     let gait = Serpenoid { amplitude: 0.5, omega: 2.0, phase_lag: 1.0, offset: 0.0 };
-    let mut b = Brain::<0>::with_inbox(BrainConfig { modules: MODULES, gait, lost_after: 3 });
+    let mut b = Brain::<0>::with_inbox(BrainConfig { modules: MODULES, gait, lost_after: 3, steering: None });
     for m in segments(Destination::All, 1, TransferKind::PolicyBlob, N5) {
         b.on_frame(&m.encode());
     }

@@ -14,7 +14,7 @@ const DT: f32 = 0.01;
 
 fn brain() -> Brain {
     let gait = Serpenoid { amplitude: 0.5, omega: 2.0, phase_lag: 1.0, offset: 0.0 };
-    Brain::new(BrainConfig { modules: MODULES, gait, lost_after: 3 })
+    Brain::new(BrainConfig { modules: MODULES, gait, lost_after: 3, steering: None })
 }
 
 fn module(j: usize) -> ModuleId {

@@ -7,7 +7,9 @@
 //! runs the 9-module shipped policy (`GAIT` = `policy`) or the serpenoid against `GROUND` (`fast`,
 //! `wheels`) with `JointConfig::robot()`, the named parameters changed (`base=default` starts from
 //! `JointConfig::default()`; `surface=NAME` and `seed=S` set the robot's; `stuck=M:DEG` locks module
-//! M's yaw joint at DEG and `unpowered=M` cuts its motor; `blob=FILE` picks another policy). It
+//! M's yaw joint at DEG and `unpowered=M` cuts its motor; `blob=FILE` picks another policy;
+//! `steer=off` turns the serpenoid's steering off, `steer_gain`, `steer_lookahead`, `steer_max` and
+//! `steer_filter` set it). It
 //! prints the distance, lateral drift, energy, the yaw joints' RMS tracking error against the gait
 //! over the second half, the peak joint speed and torque, the longest push without travel, and
 //! every latched fault with the time it latched. With `trace=J` it also prints joint J's angles, speeds and torques (yaw, then pitch)
@@ -50,6 +52,17 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 });
             }
             "unpowered" => cfg.spec.faults.push(FaultSpec::Unpowered { module: v.parse()?, axis: Axis::Yaw }),
+            "steer" if v == "off" => cfg.steering = None,
+            "steer_gain" | "steer_lookahead" | "steer_max" | "steer_filter" => {
+                let s = cfg.steering.get_or_insert_with(Default::default);
+                let field = match k {
+                    "steer_gain" => &mut s.gain,
+                    "steer_lookahead" => &mut s.lookahead,
+                    "steer_max" => &mut s.max_offset,
+                    _ => &mut s.filter_s,
+                };
+                *field = v.parse()?;
+            }
             "base" => joint = JointConfig::default(),
             "trace" => trace = Some(v.parse::<usize>()?.checked_sub(1).ok_or("trace=J: J from 1")?),
             "surface" => cfg.spec.surface = SurfaceChoice::Named(v.into()),
@@ -72,11 +85,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut still = vec![[(0.0f32, 0.0f64); TRAVEL.len()]; modules - 1];
     let mut longest = [0.0f64; TRAVEL.len()];
     let mut latched = vec![[None; 2]; modules];
+    let mut widest = 0.0f32;
     // The largest tracking error a yaw joint reached while pushing without 0.1 deg of travel.
     let mut held_error = 0.0f32;
     for k in 0..(seconds / dt).round() as u64 {
         sil.step()?;
         let t = sil.sim().time();
+        widest = widest.max(sil.sim().centre_of_mass().y.abs());
         for (n, at) in sil.nodes().zip(&mut latched) {
             for (axis, at) in [Axis::Yaw, Axis::Pitch].into_iter().zip(at) {
                 if at.is_none() && !n.joint(axis).faults().is_empty() {
@@ -118,11 +133,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let moved = s.centre_of_mass() - start;
     let stats = sil.stats();
     let mut summary = format!(
-        "distance {:.3} m, drift {:.3} m, energy {:.1} J, rms error {:.2} deg, max speed {:.1} deg/s, \
+        "distance {:.3} m, drift {:.3} m (widest {:.3} m), energy {:.1} J, rms error {:.2} deg, max speed {:.1} deg/s, \
          max torque {:.2} N m, longest push above 2 N m without 0.05/0.1/0.2/0.5 deg of travel \
          {:.0}/{:.0}/{:.0}/{:.0} ms, largest error then {:.1} deg",
         moved.x,
         s.centre_of_mass().y,
+        widest,
         s.energy(),
         (sq / count.max(1) as f64).sqrt().to_degrees(),
         stats.max_speed.to_degrees(),

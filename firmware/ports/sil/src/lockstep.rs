@@ -7,7 +7,7 @@ use std::cell::RefCell;
 use std::rc::Rc;
 use std::time::Duration;
 
-use snake_brain::{Brain, BrainConfig};
+use snake_brain::{Brain, BrainConfig, Steering};
 use snake_joint::{JointConfig, Node, NodeConfig};
 use snake_protocol::plant::{JointSensor, PlantMessage, SensorFrame};
 use snake_protocol::units::{Fixed16, Fixed32, Roll};
@@ -82,6 +82,8 @@ pub struct SilConfig {
     pub record_plant: bool,
     /// A policy blob the brain runs instead of the serpenoid (`None`: the serpenoid).
     pub policy: Option<Vec<u8>>,
+    /// How the brain steers the serpenoid onto the line (`None`: it does not).
+    pub steering: Option<Steering>,
 }
 
 impl SilConfig {
@@ -102,6 +104,7 @@ impl SilConfig {
             record: false,
             record_plant: false,
             policy: None,
+            steering: Some(Steering::default()),
         }
     }
 
@@ -264,6 +267,7 @@ impl Sil {
             modules: cfg.spec.modules as u8,
             gait: brain_gait(&cfg.gait),
             lost_after: 5,
+            steering: cfg.steering,
         });
         let mut brain = BrainRunner::new(brain, HubPort::attach(&robot, &clock));
         if let Some(blob) = &cfg.policy {

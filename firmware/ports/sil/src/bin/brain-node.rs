@@ -36,6 +36,9 @@ struct Args {
     /// axis then stands still.
     #[arg(long)]
     posture: Option<String>,
+    /// No line-of-sight steering of the serpenoid.
+    #[arg(long)]
+    no_steering: bool,
     /// Faults the brain injects into what it sends on the robot bus.
     #[command(flatten)]
     faults: FaultArgs,
@@ -83,7 +86,12 @@ fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
     };
     let cfg = file.map_or_else(|| snake_sil::SilConfig::new(modules), |f| f.sil_config());
     let gait = snake_sil::lockstep::brain_gait(&cfg.gait);
-    let brain = Brain::new(BrainConfig { modules: args.modules, gait, lost_after: 5 });
+    let brain = Brain::new(BrainConfig {
+        modules: args.modules,
+        gait,
+        lost_after: 5,
+        steering: cfg.steering.filter(|_| !args.no_steering),
+    });
     let robot =
         FaultySender::new(SocketCanBus::open(&args.bus)?, args.faults.faults()?, args.faults.fault_seed);
     let mut runner = BrainRunner::new(brain, robot);

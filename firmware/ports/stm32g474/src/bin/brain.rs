@@ -15,7 +15,7 @@ use embassy_executor::Spawner;
 use embassy_stm32::wdg::IndependentWatchdog;
 use embassy_time::{Duration, Ticker};
 use panic_probe as _;
-use snake_brain::{Brain, BrainConfig, Serpenoid};
+use snake_brain::{Brain, BrainConfig, Serpenoid, Steering};
 use snake_stm32g474::bus::Event;
 use snake_stm32g474::{board, bus};
 
@@ -48,7 +48,7 @@ async fn main(_spawner: Spawner) {
     let p = embassy_stm32::init(board::config());
     let (mut tx, mut rx) = bus::start(p.FDCAN1, p.PA11, p.PA12, TX_WAIT);
     let mut brain =
-        Brain::<0>::with_inbox(BrainConfig { modules: MODULES, gait: GAIT, lost_after: LOST_AFTER });
+        Brain::<0>::with_inbox(BrainConfig { modules: MODULES, gait: GAIT, lost_after: LOST_AFTER, steering: Some(Steering::default()) });
     let mut store = [0i16; STORE];
     let policy = match brain.load_policy(POLICY, &mut store) {
         Ok(policy) => {
