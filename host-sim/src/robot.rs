@@ -27,6 +27,8 @@ pub fn axle_contacts(spec: &RobotSpec) -> [Vector; 2] {
 pub struct Body {
     /// Module bodies, head first.
     pub modules: Vec<RigidBodyHandle>,
+    /// The joint between module `j` and `j + 1`.
+    pub joints: Vec<ImpulseJointHandle>,
     /// Wheel colliders of each module (reference model only).
     pub wheels: Vec<Vec<ColliderHandle>>,
     /// Each module's shell collider (reference model only): what a robot rolled onto its side
@@ -117,6 +119,7 @@ pub fn build(
         })
         .collect();
     let range = spec.range();
+    let mut joints = Vec::with_capacity(n.saturating_sub(1));
     for (pair, [yaw, pitch]) in modules.windows(2).zip(axes) {
         let [front, back] = pair else { continue };
         // A stuck axis is locked in a joint frame turned to its angle; yaw turns first, then pitch,
@@ -132,19 +135,22 @@ pub fn build(
             locked |= JointAxesMask::ANG_Y;
             turn *= Rotation::from_rotation_y(*a);
         }
-        let joint = GenericJointBuilder::new(locked)
+        let mut joint = GenericJointBuilder::new(locked)
             .local_frame1(Pose::from_parts(Vector::new(-spec.link_length / 2.0, 0.0, 0.0), turn))
             .local_anchor2(Vector::new(spec.link_length / 2.0, 0.0, 0.0))
             .limits(JointAxis::AngZ, [-range, range])
             .limits(JointAxis::AngY, [-range, range])
-            // The joint's viscous damping as a zero-speed motor: implicit, so stable at any dt.
-            .motor_model(JointAxis::AngZ, MotorModel::ForceBased)
-            .motor_velocity(JointAxis::AngZ, 0.0, spec.joint_damping)
-            .motor_model(JointAxis::AngY, MotorModel::ForceBased)
-            .motor_velocity(JointAxis::AngY, 0.0, spec.joint_damping)
             .contacts_enabled(false)
             .build();
-        world.insert_impulse_joint(*front, *back, joint);
+        // The joint's viscous damping (and the armature, `Sim::step`) as a velocity motor: implicit,
+        // so stable at any dt. Without either there is no motor: rapier's coefficients would be 0/0.
+        if spec.joint_damping > 0.0 || spec.armature > 0.0 {
+            for axis in [JointAxis::AngZ, JointAxis::AngY] {
+                joint.set_motor_model(axis, MotorModel::ForceBased);
+                joint.set_motor_velocity(axis, 0.0, spec.joint_damping + spec.armature / spec.dt);
+            }
+        }
+        joints.push(world.insert_impulse_joint(*front, *back, joint));
     }
     let (wheels, shells, ground) = match spec.ground {
         GroundModel::Fast => (vec![Vec::new(); n], Vec::new(), None),
@@ -161,7 +167,7 @@ pub fn build(
             (wheels, shells, Some(ground))
         }
     };
-    Body { modules, wheels, shells, ground }
+    Body { modules, joints, wheels, shells, ground }
 }
 
 /// Collision groups: the shells touch only the ground, so they change nothing while the robot

@@ -320,6 +320,7 @@ impl Sim {
         if let Some(ground) = self.fast {
             self.apply_ground(&ground);
         }
+        self.apply_armature();
         self.world.step();
         // Rapier keeps user forces until reset; each step applies its own.
         for h in &self.body.modules {
@@ -351,6 +352,24 @@ impl Sim {
             self.energy += f64::from((torque[0] * moved[0]).abs() + (torque[1] * moved[1]).abs());
             if let Some(a) = self.angles.get_mut(j) {
                 *a = now;
+            }
+        }
+    }
+
+    /// The motors' reflected rotor inertia `J`, implicit like MuJoCo's `armature`: each axis's
+    /// velocity motor, which also carries the joint's damping `b` towards rest, pulls towards the
+    /// rate the axis had over the last step with `J / dt`. Its torque is then
+    /// `(b + J/dt)(target - ω) = -b ω - J (ω - ω₀) / dt`.
+    fn apply_armature(&mut self) {
+        let (b, c) = (self.spec.joint_damping, self.spec.armature / self.spec.dt);
+        if c == 0.0 {
+            return;
+        }
+        for (handle, rate) in self.body.joints.iter().zip(&self.rates) {
+            if let Some(joint) = self.world.impulse_joints.get_mut(*handle, false) {
+                for (axis, r) in [JointAxis::AngZ, JointAxis::AngY].into_iter().zip(rate) {
+                    joint.data.set_motor_velocity(axis, c * r / (b + c), b + c);
+                }
             }
         }
     }

@@ -135,6 +135,13 @@ pub struct RobotSpec {
     pub joint_range_deg: f32,
     /// Viscous damping of every joint, N m s/rad (table 3.2).
     pub joint_damping: f32,
+    /// The motor's rotor inertia reflected through its gearbox onto each joint axis, kg m² (MuJoCo's
+    /// `armature`). The thesis gives none; MuJoCo Menagerie's system-identified `dynamixel_2r` (MX-64
+    /// and MX-106 servos, the class of the thesis's 6.5 N m joint) has 0.005. Without it a joint is
+    /// a torque source on two 0.7 kg links, which full torque takes from rest to twice the speed
+    /// limit within one millisecond. 0 by default until the firmware's tuning and the postures are
+    /// measured against it (docs/sim.md, Armature).
+    pub armature: f32,
     /// Largest motor torque, N m (table 3.1).
     pub torque_limit: f32,
     /// Joint speed limit, deg/s (table 3.1); the built-in gait respects it.
@@ -172,6 +179,7 @@ impl Default for RobotSpec {
             link_length: 0.19,
             joint_range_deg: 42.5,
             joint_damping: 1.1,
+            armature: 0.0,
             torque_limit: 6.5,
             speed_limit_deg_s: 65.0,
             wheel_radius: 0.025,
@@ -284,6 +292,7 @@ impl RobotSpec {
         }
         let non_negative = [
             ("joint_damping", self.joint_damping),
+            ("armature", self.armature),
             ("rolling_resistance", self.rolling_resistance),
             ("sensors.angle_resolution_deg", self.sensors.angle_resolution_deg),
             ("sensors.angle_noise_deg", self.sensors.angle_noise_deg),

@@ -235,3 +235,36 @@ fn a_robot_rolled_onto_its_side_lies_on_its_shell_and_cannot_crawl() {
     assert!(side.1 > 10.0, "the pitch joints bend it in the ground plane: {side:?}");
     assert!(side.0 < 0.1 * upright.0, "on its side it cannot crawl: {side:?} against {upright:?}");
 }
+
+/// The motors' reflected rotor inertia (`RobotSpec::armature`) adds to what a joint's torque
+/// accelerates: four modules on a frictionless floor, the outer joints locked, so two rigid pairs
+/// turn about the middle joint, no joint damping, 1 N m on its yaw axis for 50 ms from rest.
+/// Without armature that measures the pairs' own inertia about the joint; with it, the rate
+/// reached says the inertia grew by the armature (within the per-step scheme's error, docs/sim.md).
+#[test]
+fn the_armature_adds_to_the_inertia_a_joint_accelerates() {
+    let inertia = |armature: f32| {
+        let floor = Surface { mu_static: 0.0, mu_dynamic: 0.0, ..Surface::TRAINING };
+        let lock = |module, axis| FaultSpec::Stuck { module, axis, angle_deg: 0.0, tolerance_deg: 0.01 };
+        let spec = RobotSpec {
+            armature,
+            joint_damping: 0.0,
+            rolling_resistance: 0.0,
+            surface: SurfaceChoice::Custom(floor),
+            faults: vec![lock(1, Axis::Yaw), lock(1, Axis::Pitch), lock(3, Axis::Yaw), lock(3, Axis::Pitch)],
+            ..spec(4, GroundModel::Fast)
+        };
+        let mut sim = Sim::new(spec).unwrap();
+        let steps = 50;
+        for _ in 0..steps {
+            sim.step(&[[0.0; 2], [1.0, 0.0], [0.0; 2]]);
+        }
+        let rate = sim.joint_state(1).1[0];
+        steps as f32 * sim.dt() / rate
+    };
+    let (bare, geared) = (inertia(0.0), inertia(0.005));
+    println!("inertia about the middle yaw joint: {bare:.5} kg m², with 0.005 of armature {geared:.5} kg m²");
+    assert!(bare > 0.0 && bare < 0.1, "{bare}");
+    let added = geared - bare;
+    assert!((added - 0.005).abs() < 0.001, "the armature added {added:.5} kg m²");
+}

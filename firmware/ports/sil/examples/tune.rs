@@ -5,15 +5,21 @@
 //! ```
 //!
 //! runs the 9-module shipped policy (`GAIT` = `policy`) or the serpenoid against `GROUND` (`fast`,
-//! `wheels`) with `JointConfig::robot()`, the named parameters changed (`base=default` starts from
-//! `JointConfig::default()`; `surface=NAME` and `seed=S` set the robot's; `stuck=M:DEG` locks module
-//! M's yaw joint at DEG and `unpowered=M` cuts its motor; `blob=FILE` picks another policy;
-//! `steer=off` turns the serpenoid's steering off, `steer_gain`, `steer_lookahead`, `steer_max` and
-//! `steer_filter` set it). It
-//! prints the distance, lateral drift, energy, the yaw joints' RMS tracking error against the gait
-//! over the second half, the peak joint speed and torque, the longest push without travel, and
-//! every latched fault with the time it latched. With `trace=J` it also prints joint J's angles, speeds and torques (yaw, then pitch)
-//! every millisecond as CSV, the summary then going to stderr.
+//! `wheels`) with `JointConfig::robot()` and the named parameters changed. Besides the joint's
+//! parameters it takes:
+//! - `base=default`: start from `JointConfig::default()`;
+//! - `surface=NAME`, `seed=S`, `armature=J`: the robot's;
+//! - `stuck=M:DEG`, `unpowered=M`: lock module M's yaw joint at DEG, or cut its motor;
+//! - `blob=FILE`: another policy;
+//! - `steer=off`, `steer_gain`, `steer_lookahead`, `steer_max`, `steer_filter`: the serpenoid's
+//!   steering.
+//!
+//! It prints the distance, the lateral drift (and the widest), the energy, the yaw joints' RMS
+//! tracking error against the gait over the second half (the steering's offset counts as error:
+//! `steer=off` for the gait's own tracking), the peak joint speed and torque, the longest push
+//! without travel, and every latched fault with the time it latched. With `trace=J` it also prints
+//! joint J's angles, speeds and torques (yaw, then pitch) every millisecond as CSV, the summary then
+//! going to stderr.
 use snake_joint::{JointConfig, PARAMS};
 use snake_protocol::Axis;
 use snake_sil::{Sil, SilConfig};
@@ -67,6 +73,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             "trace" => trace = Some(v.parse::<usize>()?.checked_sub(1).ok_or("trace=J: J from 1")?),
             "surface" => cfg.spec.surface = SurfaceChoice::Named(v.into()),
             "seed" => cfg.spec.seed = v.parse()?,
+            "armature" => cfg.spec.armature = v.parse()?,
             _ => {
                 let info = PARAMS.iter().find(|p| p.name == k).ok_or(format!("no parameter {k}"))?;
                 joint.set(info.id, v.parse()?).map_err(|e| format!("{k}: {e:?}"))?;
