@@ -92,9 +92,8 @@ pub struct Brain<const BLOB: usize = POLICY_BLOB_BYTES> {
     /// When the axes last swapped roles, s, and the gait axis's angles then (in the gait's sense):
     /// the serpenoid ramps from them.
     ramp: Option<(f32, Vec<f32, MAX_JOINTS>)>,
-    /// The serpenoid's steering, and when it last ran, s.
+    /// The serpenoid's steering.
     steerer: Steerer,
-    steered_at: Option<f32>,
 }
 
 impl Brain {
@@ -128,7 +127,6 @@ impl<const BLOB: usize> Brain<BLOB> {
             lie: Lie::Upright,
             ramp: None,
             steerer: Steerer::default(),
-            steered_at: None,
         }
     }
 
@@ -284,13 +282,11 @@ impl<const BLOB: usize> Brain<BLOB> {
             sum[1] += b.vx.to_si();
             sum[2] += b.vy.to_si();
         }
-        let dt = self.steered_at.map_or(0.0, |at| t - at);
-        if n == 0 || dt < 0.0 {
+        if n == 0 {
             return self.steerer.offset();
         }
-        self.steered_at = Some(t);
         let n = f32::from(n);
-        self.steerer.update(&steering, sum[0] / n, [sum[1] / n, sum[2] / n], dt)
+        self.steerer.update(&steering, t, sum[0] / n, [sum[1] / n, sum[2] / n])
     }
 
     /// Follows the robot's roll (the mean of this period's body states): returns whether the lie

@@ -32,17 +32,24 @@ impl Default for Steering {
     }
 }
 
-/// The steering's state: the filtered centre-of-mass velocity and the offset in force.
+/// The steering's state: when it last ran, the filtered centre-of-mass velocity and the offset in
+/// force.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Steerer {
+    at: Option<f32>,
     velocity: Option<[f32; 2]>,
     offset: f32,
 }
 
 impl Steerer {
-    /// Takes the centre of mass's lateral position and velocity `[vx, vy]` (m, m/s) after `dt`
-    /// seconds and returns the joint offset, rad.
-    pub fn update(&mut self, s: &Steering, lateral: f32, velocity: [f32; 2], dt: f32) -> f32 {
+    /// Takes the centre of mass's lateral position and velocity `[vx, vy]` (m, m/s) at `t` seconds
+    /// and returns the joint offset, rad. A time before the last update changes nothing.
+    pub fn update(&mut self, s: &Steering, t: f32, lateral: f32, velocity: [f32; 2]) -> f32 {
+        let dt = self.at.map_or(0.0, |at| t - at);
+        if dt < 0.0 {
+            return self.offset;
+        }
+        self.at = Some(t);
         let a = dt / (s.filter_s + dt);
         let [vx, vy] = match self.velocity {
             Some([x, y]) => [x + a * (velocity[0] - x), y + a * (velocity[1] - y)],
@@ -72,41 +79,45 @@ mod tests {
         let s = Steering::default();
         // Left of the line (y > 0), heading along it: turn right, a positive offset.
         let mut st = Steerer::default();
-        let off = st.update(&s, 0.5, [0.2, 0.0], 0.01);
+        let off = st.update(&s, 0.0, 0.5, [0.2, 0.0]);
         // micromath's atan is good to a few thousandths.
         assert!((off - s.gain * (0.5 / s.lookahead).atan()).abs() < 2e-3, "{off}");
         // Heading away from the line fast: the largest offset, no more.
         let mut st = Steerer::default();
-        assert_eq!(st.update(&s, 2.0, [0.1, 0.1], 0.01), s.max_offset);
+        assert_eq!(st.update(&s, 0.0, 2.0, [0.1, 0.1]), s.max_offset);
         let mut st = Steerer::default();
-        assert_eq!(st.update(&s, -2.0, [0.1, -0.1], 0.01), -s.max_offset);
+        assert_eq!(st.update(&s, 0.0, -2.0, [0.1, -0.1]), -s.max_offset);
         // On the line, along it: no offset.
         let mut st = Steerer::default();
-        assert!(st.update(&s, 0.0, [0.2, 0.0], 0.01).abs() < 1e-6);
+        assert!(st.update(&s, 0.0, 0.0, [0.2, 0.0]).abs() < 1e-6);
     }
 
     #[test]
     fn the_sway_is_filtered_and_rest_holds_the_offset() {
         let s = Steering::default();
         let mut st = Steerer::default();
-        st.update(&s, 0.0, [0.2, 0.0], 0.01);
+        st.update(&s, 0.0, 0.0, [0.2, 0.0]);
         // A sideways sway at the gait's 0.25 Hz that averages to zero moves the offset less than
         // half as much as it would unfiltered.
         let mut worst = 0.0f32;
+        let mut t = 0.0;
         for k in 0..800 {
+            t += 0.01;
             let vy = 0.1 * (core::f32::consts::TAU * k as f32 / 400.0).sin();
-            worst = worst.max(st.update(&s, 0.0, [0.2, vy], 0.01).abs());
+            worst = worst.max(st.update(&s, t, 0.0, [0.2, vy]).abs());
         }
         let unfiltered = s.gain * (0.1f32 / 0.2).atan();
         assert!(worst < unfiltered / 2.0, "{worst} against {unfiltered}");
         // At rest the heading is unknown: once the filtered speed has decayed, the offset holds
         // wherever the robot lies.
         for _ in 0..1000 {
-            st.update(&s, 0.0, [0.0, 0.0], 0.01);
+            t += 0.01;
+            st.update(&s, t, 0.0, [0.0, 0.0]);
         }
         let held = st.offset();
         for _ in 0..1000 {
-            st.update(&s, 1.0, [0.0, 0.0], 0.01);
+            t += 0.01;
+            st.update(&s, t, 1.0, [0.0, 0.0]);
         }
         assert_eq!(st.offset(), held);
     }

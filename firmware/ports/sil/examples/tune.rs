@@ -93,8 +93,6 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut longest = [0.0f64; TRAVEL.len()];
     let mut latched = vec![[None; 2]; modules];
     let mut widest = 0.0f32;
-    // The largest tracking error a yaw joint reached while pushing without 0.1 deg of travel.
-    let mut held_error = 0.0f32;
     for k in 0..(seconds / dt).round() as u64 {
         sil.step()?;
         let t = sil.sim().time();
@@ -106,14 +104,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 }
             }
         }
-        let references: Vec<f32> =
-            sil.nodes().map(|n| n.joint(Axis::Yaw).shaper().reference().position).collect();
         for (j, pushes) in still.iter_mut().enumerate() {
             let (angle, speed) = sil.sim().joint_state(j);
             let torque = sil.sim().applied().get(j).copied().unwrap_or_default();
-            if pushes[1].1 > 0.0 && !policy {
-                held_error = held_error.max((references[j] - angle[0]).abs());
-            }
             for ((from, held), (travel, most)) in pushes.iter_mut().zip(TRAVEL.iter().zip(&mut longest)) {
                 if (angle[0] - *from).abs() < travel.to_radians() {
                     if torque[0].abs() > PUSH {
@@ -142,7 +135,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut summary = format!(
         "distance {:.3} m, drift {:.3} m (widest {:.3} m), energy {:.1} J, rms error {:.2} deg, max speed {:.1} deg/s, \
          max torque {:.2} N m, longest push above 2 N m without 0.05/0.1/0.2/0.5 deg of travel \
-         {:.0}/{:.0}/{:.0}/{:.0} ms, largest error then {:.1} deg",
+         {:.0}/{:.0}/{:.0}/{:.0} ms",
         moved.x,
         s.centre_of_mass().y,
         widest,
@@ -154,7 +147,6 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         longest[1] * 1e3,
         longest[2] * 1e3,
         longest[3] * 1e3,
-        held_error.to_degrees(),
     );
     for (n, at) in sil.nodes().zip(&latched) {
         for (axis, at) in [Axis::Yaw, Axis::Pitch].into_iter().zip(at) {
