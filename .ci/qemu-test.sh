@@ -31,3 +31,11 @@ if ! grep '^joint ' "$out" | diff -u firmware/joint/golden/tick.txt -; then
 fi
 echo "bit-exact: $(grep -c '^joint ' "$out") joint control ticks identical on x86 and Cortex-M4"
 grep -E '^(clock|calls|load|cost|memory) ' "$out"
+
+# The joint control tick's budget on the Cortex-M4 (issue 14): at most 400 instructions on average.
+mean=$(sed -n 's/^cost joint tick instructions mean=\([0-9]*\) .*/\1/p' "$out")
+if [ -z "$mean" ] || [ "$mean" -gt 400 ]; then
+  echo "FAIL: the joint tick takes ${mean:-an unknown number of} instructions on average; the bound is 400" >&2
+  exit 1
+fi
+echo "joint tick: $mean instructions on average, within the bound of 400"

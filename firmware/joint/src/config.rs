@@ -5,7 +5,7 @@
 use snake_protocol::ParamId;
 
 use crate::limiter::Limits;
-use crate::schedule::{lerp, weight};
+use crate::schedule::LoopSchedule;
 use crate::shaper::ShaperLimits;
 
 /// Why a parameter write was refused; the old value is kept.
@@ -175,8 +175,14 @@ impl JointConfig {
         Ok(())
     }
 
-    /// Checks the rules that tie parameters together.
+    /// Checks that every parameter is within its table range (so finite) and the rules that tie
+    /// parameters together. The loops and the limiter rely on it and do not test their
+    /// parameters again on every tick.
     pub fn check(&self) -> Result<(), ParamError> {
+        let in_range = PARAMS.iter().all(|p| self.get(p.id).is_ok_and(|v| v >= p.min && v <= p.max));
+        if !in_range {
+            return Err(ParamError::OutOfRange);
+        }
         let ordered = self.pos_kp_min <= self.pos_kp_max
             && self.pos_ki_min <= self.pos_ki_max
             && self.spd_kp_min <= self.spd_kp_max
@@ -239,16 +245,24 @@ impl JointConfig {
         ShaperLimits { speed, accel: self.accel_limit }
     }
 
-    /// Position loop P and I gains for `error` (eq. 5.1).
-    pub fn pos_gains(&self, error: f32) -> (f32, f32) {
-        let w = weight(self.pos_sched_k, self.pos_sched_c, error);
-        (lerp(self.pos_kp_min, self.pos_kp_max, w), lerp(self.pos_ki_min, self.pos_ki_max, w))
+    /// The position loop's P and I schedules (eq. 5.1).
+    pub fn pos_schedule(&self) -> LoopSchedule {
+        LoopSchedule::new(
+            self.pos_sched_k,
+            self.pos_sched_c,
+            (self.pos_kp_min, self.pos_kp_max),
+            (self.pos_ki_min, self.pos_ki_max),
+        )
     }
 
-    /// Speed loop P and I gains for `error` (eq. 5.1).
-    pub fn spd_gains(&self, error: f32) -> (f32, f32) {
-        let w = weight(self.spd_sched_k, self.spd_sched_c, error);
-        (lerp(self.spd_kp_min, self.spd_kp_max, w), lerp(self.spd_ki_min, self.spd_ki_max, w))
+    /// The speed loop's P and I schedules (eq. 5.1).
+    pub fn spd_schedule(&self) -> LoopSchedule {
+        LoopSchedule::new(
+            self.spd_sched_k,
+            self.spd_sched_c,
+            (self.spd_kp_min, self.spd_kp_max),
+            (self.spd_ki_min, self.spd_ki_max),
+        )
     }
 }
 
@@ -288,6 +302,12 @@ mod tests {
         assert_eq!(c.set(ParamId(250), 1.0), Err(ParamError::Unknown));
         assert_eq!(c, JointConfig::default());
         c.set(ParamId(0), 3.0).unwrap();
+        assert_eq!(c.torque_limit, 3.0);
+        // A configuration built by hand is checked as a whole.
+        let nan = JointConfig { governor_gain: f32::NAN, ..JointConfig::default() };
+        assert_eq!(nan.check(), Err(ParamError::OutOfRange));
+        let negative = JointConfig { speed_limit: -1.0, ..JointConfig::default() };
+        assert_eq!(negative.check(), Err(ParamError::OutOfRange));
         assert_eq!(c.torque_limit, 3.0);
     }
 }

@@ -59,7 +59,8 @@ impl Biquad {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Differentiator {
     alpha: f32,
-    last: Option<f32>,
+    /// The last sample; NaN before the first, so the first rate is NaN and reads as 0.
+    last: f32,
     rate: f32,
 }
 
@@ -68,17 +69,16 @@ impl Differentiator {
     pub fn new(cutoff_hz: f32, dt: f32) -> Self {
         let rc = 1.0 / (2.0 * PI * cutoff_hz);
         let alpha = dt / (rc + dt);
-        Self { alpha: if alpha.is_finite() { alpha } else { 1.0 }, last: None, rate: 0.0 }
+        Self { alpha: if alpha.is_finite() { alpha } else { 1.0 }, last: f32::NAN, rate: 0.0 }
     }
 
-    /// The filtered rate after sample `x`.
+    /// The filtered rate after sample `x`. A non-finite rate (the first sample, or one after a
+    /// non-finite sample) restarts the filter at 0.
     pub fn step(&mut self, x: f32, dt: f32) -> f32 {
-        if let Some(last) = self.last {
-            let raw = (x - last) / dt;
-            let rate = self.rate + self.alpha * (raw - self.rate);
-            self.rate = if rate.is_finite() { rate } else { 0.0 };
-        }
-        self.last = x.is_finite().then_some(x);
+        let raw = (x - self.last) / dt;
+        let rate = self.rate + self.alpha * (raw - self.rate);
+        self.rate = if rate.is_finite() { rate } else { 0.0 };
+        self.last = x;
         self.rate
     }
 }
@@ -138,5 +138,15 @@ mod tests {
             rate = d.step(3.0 * i as f32 * 0.001, 0.001);
         }
         assert!((rate - 3.0).abs() < 1e-2, "rate {rate}");
+    }
+
+    #[test]
+    fn differentiator_restarts_after_a_bad_sample() {
+        let mut d = Differentiator::new(20.0, 0.001);
+        assert_eq!(d.step(5.0, 0.001), 0.0, "no rate from one sample");
+        assert!(d.step(5.001, 0.001) > 0.0);
+        assert_eq!(d.step(f32::NAN, 0.001), 0.0);
+        assert_eq!(d.step(5.0, 0.001), 0.0, "none from a NaN before it either");
+        assert!(d.step(4.999, 0.001) < 0.0);
     }
 }

@@ -9,8 +9,10 @@ use snake_protocol::{Fault, FaultSet, LimitSet, Mode};
 use crate::config::JointConfig;
 use crate::detect::{Detector, Evidence};
 use crate::filter::{Biquad, Differentiator};
-use crate::math::clamp;
+use crate::limiter::Limits;
+use crate::math::{all_finite, clamp};
 use crate::pid::{Gains, Pid};
+use crate::schedule::LoopSchedule;
 use crate::shaper::{Reference, Shaper};
 
 /// One joint's sensor reading, SI units.
@@ -80,6 +82,9 @@ pub struct Joint {
     spd_pid: Pid,
     accel: Differentiator,
     notch: Biquad,
+    hard: Limits,
+    pos_schedule: LoopSchedule,
+    spd_schedule: LoopSchedule,
     detector: Detector,
     faults: FaultSet,
     last: Sensor,
@@ -102,7 +107,10 @@ impl Joint {
             spd_pid: Pid::default(),
             accel: Differentiator::new(config.accel_lpf_hz, dt),
             notch: Biquad::IDENTITY,
-            detector: Detector::default(),
+            hard: config.limits(),
+            pos_schedule: config.pos_schedule(),
+            spd_schedule: config.spd_schedule(),
+            detector: Detector::new(&config),
             faults: FaultSet::EMPTY,
             last: Sensor::default(),
             applied: 0.0,
@@ -115,6 +123,10 @@ impl Joint {
     /// Installs a new configuration (already range-checked by [`JointConfig::set`]).
     pub fn reconfigure(&mut self, config: JointConfig) {
         self.config = config;
+        self.hard = config.limits();
+        self.pos_schedule = config.pos_schedule();
+        self.spd_schedule = config.spd_schedule();
+        self.detector = Detector::new(&config);
         self.accel = Differentiator::new(config.accel_lpf_hz, self.dt);
         let notch = if config.notch_hz > 0.0 {
             Biquad::notch(config.notch_hz, config.notch_width_hz, 1.0 / self.dt)
@@ -219,9 +231,19 @@ impl Joint {
 
     /// Latches `fault`: torque off until cleared.
     pub fn latch(&mut self, fault: Fault) {
-        self.faults.insert(fault);
-        self.mode = Mode::Off;
-        self.command = Command::Off;
+        let mut set = FaultSet::EMPTY;
+        set.insert(fault);
+        self.latch_all(set);
+    }
+
+    /// Latches every fault in `faults` at once (a no-op for none): one test per tick, not one per
+    /// kind of fault.
+    fn latch_all(&mut self, faults: FaultSet) {
+        if !faults.is_empty() {
+            self.faults = self.faults.union(faults);
+            self.mode = Mode::Off;
+            self.command = Command::Off;
+        }
     }
 
     /// Clears latched faults; the joint stays Off until commanded.
@@ -236,11 +258,9 @@ impl Joint {
     /// One control period with this period's sensor reading (`None`: the encoder gave none).
     pub fn tick(&mut self, sensor: Option<Sensor>) -> Output {
         let dt = self.dt;
-        let Some(s) = sensor.filter(|s| s.angle.is_finite() && s.speed.is_finite() && s.current.is_finite())
-        else {
-            for f in self.detector.sensor_missing(&self.config).iter() {
-                self.latch(f);
-            }
+        let Some(s) = sensor.filter(|s| all_finite(s.angle, s.speed, s.current)) else {
+            let faults = self.detector.sensor_missing();
+            self.latch_all(faults);
             return self.finish(0.0, LimitSet::EMPTY);
         };
         self.last = s;
@@ -266,7 +286,7 @@ impl Joint {
             }
         };
         let filtered = self.notch.step(torque);
-        let limited = self.config.limits().apply(filtered, s.angle, s.speed);
+        let limited = self.hard.apply(filtered, s.angle, s.speed);
         limits = limits.union(limited.limits);
         if limited.non_finite {
             self.latch(Fault::NonFinite);
@@ -280,9 +300,8 @@ impl Joint {
             position_error,
             reference_speed,
         };
-        for f in self.detector.check(&evidence, &self.config, dt).iter() {
-            self.latch(f);
-        }
+        let faults = self.detector.check(&evidence, dt);
+        self.latch_all(faults);
         let out = if self.mode == Mode::Off { 0.0 } else { limited.torque };
         self.finish(out, limits)
     }
@@ -306,13 +325,16 @@ impl Joint {
     /// Position loop: the shaped speed plus the scheduled PI correction, within the speed limit.
     fn position_loop(&mut self, r: Reference, s: Sensor) -> f32 {
         let error = r.position - s.angle;
-        let (kp, ki) = self.config.pos_gains(error);
+        let (kp, ki) = self.pos_schedule.gains(error);
         let gains = Gains { kp, ki, kd: self.config.pos_kd };
         let correction = self.pos_pid.update(error, s.speed, gains, self.dt, self.config.speed_limit);
         r.speed + correction.value
     }
 
     /// Speed loop: scheduled PI on the speed error with D on the filtered acceleration.
+    // Inlined into both modes' arms: out of line, the call and its spills cost a Cortex-M4 about
+    // 19 instructions a tick, 5 % of the tick.
+    #[inline(always)]
     fn speed_loop(&mut self, speed_cmd: f32, s: Sensor, accel: f32, limits: &mut LimitSet) -> f32 {
         let max = self.config.speed_limit;
         let cmd = clamp(speed_cmd, -max, max);
@@ -320,7 +342,7 @@ impl Joint {
             limits.insert(snake_protocol::Limit::Speed);
         }
         let error = cmd - s.speed;
-        let (kp, ki) = self.config.spd_gains(error);
+        let (kp, ki) = self.spd_schedule.gains(error);
         let gains = Gains { kp, ki, kd: self.config.spd_kd };
         self.spd_pid.update(error, accel, gains, self.dt, self.config.torque_limit).value
     }

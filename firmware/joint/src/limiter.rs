@@ -1,6 +1,8 @@
 //! The torque limiter: the last stage before the motor, and the one that must never fail.
 //!
-//! For any input, NaN and infinities included, the output is finite and within `±torque`. On top of
+//! For any input, NaN and infinities included, the output is finite and within `±torque`, given
+//! finite, non-negative limits (those of a [`JointConfig`](crate::JointConfig) that passed its check: the limits
+//! are tested once, when they are installed, not on every tick). On top of
 //! that clamp, a speed governor (as ODrive's torque-mode velocity limit) bounds the torque in the
 //! direction of motion to `damping·v + gain·(ceiling - v)`: below the ceiling that allows more than the
 //! joint's own damping needs, at the ceiling exactly what holds the speed, above it less, so the joint
@@ -11,7 +13,7 @@
 
 use snake_protocol::{Limit, LimitSet};
 
-use crate::math::{abs, clamp, max, min, sqrt};
+use crate::math::{abs, all_finite, min, sqrt};
 
 /// The joint's hard limits (thesis table 3.1) and the governor that enforces them.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -45,42 +47,49 @@ impl Limits {
     /// Limits `torque` for a joint at `angle` moving at `speed`.
     pub fn apply(&self, torque: f32, angle: f32, speed: f32) -> Limited {
         let mut limits = LimitSet::EMPTY;
-        let params = [self.torque, self.speed, self.range, self.range_decel, self.gain, self.damping];
-        if !(torque.is_finite()
-            && angle.is_finite()
-            && speed.is_finite()
-            && params.iter().all(|p| p.is_finite()))
-        {
+        if !all_finite(torque, angle, speed) {
             return Limited { torque: 0.0, limits, non_finite: true };
         }
         // Work in the frame where the joint moves (or, at rest, pushes) towards +.
-        let dir = if speed > 0.0 || (speed == 0.0 && torque >= 0.0) { 1.0 } else { -1.0 };
-        let (x, v, room) = (dir * torque, dir * speed, self.range - dir * angle);
+        let forward = speed > 0.0 || (speed == 0.0 && torque >= 0.0);
+        let (x, v, room) =
+            if forward { (torque, speed, self.range - angle) } else { (-torque, -speed, self.range + angle) };
         // The speed from which the joint stops at the range end, where it is below the limit (the
-        // square root is only needed near a range end).
-        let vmax = abs(self.speed);
-        let stop_sq = 2.0 * abs(self.range_decel) * max(room, 0.0);
-        let ceiling = if stop_sq >= vmax * vmax { vmax } else { sqrt(stop_sq) };
+        // square root is only needed near a range end), and zero beyond it.
+        let vmax = self.speed;
+        let stop_sq = 2.0 * self.range_decel * room;
+        let ceiling = if stop_sq >= vmax * vmax {
+            vmax
+        } else if room > 0.0 {
+            sqrt(stop_sq)
+        } else {
+            0.0
+        };
         let mut bound = self.damping * v + self.gain * (ceiling - v);
         if room <= 0.0 {
             bound = min(bound, 0.0);
         }
-        let out = min(x, bound);
-        if out < x {
-            limits.insert(if ceiling < abs(self.speed) { Limit::Range } else { Limit::Speed });
-        }
-        let max = abs(self.torque);
-        let clamped = clamp(out, -max, max);
-        if clamped != out {
+        let out = if x > bound {
+            limits.insert(if ceiling < vmax { Limit::Range } else { Limit::Speed });
+            bound
+        } else {
+            x
+        };
+        let out = if out > self.torque {
             limits.insert(Limit::Torque);
-        }
-        // Absurd but finite inputs (a speed of 1e38) overflow the governor's bound: no torque.
-        if !clamped.is_finite() {
+            self.torque
+        } else if out < -self.torque {
+            limits.insert(Limit::Torque);
+            -self.torque
+        } else if !out.is_nan() {
+            out
+        } else {
+            // Absurd but finite inputs (a speed of 1e38) overflow the governor's bound to NaN.
             return Limited { torque: 0.0, limits, non_finite: true };
-        }
+        };
+        let mut out = if forward { out } else { -out };
         // Beyond a range end nothing pushes further out, not even over-speed braking.
-        let mut out = dir * clamped;
-        if (angle >= self.range && out > 0.0) || (angle <= -self.range && out < 0.0) {
+        if abs(angle) >= self.range && ((angle > 0.0 && out > 0.0) || (angle < 0.0 && out < 0.0)) {
             out = 0.0;
             limits.insert(Limit::Range);
         }

@@ -27,7 +27,13 @@ pub(crate) fn exp_neg(p: f32) -> f32 {
     if x >= 126.0 {
         return 0.0;
     }
-    let x = max(x, 0.0);
+    exp_neg_reduced(max(p, 0.0))
+}
+
+/// [`exp_neg`] for `0 <= p < 87` (where `e^-p` is a normal f32), without its range checks: for
+/// callers that know the range, such as the gain schedule every tick.
+pub(crate) fn exp_neg_reduced(p: f32) -> f32 {
+    let x = p * core::f32::consts::LOG2_E;
     let n = (x + 0.5) as i32; // nearest: x >= 0
     let f = x - n as f32; // in [-1/2, 1/2]
     // 2^-f = e^(-f ln 2).
@@ -35,6 +41,14 @@ pub(crate) fn exp_neg(p: f32) -> f32 {
     let poly = 1.0
         + y * (1.0 + y * (0.5 + y * (1.0 / 6.0 + y * (1.0 / 24.0 + y * (1.0 / 120.0 + y * (1.0 / 720.0))))));
     poly * f32::from_bits(((127 - n) as u32) << 23)
+}
+
+/// Whether `a`, `b` and `c` are all finite, by one comparison: `x - x` is exactly 0 for a finite
+/// `x` and NaN for an infinity or a NaN, and a NaN anywhere makes the sum NaN. Three
+/// `is_finite` tests are three integer compares after three moves out of the FPU.
+#[allow(clippy::eq_op, reason = "x - x is the test: 0 for finite x, NaN otherwise")]
+pub(crate) fn all_finite(a: f32, b: f32, c: f32) -> bool {
+    (a - a) + (b - b) + (c - c) == 0.0
 }
 
 pub(crate) fn sin(x: f32) -> f32 {
@@ -108,6 +122,27 @@ mod tests {
         assert_eq!(super::exp_neg(1000.0), 0.0);
         assert_eq!(super::exp_neg(f32::INFINITY), 0.0);
         assert!(super::exp_neg(f32::NAN).is_nan());
+    }
+
+    proptest! {
+        #[test]
+        fn all_finite_is_three_is_finite_tests(a in any::<f32>(), b in any::<f32>(), c in any::<f32>()) {
+            prop_assert_eq!(super::all_finite(a, b, c), a.is_finite() && b.is_finite() && c.is_finite());
+        }
+    }
+
+    #[test]
+    fn all_finite_edges() {
+        let odd = [f32::NAN, f32::INFINITY, f32::NEG_INFINITY];
+        assert!(super::all_finite(f32::MAX, f32::MIN, -0.0));
+        for x in odd {
+            assert!(
+                !super::all_finite(x, 0.0, 0.0)
+                    && !super::all_finite(0.0, x, 0.0)
+                    && !super::all_finite(1.0, 1.0, x)
+            );
+        }
+        assert!(!super::all_finite(f32::INFINITY, f32::NEG_INFINITY, 0.0));
     }
 
     #[test]

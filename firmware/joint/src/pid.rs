@@ -35,20 +35,23 @@ impl Pid {
     /// One update: `error` is setpoint minus measurement, `rate` the measurement's time derivative,
     /// `limit` the symmetric output bound.
     pub fn update(&mut self, error: f32, rate: f32, gains: Gains, dt: f32, limit: f32) -> PidOutput {
-        let p = gains.kp * error;
-        let d = -gains.kd * rate;
         let candidate = clamp(self.integral + gains.ki * error * dt, -limit, limit);
-        let raw = p + candidate + d;
-        let out = clamp(raw, -limit, limit);
-        let saturated = out != raw;
-        // Integrate only when it does not push a saturated output further out.
-        if !saturated || raw * error < 0.0 {
+        let raw = gains.kp * error + candidate - gains.kd * rate;
+        // Integrate unless the output saturates and the error would drive it further out. The
+        // integral stays finite: it only takes a clamped candidate, and never one from a NaN.
+        let (value, saturated, integrate) = if raw > limit {
+            (limit, true, error < 0.0)
+        } else if raw < -limit {
+            (-limit, true, error > 0.0)
+        } else if !raw.is_nan() {
+            (raw, false, true)
+        } else {
+            (0.0, true, false)
+        };
+        if integrate {
             self.integral = candidate;
         }
-        if !self.integral.is_finite() {
-            self.integral = 0.0;
-        }
-        PidOutput { value: if out.is_finite() { out } else { 0.0 }, saturated }
+        PidOutput { value, saturated }
     }
 
     /// Presets the integral so the next output starts at `output` (bumpless transfer).

@@ -3,7 +3,7 @@
 //! `Gmin + (Gmax - Gmin) e^-c` as the error grows, so large steps are driven softly and the last
 //! stretch stiffly.
 
-use crate::math::{abs, clamp, exp_neg};
+use crate::math::{abs, exp_neg, exp_neg_reduced};
 
 /// One scheduled gain.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -37,17 +37,50 @@ impl GainSchedule {
 }
 
 /// `min + (max - min) w`.
-pub(crate) fn lerp(min: f32, max: f32, w: f32) -> f32 {
+fn lerp(min: f32, max: f32, w: f32) -> f32 {
     min + (max - min) * w
 }
 
 /// `1 / e^p` with `p = clamp(K |error|, 0, c)`: 1 at zero error, `e^-c` at large error, 0 for NaN.
+/// `K` and `c` are non-negative (the parameter table's ranges).
 pub fn weight(k: f32, c: f32, error: f32) -> f32 {
-    let p = k * abs(error);
-    if !p.is_finite() {
-        return 0.0;
+    saturating(k * abs(error), c, exp_neg(c))
+}
+
+/// `e^-min(p, c)` for `p >= 0`, with `floor = e^-c` computed beforehand; 0 for NaN.
+fn saturating(p: f32, c: f32, floor: f32) -> f32 {
+    if p < c {
+        exp_neg_reduced(p)
+    } else if p >= c {
+        floor
+    } else {
+        0.0
     }
-    exp_neg(clamp(p, 0.0, c))
+}
+
+/// The P and I schedules of one loop, which share `K` and `c`, ready to evaluate every tick: the
+/// spans and the saturated weight `e^-c` are computed when the parameters are installed.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LoopSchedule {
+    k: f32,
+    c: f32,
+    floor: f32,
+    kp: (f32, f32),
+    ki: (f32, f32),
+}
+
+impl LoopSchedule {
+    /// P from `kp.0` (large error) to `kp.1` (zero error), I likewise, on sensitivity `k` and
+    /// saturation `c` (both non-negative).
+    pub fn new(k: f32, c: f32, kp: (f32, f32), ki: (f32, f32)) -> Self {
+        Self { k, c, floor: exp_neg(c), kp: (kp.0, kp.1 - kp.0), ki: (ki.0, ki.1 - ki.0) }
+    }
+
+    /// P and I gains for `error`, as [`GainSchedule::gain`] gives them.
+    pub fn gains(&self, error: f32) -> (f32, f32) {
+        let w = saturating(self.k * abs(error), self.c, self.floor);
+        (self.kp.0 + self.kp.1 * w, self.ki.0 + self.ki.1 * w)
+    }
 }
 
 #[cfg(test)]
@@ -77,5 +110,17 @@ mod tests {
         assert!((far - (2.0 + 8.0 * (-3.0f32).exp())).abs() < 1e-3);
         assert_eq!(s.gain(f32::NAN), 2.0);
         assert_eq!(GainSchedule::fixed(3.0).gain(1.0), 3.0);
+        assert_eq!(s.gain(f32::INFINITY), far);
+    }
+
+    proptest! {
+        #[test]
+        fn a_loop_schedule_gives_the_gain_schedules_bits(
+            min in 0.0f32..10.0, span in 0.0f32..10.0, k in 0.0f32..50.0, c in 0.0f32..8.0, e in -2.0f32..2.0
+        ) {
+            let (p, i) = (GainSchedule { min, max: min + span, k, c }, GainSchedule { min: 0.5 * min, max: min + 2.0 * span, k, c });
+            let both = LoopSchedule::new(k, c, (p.min, p.max), (i.min, i.max));
+            prop_assert_eq!(both.gains(e), (p.gain(e), i.gain(e)));
+        }
     }
 }

@@ -41,6 +41,8 @@ struct Segment {
 pub struct Shaper {
     start: Reference,
     segments: [Segment; 3],
+    /// The segments' total duration, summed once at planning.
+    total: f32,
     target: f32,
     elapsed: f32,
 }
@@ -51,6 +53,7 @@ impl Shaper {
         Self {
             start: Reference { position, speed: 0.0, accel: 0.0 },
             segments: [Segment::default(); 3],
+            total: 0.0,
             target: position,
             elapsed: 0.0,
         }
@@ -89,7 +92,8 @@ impl Shaper {
             Segment { duration: if peak > 0.0 { cruise / peak } else { 0.0 }, accel: 0.0 },
             Segment { duration: peak / a, accel: -dir * a },
         ];
-        Self { start: Reference { position, speed, accel: 0.0 }, segments, target, elapsed: 0.0 }
+        let total = segments.iter().map(|s| s.duration).sum();
+        Self { start: Reference { position, speed, accel: 0.0 }, segments, total, target, elapsed: 0.0 }
     }
 
     /// Advances by `dt` and returns the reference there.
@@ -105,7 +109,7 @@ impl Shaper {
 
     /// Total duration of the plan from its start.
     fn duration(&self) -> f32 {
-        self.segments.iter().map(|s| s.duration).sum()
+        self.total
     }
 
     /// Whether the profile has arrived.

@@ -131,7 +131,7 @@ fn joint_tick(clock: &Clock) {
             let _ = run.joint.command(c);
         }
         let sensor = run.sensor();
-        let (out, instructions) = clock.instructions(|| run.joint.tick(core::hint::black_box(Some(sensor))));
+        let (out, instructions) = clock.instructions(|| tick(&mut run.joint, core::hint::black_box(Some(sensor))));
         total += instructions;
         max = max.max(instructions);
         if i % EVERY == 0 {
@@ -140,6 +140,14 @@ fn joint_tick(clock: &Clock) {
         run.advance(out.torque);
     }
     hprintln!("cost joint tick instructions mean={} max={} over {} ticks", total / TICKS as u64, max, TICKS);
+}
+
+/// One control tick, out of line: the count is then the tick's own code, the way the joint image
+/// calls it, and not the tick inlined into this harness's frame (whose weight store puts the joint
+/// kilobytes away from the stack pointer, so every field access needs an address computation).
+#[inline(never)]
+fn tick(joint: &mut snake_joint::Joint, sensor: Option<snake_joint::Sensor>) -> snake_joint::Output {
+    joint.tick(sensor)
 }
 
 #[entry]
