@@ -20,6 +20,4 @@ run_in_vm() {
   exit \$status
 "
 }
-# One retry: ten processes share one emulated core, and a scheduling stall of the VM has been seen to
-# cost a run (once in four); a real failure fails twice.
-run_in_vm || { echo "vcan run failed; retrying once" >&2; run_in_vm; }
+run_in_vm

@@ -126,6 +126,9 @@ pub struct SilStats {
     pub late: u64,
     /// Node-steps of a crashed node (zero torque applied).
     pub dead: u64,
+    /// Control periods the brain did not answer before the deadline (SocketCAN runs: the
+    /// simulator waits for each period's Sync; in process the brain is called).
+    pub brain_late: u64,
     /// Largest joint angle reached, rad.
     pub max_angle: f32,
     /// Largest joint speed reached, rad/s.

@@ -48,6 +48,11 @@ impl NodeProcesses {
         nodes.0.push(Command::new(brain_node).args(brain).args(&faults).args(&args.brain).spawn()?);
         Ok(nodes)
     }
+
+    /// The brain process's id (to stall it with `kill -STOP`, as a loaded machine would).
+    pub fn brain_pid(&self) -> Option<u32> {
+        self.0.last().map(Child::id)
+    }
 }
 
 impl Drop for NodeProcesses {

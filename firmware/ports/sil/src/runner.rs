@@ -155,19 +155,20 @@ impl<R: CanBus> BrainRunner<R> {
         }
     }
 
-    /// Hands the brain the frames arriving within `timeout` until the estimator's body state of
-    /// module 1 (the start of a control period on a robot paced by its state feed); returns whether
-    /// that frame came.
+    /// Hands the brain the frames arriving within `timeout` until the estimator's body state of the
+    /// last module (the estimator sends them head to tail, so that one completes a control
+    /// period's inputs on a robot paced by its state feed); returns whether that frame came.
     pub fn pump_until_period(&mut self, timeout: Duration) -> Result<bool, BusError> {
+        let tail = ModuleId::new(self.brain.joints().len() as u8 + 1);
         loop {
             match self.robot.recv(timeout) {
                 Ok(Some(BusFrame::Classic(f))) => {
                     self.brain.on_frame(&f);
-                    let first_body_state = matches!(
+                    let last_body_state = matches!(
                         Message::decode(f.id().raw(), f.data()),
-                        Ok(Message::BodyState(b)) if b.module == ModuleId::HEAD
+                        Ok(Message::BodyState(b)) if Some(b.module) == tail
                     );
-                    if first_body_state {
+                    if last_body_state {
                         return Ok(true);
                     }
                 }

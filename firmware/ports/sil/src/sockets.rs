@@ -4,7 +4,11 @@
 //! The same lockstep as in-process: each step the simulator sends the sensor frames, waits for the
 //! actuator frames of that step's sequence number until a wall-clock deadline, applies zero torque
 //! for a node that missed it, and steps. Body states go out at the control rate; the brain paces
-//! its periods on them.
+//! its periods on them, and the simulator waits for the period's output (its Sync) before the next
+//! sensor frames, as the in-process run calls the brain between the two. Without that wait a
+//! brain process descheduled for a few milliseconds of wall time, which at the lockstep's pace is
+//! tens of simulated ones, let the joints' 30 ms command watchdog expire: they latched
+//! CommandTimeout, the brain stopped commanding them, and the crawl ended where it was.
 
 use std::time::{Duration, Instant};
 
@@ -77,6 +81,28 @@ impl SocketSil {
         ))))
     }
 
+    /// Reads the robot bus until a frame that only the brain sends (its Sync, a setpoint, a group
+    /// torque) shows that it ran the period the body states started, or the deadline passes (a
+    /// brain that dropped its Sync is heard by its setpoints; one that is gone costs the deadline
+    /// once a period, counted).
+    fn await_brain(&mut self) -> Result<(), SilError> {
+        let until = Instant::now() + self.deadline;
+        loop {
+            let Some(f) = self.robot.recv(until.saturating_duration_since(Instant::now()))? else {
+                self.stats.brain_late += 1;
+                return Ok(());
+            };
+            self.robot_bits += u64::from(f.bits());
+            let from_brain = matches!(
+                Function::from_code(f.id().function_code()),
+                Ok(Function::Sync | Function::Setpoint | Function::GroupTorque)
+            );
+            if from_brain {
+                return Ok(());
+            }
+        }
+    }
+
     /// Runs for `seconds` of simulated time.
     pub fn run(&mut self, seconds: f64, progress: impl FnMut(f64)) -> Result<SilReport, SilError> {
         self.run_with(seconds, progress, |_| {})
@@ -101,6 +127,7 @@ impl SocketSil {
         for k in 0..steps {
             if k.is_multiple_of(per_period) {
                 publish_body_states(&self.sim, &mut self.robot)?;
+                self.await_brain()?;
             }
             send_sensors(&mut self.sim, k, &mut self.plant)?;
             let until = Instant::now() + self.deadline;

@@ -28,36 +28,79 @@ fn start_nodes(modules: usize) -> NodeProcesses {
     start_nodes_with(modules, &NodeArgs::default())
 }
 
-/// One 20 s run of nine processes; the distance and the late answers.
-fn nine_process_run(cfg: &SilConfig) -> (f32, u64) {
-    let _nodes = start_nodes(9);
-    // Generous: the VM runs ten processes on one emulated core, and a late answer costs a step.
-    let mut sil = SocketSil::new(cfg.clone(), "vcan0", "vcan1", Duration::from_secs(2)).unwrap();
-    sil.wait_for_nodes(Duration::from_secs(30)).unwrap();
-    let report = sil.run(20.0, |_| {}).unwrap();
-    (report.summary.distance, report.stats.late)
-}
-
-// Named to run first: it is the longest, and the one a loaded VM has upset (see docs/sil.md).
+// Named to run first: it is the longest.
 #[test]
 #[ignore = "needs vcan0 and vcan1: run inside the VM (.ci/vm-test.sh)"]
 fn a_nine_process_crawl_on_vcan_goes_as_far_as_the_in_process_run() {
     let cfg = SilConfig::new(9);
     let mut inproc = Sil::new(cfg.clone()).unwrap();
     let reference = inproc.run(20.0, |_| {}).unwrap().summary.distance;
-    // One of two runs once crawled 0.12 m with no late answer, cause not yet found; a second run
-    // tells that apart from a real failure, which repeats.
-    let mut runs = Vec::new();
-    for _ in 0..2 {
-        let (distance, late) = nine_process_run(&cfg);
-        let ratio = distance / reference;
-        println!("vcan {distance:.3} m, in-process {reference:.3} m ({:.1} %), late {late}", ratio * 100.0);
-        runs.push((distance, late));
-        if (ratio - 1.0).abs() < 0.05 {
-            return;
+    let _nodes = start_nodes(9);
+    // Generous: the VM runs ten processes on one emulated core, and a late answer costs a step.
+    let mut sil = SocketSil::new(cfg, "vcan0", "vcan1", Duration::from_secs(2)).unwrap();
+    sil.wait_for_nodes(Duration::from_secs(30)).unwrap();
+    let report = sil.run(20.0, |_| {}).unwrap();
+    let (distance, stats) = (report.summary.distance, report.stats);
+    let ratio = distance / reference;
+    println!(
+        "vcan {distance:.3} m, in-process {reference:.3} m ({:.1} %), {} late answers, {} late brain periods",
+        ratio * 100.0,
+        stats.late,
+        stats.brain_late
+    );
+    assert!((ratio - 1.0).abs() < 0.05, "vcan {distance} m against {reference} m in process");
+}
+
+/// `kill -SIGNAL pid`.
+fn signal(signal: &str, pid: u32) {
+    let status = Command::new("kill").args([signal, &pid.to_string()]).status().unwrap();
+    assert!(status.success(), "kill {signal} {pid}");
+}
+
+/// Two seconds of crawling, then four more during which the brain process is stopped `stalls`
+/// times for 200 ms of wall time: the distance of those four seconds, and the run's lockstep
+/// figures.
+fn crawl_with_brain_stalls(cfg: &SilConfig, stalls: usize) -> (f32, snake_sil::SilStats) {
+    let nodes = start_nodes(cfg.spec.modules);
+    let brain = nodes.brain_pid().unwrap();
+    let mut sil = SocketSil::new(cfg.clone(), "vcan0", "vcan1", Duration::from_secs(2)).unwrap();
+    sil.wait_for_nodes(Duration::from_secs(30)).unwrap();
+    let first = sil.run(2.0, |_| {}).unwrap();
+    let staller = std::thread::spawn(move || {
+        for _ in 0..stalls {
+            std::thread::sleep(Duration::from_millis(100));
+            signal("-STOP", brain);
+            std::thread::sleep(Duration::from_millis(200));
+            signal("-CONT", brain);
         }
-    }
-    panic!("vcan runs {runs:?} against {reference} m in-process");
+    });
+    let wall = std::time::Instant::now();
+    let report = sil.run(4.0, |_| {}).unwrap();
+    // The stalls fell inside the run (the VM takes about 11 s for it).
+    assert!(wall.elapsed() > Duration::from_millis(300 * stalls as u64), "{:?}", wall.elapsed());
+    staller.join().unwrap();
+    let mut stats = report.stats;
+    stats.brain_late += first.stats.brain_late;
+    stats.late += first.stats.late;
+    (report.summary.distance, stats)
+}
+
+#[test]
+#[ignore = "needs vcan0 and vcan1: run inside the VM (.ci/vm-test.sh)"]
+fn a_brain_process_stalled_mid_crawl_costs_nothing() {
+    // What a loaded machine does to a process, on purpose: the brain stopped three times for
+    // 200 ms, several times the joints' 30 ms command watchdog. The simulator waits for each
+    // period's Sync, so simulated time stands still with it. Before it did, the same stalls
+    // ended the crawl: 0.070 m instead of 0.909 m (the joints latched CommandTimeout).
+    let cfg = SilConfig::new(5);
+    let (clean, clean_stats) = crawl_with_brain_stalls(&cfg, 0);
+    let (stalled, stats) = crawl_with_brain_stalls(&cfg, 3);
+    println!(
+        "vcan, 4 s: {clean:.3} m undisturbed, {stalled:.3} m with the brain stalled ({} late periods, {} late answers)",
+        stats.brain_late, stats.late
+    );
+    assert_eq!((clean_stats.brain_late, stats.brain_late), (0, 0), "the simulator waited for the brain");
+    assert!((stalled / clean - 1.0).abs() < 0.05, "{stalled} m against {clean} m");
 }
 
 #[test]

@@ -1,8 +1,9 @@
 //! `brain-node`: the brain as a Linux process on the SocketCAN robot bus.
 //!
 //! `brain-node --modules 9 --bus vcan0`: the brain's control period starts when the estimator's
-//! body state of module 1 arrives (host-sim sends the body states at the control rate, so the
-//! brain follows the simulator's time, as it would follow a motion-capture feed).
+//! body state of the last module arrives (host-sim sends the body states head to tail at the control
+//! rate, so the brain follows the simulator's time, as it would follow a motion-capture feed, and
+//! the simulator waits for the period's Sync before it steps on).
 //!
 //! `--posture l-shape-7` (a name from `postures/` or a file) starts that posture at its `start_s`
 //! (and releases it at its `release_s`, if any), counted in periods from the first body state, with
