@@ -5,13 +5,16 @@ NOT run by CI: a manual side-by-side measurement for docs/sim.md ("Speed against
 Needs only the PyPI packages `mujoco` and `numpy`:
 
     pip install mujoco numpy
-    python3 host-sim/bench/mujoco_snake.py            # N = 5, 9, 11; dt 1 ms and 5 ms; 4 s each
-    python3 host-sim/bench/mujoco_snake.py --xml 9    # print the MJCF for N = 9 and exit
+    python3 host-sim/bench/mujoco_snake.py            # both models; N = 5, 9, 11; dt 1 ms and 5 ms; 4 s each
+    python3 host-sim/bench/mujoco_snake.py --xml 9    # print the four-wheel MJCF for N = 9 and exit
 
 The robot (host-sim/src/robot.rs and spec.rs defaults): N modules in a line along -x, module i at
 x = -(i-1) 0.19 m, axis at 0.065 + 0.025 m; each a solid cylinder along x (radius 0.065 m, length
 0.171 m, 0.62 kg) with four wheels (radius 0.025 m, width 0.01 m, 0.02 kg) on free axles along the
-module's y at x = +-0.05, y = +-0.045, z = -0.065. Consecutive modules share a yaw hinge (z) then a
+module's y at x = +-0.05, y = +-0.045, z = -0.065 (model `four`). Model `paired` is the leaner one MuJoCo users
+write: one wheel body per side, a wheel of twice the mass at x = 0 (two axles cannot share a hinge), so 2N contact
+points and 2N wheel joints fewer. Its footprint is shorter, so its gait speed differs a little; both are printed.
+Consecutive modules share a yaw hinge (z) then a
 pitch hinge (y) at their ends, range +-42.5 deg, damping 1.1 N m s/rad, motor actuators (+-6.5 N m).
 Only wheels touch the ground (friction 3.0). The yaw joints follow the default serpenoid (30 deg,
 0.33 Hz, 60 deg lag) through the PD of host-sim/src/gait.rs (kp 40, kd 1, clipped to +-6.5 N m);
@@ -44,7 +47,7 @@ AMP, FREQ, LAG = math.radians(30.0), 0.33, math.radians(60.0)
 SECONDS = 4.0
 
 
-def module_xml(i, n, depth):
+def module_xml(i, n, depth, paired):
     pad = "  " * depth
     name = f"m{i}"
     if i == 1:
@@ -58,18 +61,23 @@ def module_xml(i, n, depth):
     body = (
         f'{pad}  <geom class="module" type="cylinder" size="{RADIUS} {LENGTH / 2}" euler="0 90 0" mass="{MODULE_MASS}"/>\n'
     )
-    for k, (x, y) in enumerate([(AXLE_X, AXLE_Y), (AXLE_X, -AXLE_Y), (-AXLE_X, AXLE_Y), (-AXLE_X, -AXLE_Y)]):
+    # One body per wheel: four, or one per side.
+    if paired:
+        axles, mass = [(0.0, AXLE_Y), (0.0, -AXLE_Y)], 2 * WHEEL_MASS
+    else:
+        axles, mass = [(AXLE_X, AXLE_Y), (AXLE_X, -AXLE_Y), (-AXLE_X, AXLE_Y), (-AXLE_X, -AXLE_Y)], WHEEL_MASS
+    for k, (x, y) in enumerate(axles):
         body += (
             f'{pad}  <body name="w{i}_{k}" pos="{x} {y} {-RADIUS}">\n'
             f'{pad}    <joint class="axle" type="hinge" axis="0 1 0"/>\n'
-            f'{pad}    <geom class="wheel" type="cylinder" size="{WHEEL_R} {WHEEL_W / 2}" euler="90 0 0" mass="{WHEEL_MASS}"/>\n'
+            f'{pad}    <geom class="wheel" type="cylinder" size="{WHEEL_R} {WHEEL_W / 2}" euler="90 0 0" mass="{mass}"/>\n'
             f"{pad}  </body>\n"
         )
-    tail = module_xml(i + 1, n, depth + 1) if i < n else ""
+    tail = module_xml(i + 1, n, depth + 1, paired) if i < n else ""
     return head + body + tail + f"{pad}</body>\n"
 
 
-def mjcf(n):
+def mjcf(n, paired=False):
     actuators = "".join(
         f'    <motor joint="{a}{j}" gear="1" ctrllimited="true" ctrlrange="{-TORQUE} {TORQUE}"/>\n'
         for j in range(1, n)
@@ -87,21 +95,21 @@ def mjcf(n):
   </default>
   <worldbody>
     <geom name="ground" type="plane" size="0 0 1" contype="0" conaffinity="2" friction="{MU} 0.005 0.0001"/>
-{module_xml(1, n, 2)}  </worldbody>
+{module_xml(1, n, 2, paired)}  </worldbody>
   <actuator>
 {actuators}  </actuator>
 </mujoco>
 """
 
 
-def build(n, dt):
-    model = mujoco.MjModel.from_xml_string(mjcf(n))
+def build(n, dt, paired):
+    model = mujoco.MjModel.from_xml_string(mjcf(n, paired))
     model.opt.timestep = dt
     return model
 
 
-def run(n, dt):
-    model = build(n, dt)
+def run(n, dt, paired):
+    model = build(n, dt, paired)
     data = mujoco.MjData(model)
     yaw = [model.joint(f"yaw{j}") for j in range(1, n)]
     pitch = [model.joint(f"pitch{j}") for j in range(1, n)]
@@ -140,11 +148,12 @@ def run(n, dt):
 def main():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--xml", type=int, metavar="N", help="print the MJCF for N modules and exit")
+    p.add_argument("--model", choices=["four", "paired", "both"], default="both", help="wheel bodies per module")
     p.add_argument("--modules", type=int, nargs="+", default=[5, 9, 11])
     p.add_argument("--dt", type=float, nargs="+", default=[0.001, 0.005])
     args = p.parse_args()
     if args.xml:
-        print(mjcf(args.xml))
+        print(mjcf(args.xml, args.model == "paired"))
         return
     o = mujoco.MjModel.from_xml_string("<mujoco/>").opt
     print(
@@ -152,15 +161,20 @@ def main():
         f"{mujoco.mjtSolver(o.solver).name}, {mujoco.mjtCone(o.cone).name}, iterations {o.iterations}, "
         f"tolerance {o.tolerance:g}, single thread"
     )
-    print(f"{'modules':>7} {'dt':>5} {'nv':>4} {'steps/s':>11} {'mj_step/s':>11} {'realtime':>9} {'speed m/s':>10}")
+    models = {"four": [False], "paired": [True], "both": [False, True]}[args.model]
+    print(
+        f"{'model':>6} {'modules':>7} {'dt':>5} {'nv':>4} {'steps/s':>11} {'mj_step/s':>11} {'realtime':>9} "
+        f"{'speed m/s':>10}"
+    )
     for dt in args.dt:
         for n in args.modules:
-            rate, step_rate, speed, ok, model = run(n, dt)
-            flag = "" if ok else "  (NaN)"
-            print(
-                f"{n:>7} {dt * 1e3:>3g}ms {model.nv:>4} {rate:>11.0f} {step_rate:>11.0f} "
-                f"{rate * dt:>8.1f}x {speed:>10.3f}{flag}"
-            )
+            for paired in models:
+                rate, step_rate, speed, ok, model = run(n, dt, paired)
+                flag = "" if ok else "  (NaN)"
+                print(
+                    f"{'paired' if paired else 'four':>6} {n:>7} {dt * 1e3:>3g}ms {model.nv:>4} {rate:>11.0f} "
+                    f"{step_rate:>11.0f} {rate * dt:>8.1f}x {speed:>10.3f}{flag}"
+                )
 
 
 if __name__ == "__main__":

@@ -35,5 +35,5 @@ pub use policy_gait::{Fallback, POLICY_BLOB_BYTES};
 pub use posture::{MAX_MOVES, MAX_PARAMS, Move, Posture, PostureError};
 pub use roles::{CAPTURE, Lie};
 pub use serpenoid::Serpenoid;
-pub use steering::{Steerer, Steering};
+pub use steering::{Path, PathError, Steerer, Steering};
 pub use view::{BodyView, Heard, JointView, MAX_AGE};

@@ -7,8 +7,117 @@
 //! The heading is the direction of the centre of mass's velocity, from the estimator's body
 //! states, low-passed: the undulation sways that velocity from side to side once per gait period,
 //! and the steering must not follow the sway.
+//!
+//! The commanded path is a line or an arc from where the robot starts, heading along +x. The body
+//! states give the lateral position `y` but not `x`, so the steerer dead-reckons `x` from the
+//! velocities. On an arc the wanted heading is the path's own plus the look-ahead's correction,
+//! and a feed-forward offset for the arc's curvature bends the body into the turn, so the
+//! line-of-sight term only corrects.
+
+use core::f32::consts::{FRAC_PI_2, PI, TAU};
 
 use micromath::F32Ext;
+
+/// The path the serpenoid follows, in the frame where the robot starts at the origin heading
+/// along +x.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub enum Path {
+    /// The x axis.
+    #[default]
+    Line,
+    /// A circle through the origin tangent to +x: radius in m, positive turning left
+    /// (counter-clockwise seen from above), its centre at `(0, radius)`.
+    Arc {
+        /// Radius, m (|radius| well above the body's length).
+        radius: f32,
+    },
+}
+
+impl Path {
+    /// For a point `(x, y)`: the cross-track error (m, positive to the left of the path's
+    /// direction) and the path's heading at its nearest point (rad).
+    pub fn track(&self, x: f32, y: f32) -> (f32, f32) {
+        match *self {
+            Path::Line => (y, 0.0),
+            Path::Arc { radius } => {
+                let (dx, dy) = (x, y - radius);
+                let d = distance(dx, dy);
+                let side = if radius >= 0.0 { 1.0 } else { -1.0 };
+                // At the centre every point of the circle is nearest: the start's tangent.
+                let heading = if d > 1e-6 { F32Ext::atan2(dy, dx) + side * FRAC_PI_2 } else { 0.0 };
+                (side * (F32Ext::abs(radius) - d), wrap(heading))
+            }
+        }
+    }
+
+    /// The path's curvature, 1/m (positive turning left).
+    pub fn curvature(&self) -> f32 {
+        match *self {
+            Path::Line => 0.0,
+            Path::Arc { radius } => 1.0 / radius,
+        }
+    }
+}
+
+/// `√(dx² + dy²)` to f32 precision: micromath's square root is a few per cent off, a few
+/// centimetres on a 3 m arc, so two Newton steps refine it.
+fn distance(dx: f32, dy: f32) -> f32 {
+    let sq = dx * dx + dy * dy;
+    if sq <= 0.0 {
+        return 0.0;
+    }
+    let mut d = F32Ext::sqrt(sq);
+    d = 0.5 * (d + sq / d);
+    0.5 * (d + sq / d)
+}
+
+/// Why a path did not parse.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct PathError;
+
+impl core::fmt::Display for PathError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str(
+            "expected `straight` or `arc:RADIUS_M` (metres, negative turning right, |RADIUS_M| at least 0.5)",
+        )
+    }
+}
+
+impl core::error::Error for PathError {}
+
+impl core::fmt::Display for Path {
+    /// As [`Path::from_str`](core::str::FromStr) reads it.
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            Path::Line => f.write_str("straight"),
+            Path::Arc { radius } => write!(f, "arc:{radius}"),
+        }
+    }
+}
+
+impl core::str::FromStr for Path {
+    type Err = PathError;
+
+    /// `straight`, or `arc:RADIUS_M` (`arc:4`, `arc:-4` turns right).
+    fn from_str(s: &str) -> Result<Self, PathError> {
+        match s.strip_prefix("arc:") {
+            None if s == "straight" => Ok(Path::Line),
+            Some(r) => r
+                .parse::<f32>()
+                .ok()
+                .filter(|r| r.is_finite() && F32Ext::abs(*r) >= 0.5)
+                .map(|radius| Path::Arc { radius })
+                .ok_or(PathError),
+            None => Err(PathError),
+        }
+    }
+}
+
+/// `a` wrapped into (−π, π].
+fn wrap(a: f32) -> f32 {
+    let w = a - TAU * F32Ext::floor((a + PI) / TAU);
+    if w <= -PI { w + TAU } else { w }
+}
 
 /// How the serpenoid steers.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -23,21 +132,37 @@ pub struct Steering {
     pub filter_s: f32,
     /// Below this filtered speed, m/s, the heading is unknown and the offset holds.
     pub min_speed: f32,
+    /// Joint offset per 1/m of the path's curvature, rad m: the feed-forward that holds the body
+    /// on an arc (negative: a left turn wants a negative offset).
+    pub curve_offset: f32,
+    /// The commanded path.
+    pub path: Path,
 }
 
 impl Default for Steering {
     /// Measured in the loop (`docs/sil.md`, Steering).
     fn default() -> Self {
-        Self { lookahead: 2.0, gain: 0.5, max_offset: 0.2, filter_s: 2.0, min_speed: 0.03 }
+        Self {
+            lookahead: 2.0,
+            gain: 0.5,
+            max_offset: 0.2,
+            filter_s: 2.0,
+            min_speed: 0.03,
+            curve_offset: -0.2,
+            path: Path::Line,
+        }
     }
 }
 
-/// The steering's state: when it last ran, the filtered centre-of-mass velocity and the offset in
-/// force.
+/// The steering's state: when it last ran, the dead-reckoned `x`, the filtered centre-of-mass
+/// velocity and the offset in force.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Steerer {
     at: Option<f32>,
+    x: f32,
     velocity: Option<[f32; 2]>,
+    /// The filtered heading of the last update, rad.
+    heading: Option<f32>,
     offset: f32,
 }
 
@@ -45,11 +170,20 @@ impl Steerer {
     /// Takes the centre of mass's lateral position and velocity `[vx, vy]` (m, m/s) at `t` seconds
     /// and returns the joint offset, rad. A time before the last update changes nothing.
     pub fn update(&mut self, s: &Steering, t: f32, lateral: f32, velocity: [f32; 2]) -> f32 {
-        let dt = self.at.map_or(0.0, |at| t - at);
+        let feedforward = s.curve_offset * s.path.curvature();
+        let dt = match self.at {
+            Some(at) => t - at,
+            // Before the heading is known, the arc's feed-forward alone bends the body into it.
+            None => {
+                self.offset = feedforward.clamp(-s.max_offset, s.max_offset);
+                0.0
+            }
+        };
         if dt < 0.0 {
             return self.offset;
         }
         self.at = Some(t);
+        self.x += dt * velocity[0];
         let a = dt / (s.filter_s + dt);
         let [vx, vy] = match self.velocity {
             Some([x, y]) => [x + a * (velocity[0] - x), y + a * (velocity[1] - y)],
@@ -57,9 +191,20 @@ impl Steerer {
         };
         self.velocity = Some([vx, vy]);
         if F32Ext::sqrt(vx * vx + vy * vy) >= s.min_speed {
-            let heading = F32Ext::atan2(vy, vx);
-            let wanted = F32Ext::atan(-lateral / s.lookahead);
-            self.offset = (s.gain * (heading - wanted)).clamp(-s.max_offset, s.max_offset);
+            // The low-pass lags a turning heading by its turn rate times its time constant: on an
+            // arc that is added back, or the steering over-turns by the lag. On a line the wanted
+            // heading stands still and the rate is the sway the filter let through: adding it
+            // only made the body weave (N 9 fast: 4.366 m against 4.593 m in 20 s).
+            let filtered = F32Ext::atan2(vy, vx);
+            let turn = match self.heading {
+                Some(h) if dt > 0.0 && s.path != Path::Line => wrap(filtered - h) / dt,
+                _ => 0.0,
+            };
+            self.heading = Some(filtered);
+            let heading = filtered + s.filter_s * turn;
+            let (error, along) = s.path.track(self.x, lateral);
+            let wanted = along + F32Ext::atan(-error / s.lookahead);
+            self.offset = (feedforward + s.gain * wrap(heading - wanted)).clamp(-s.max_offset, s.max_offset);
         }
         self.offset
     }
@@ -90,6 +235,49 @@ mod tests {
         // On the line, along it: no offset.
         let mut st = Steerer::default();
         assert!(st.update(&s, 0.0, 0.0, [0.2, 0.0]).abs() < 1e-6);
+    }
+
+    #[test]
+    fn an_arc_gives_the_error_and_heading_of_its_nearest_point() {
+        let left = Path::Arc { radius: 3.0 };
+        let close = |a: (f32, f32), b: (f32, f32)| (a.0 - b.0).abs() < 2e-3 && (a.1 - b.1).abs() < 2e-3;
+        assert!(close(left.track(0.0, 0.0), (0.0, 0.0)));
+        // A quarter of the way round, at (3, 3), heading +y; half a metre outside is to the right.
+        assert!(close(left.track(3.0, 3.0), (0.0, FRAC_PI_2)), "{:?}", left.track(3.0, 3.0));
+        assert!(close(left.track(3.5, 3.0), (-0.5, FRAC_PI_2)));
+        // Turning right, mirrored.
+        let right = Path::Arc { radius: -3.0 };
+        assert!(close(right.track(3.0, -3.0), (0.0, -FRAC_PI_2)));
+        assert!(close(right.track(3.5, -3.0), (0.5, -FRAC_PI_2)));
+        // Half way round the heading wraps to ±π.
+        assert!((left.track(0.0, 6.0).1.abs() - PI).abs() < 2e-3);
+        assert_eq!((Path::Line.track(1.0, -0.2), Path::Line.curvature()), ((-0.2, 0.0), 0.0));
+    }
+
+    #[test]
+    fn paths_parse_and_bad_ones_say_why() {
+        assert_eq!("straight".parse(), Ok(Path::Line));
+        assert_eq!("arc:-4".parse(), Ok(Path::Arc { radius: -4.0 }));
+        assert_eq!(Path::Arc { radius: 2.5 }.to_string().parse(), Ok(Path::Arc { radius: 2.5 }));
+        for bad in ["arc:0.2", "arc:nan", "arc:", "circle", "arc:inf"] {
+            assert_eq!(bad.parse::<Path>(), Err(PathError), "{bad}");
+        }
+    }
+
+    #[test]
+    fn on_an_arc_the_feedforward_turns_and_the_position_is_dead_reckoned() {
+        let s = Steering { path: Path::Arc { radius: 3.0 }, curve_offset: -0.3, ..Steering::default() };
+        let mut st = Steerer::default();
+        // On the arc, heading along it: the feed-forward alone, a left turn.
+        let off = st.update(&s, 0.0, 0.0, [0.2, 0.0]);
+        assert!((off - (-0.1)).abs() < 2e-3, "{off}");
+        // Ten seconds at 0.2 m/s along +x without turning: 2 m along, now 0.61 m outside the arc
+        // (to its right), and the heading 0.59 rad right of the path's: it turns left hard.
+        for k in 1..=1000 {
+            st.update(&s, k as f32 * 0.01, 0.0, [0.2, 0.0]);
+        }
+        assert!((st.x - 2.0).abs() < 1e-3, "{}", st.x);
+        assert_eq!(st.offset(), -s.max_offset);
     }
 
     #[test]

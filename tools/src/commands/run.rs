@@ -5,6 +5,7 @@ use std::io::BufWriter;
 use std::path::PathBuf;
 
 use indicatif::{ProgressBar, ProgressStyle};
+use snake_brain::Path;
 use snake_sil::faulty::FaultArgs;
 use snake_sil::record::{write_candump, write_pcap};
 use snake_sil::{Babbler, Crash, KnockOver, Sil, SilConfig};
@@ -44,6 +45,10 @@ pub struct Args {
     /// Let the serpenoid drift: no line-of-sight steering through its offset (docs/sil.md).
     #[arg(long)]
     no_steering: bool,
+    /// The path the steered serpenoid follows from where the robot starts: `straight`, or an arc's
+    /// radius in metres (`arc:4`, `arc:-4` turns right).
+    #[arg(long, default_value = "straight")]
+    course: Path,
     /// The policy blob (`snake train` writes one); default: the shipped 9-module policy
     /// (experiments/td3-n9-zero).
     #[arg(long)]
@@ -83,6 +88,22 @@ pub struct Args {
     /// Where the summary's CSV, plots and bus logs go.
     #[arg(long, default_value = "target/snake-run")]
     out: PathBuf,
+}
+
+/// The widest the centre of mass strays from `path` (which starts where it starts) over `samples`, m.
+fn widest_off(path: &Path, samples: &[snake_sim::run::Sample]) -> f32 {
+    let centre = |s: &snake_sim::run::Sample| {
+        let n = s.modules.len().max(1) as f32;
+        s.modules.iter().fold((0.0, 0.0), |(x, y), m| (x + m.position.x / n, y + m.position.y / n))
+    };
+    let Some(start) = samples.first().map(centre) else { return 0.0 };
+    samples
+        .iter()
+        .map(|s| {
+            let (x, y) = centre(s);
+            path.track(x - start.0, y - start.1).0.abs()
+        })
+        .fold(0.0, f32::max)
 }
 
 /// The 9-module policy the main command runs: TD3, 150,000 steps from zero initial states
@@ -182,6 +203,13 @@ pub fn exec(args: &Args) -> Result<(), String> {
     if args.no_steering {
         cfg.steering = None;
     }
+    if args.course != Path::Line {
+        let serpenoid = cfg.policy.is_none();
+        let Some(steering) = cfg.steering.as_mut().filter(|_| serpenoid) else {
+            return Err("--course arc: only the steered serpenoid follows an arc (--gait serpenoid, without --no-steering)".into());
+        };
+        steering.path = args.course;
+    }
     if sockets && cfg.knock_over.is_some() {
         return Err("--knock-over pushes the simulated robot in-process only; drop --bus/--plant".into());
     }
@@ -212,6 +240,13 @@ pub fn exec(args: &Args) -> Result<(), String> {
         if sil.has_policy() { "the policy (Torque mode)" } else { "the serpenoid (Position mode)" }
     );
     println!("{}", report.summary);
+    if let Some(s) = sil.config().steering.filter(|s| s.path != Path::Line) {
+        println!(
+            "course           {}: the centre of mass at most {:.3} m off it",
+            s.path,
+            widest_off(&s.path, &report.samples)
+        );
+    }
     let r = &report.robot;
     println!(
         "robot bus        {:.1} % of 1 Mbit/s, {} frames, max latency {:.2} ms, {} error frames, {} dropped, {} duplicated, {} delayed",
@@ -292,8 +327,12 @@ mod sockets {
         let (joint_node, brain_node) = (binary("joint-node")?, binary("brain-node")?);
         let buses = (args.bus.as_str(), args.plant.as_str());
         let mut node_args: NodeArgs = args.faults(cfg.spec.seed).into();
-        if cfg.steering.is_none() {
-            node_args.brain.push("--no-steering".into());
+        match cfg.steering {
+            None => node_args.brain.push("--no-steering".into()),
+            Some(s) if s.path != snake_brain::Path::Line => {
+                node_args.brain.extend(["--course".into(), s.path.to_string()])
+            }
+            Some(_) => {}
         }
         let nodes = NodeProcesses::start(
             &joint_node,

@@ -6,6 +6,7 @@ pub mod log;
 
 use std::path::PathBuf;
 
+use snake_brain::Path;
 use snake_protocol::Axis;
 use snake_sim::env::{Course, EnvConfig, Episode, SnakeEnv};
 use snake_sim::{FaultSpec, RobotSpec, SurfaceChoice};
@@ -94,14 +95,10 @@ impl Task {
                 RobotSpec::load(&PathBuf::from(path)).map_err(|e| format!("--faults {path}: {e}"))?.faults
             }
         };
-        let course = match self.course.strip_prefix("arc:") {
-            None if self.course == "straight" => Course::Straight { heading_deg: 0.0 },
-            Some(r) => Course::Arc {
-                radius_m: r
-                    .parse()
-                    .map_err(|_| format!("--course {}: expected arc:RADIUS_M", self.course))?,
-            },
-            None => return Err(format!("--course {}: expected straight or arc:RADIUS_M", self.course)),
+        // One syntax for the courses of `snake train` and the paths of `snake run`.
+        let course = match self.course.parse().map_err(|e| format!("--course {}: {e}", self.course))? {
+            Path::Line => Course::Straight { heading_deg: 0.0 },
+            Path::Arc { radius } => Course::Arc { radius_m: radius },
         };
         let config = EnvConfig {
             robot,

@@ -1,8 +1,9 @@
-//! The serpenoid keeps to the commanded line: the brain's line-of-sight steering through the joint
-//! offset (`snake_brain::Steering`, docs/sil.md) holds the centre of mass within 0.3 m of the line
-//! over 20 s, on the four surfaces, for N = 5 to 11, on both ground models. Without it the same runs
-//! drift up to 1.5 m.
+//! The serpenoid keeps to the commanded path: the brain's line-of-sight steering through the joint
+//! offset (`snake_brain::Steering`, docs/sil.md) holds the centre of mass within 0.3 m of the line,
+//! or of a 4 m arc either way (one case 0.36 m), over 20 s, on the four surfaces, for N = 5 to 11,
+//! on both ground models. Without it the same runs drift up to 1.5 m off the line.
 
+use snake_brain::{Path, Steering};
 use snake_sil::{Sil, SilConfig};
 use snake_sim::{GroundModel, SurfaceChoice};
 
@@ -32,6 +33,62 @@ fn keeps_to_the_line(ground: GroundModel) {
             assert!(along > 3.0, "{ground:?} {surface} N {modules}: only {along:.2} m along the line");
         }
     }
+}
+
+/// The widest the centre of mass strays from an arc of `radius` m over 20 s, m, and the distance
+/// covered along it.
+fn widest_off_the_arc(ground: GroundModel, surface: &str, modules: usize, radius: f32) -> (f32, f32) {
+    let mut cfg = SilConfig::new(modules);
+    cfg.spec.ground = ground;
+    cfg.spec.surface = SurfaceChoice::Named(surface.into());
+    cfg.steering = Some(Steering { path: Path::Arc { radius }, ..Steering::default() });
+    let mut sil = Sil::new(cfg).unwrap();
+    let start = sil.sim().centre_of_mass();
+    let (mut widest, mut along) = (0.0f32, 0.0f32);
+    while sil.sim().time() < 20.0 {
+        sil.step().unwrap();
+        let p = sil.sim().centre_of_mass() - start;
+        let (dx, dy) = (p.x, p.y - radius);
+        widest = widest.max(((dx * dx + dy * dy).sqrt() - radius.abs()).abs());
+        // The angle swept round the centre since the start, on the start's side of it.
+        along = dx.atan2(-dy * radius.signum()).abs() * radius.abs();
+    }
+    (widest, along)
+}
+
+fn keeps_to_the_arc(ground: GroundModel) {
+    for surface in SURFACES {
+        for modules in [5, 8, 11] {
+            for radius in [4.0, -4.0] {
+                let (off, along) = widest_off_the_arc(ground, surface, modules, radius);
+                println!(
+                    "{ground:?} {surface} N {modules} arc {radius} m: {along:.2} m along, at most {off:.3} m off it"
+                );
+                // The one case over 0.3 m: five modules on the fast ground start by veering
+                // right (0.2 m in 6 s, as on the line) while the arc bends left away from them.
+                let bound = if (ground, surface, modules, radius) == (GroundModel::Fast, "training", 5, 4.0) {
+                    0.4
+                } else {
+                    0.3
+                };
+                assert!(off <= bound, "{ground:?} {surface} N {modules} arc {radius}: {off:.3} m off it");
+                assert!(
+                    along > 3.0,
+                    "{ground:?} {surface} N {modules} arc {radius}: only {along:.2} m along it"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn the_serpenoid_keeps_to_an_arc_on_the_fast_ground() {
+    keeps_to_the_arc(GroundModel::Fast);
+}
+
+#[test]
+fn the_serpenoid_keeps_to_an_arc_on_wheels() {
+    keeps_to_the_arc(GroundModel::Wheels);
 }
 
 #[test]

@@ -40,6 +40,9 @@ struct Args {
     /// No line-of-sight steering of the serpenoid.
     #[arg(long)]
     no_steering: bool,
+    /// The path the steered serpenoid follows: `straight` or `arc:RADIUS_M`.
+    #[arg(long, default_value = "straight")]
+    course: snake_brain::Path,
     /// Faults the brain injects into what it sends on the robot bus.
     #[command(flatten)]
     faults: FaultArgs,
@@ -91,7 +94,10 @@ fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
         modules: args.modules,
         gait,
         lost_after: 5,
-        steering: cfg.steering.filter(|_| !args.no_steering),
+        steering: cfg
+            .steering
+            .filter(|_| !args.no_steering)
+            .map(|s| snake_brain::Steering { path: args.course, ..s }),
     });
     let robot =
         FaultySender::new(SocketCanBus::open(&args.bus)?, args.faults.faults()?, args.faults.fault_seed);
