@@ -70,6 +70,12 @@ impl Detector {
         Self { at, ..Self::default() }
     }
 
+    /// Takes `config`'s thresholds; the timers run on (a parameter write mid-run does not restart
+    /// them).
+    pub fn retune(&mut self, config: &JointConfig) {
+        self.at = Self::new(config).at;
+    }
+
     /// Accounts for a period without a valid sensor reading; returns the fault once it persists.
     pub fn sensor_missing(&mut self) -> FaultSet {
         self.invalid_ticks = self.invalid_ticks.saturating_add(1);

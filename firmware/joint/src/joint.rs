@@ -126,7 +126,7 @@ impl Joint {
         self.hard = config.limits();
         self.pos_schedule = config.pos_schedule();
         self.spd_schedule = config.spd_schedule();
-        self.detector = Detector::new(&config);
+        self.detector.retune(&config);
         self.accel = Differentiator::new(config.accel_lpf_hz, self.dt);
         let notch = if config.notch_hz > 0.0 {
             Biquad::notch(config.notch_hz, config.notch_width_hz, 1.0 / self.dt)
