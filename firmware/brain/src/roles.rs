@@ -86,7 +86,7 @@ impl Lie {
 }
 
 /// `angle` wrapped into [-π, π).
-fn wrap(angle: f32) -> f32 {
+pub(crate) fn wrap(angle: f32) -> f32 {
     let turns = F32Ext::floor((angle + PI) / (2.0 * PI));
     angle - turns * 2.0 * PI
 }

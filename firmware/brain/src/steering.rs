@@ -14,9 +14,11 @@
 //! and a feed-forward offset for the arc's curvature bends the body into the turn, so the
 //! line-of-sight term only corrects.
 
-use core::f32::consts::{FRAC_PI_2, PI, TAU};
+use core::f32::consts::FRAC_PI_2;
 
 use micromath::F32Ext;
+
+use crate::roles::wrap;
 
 /// The path the serpenoid follows, in the frame where the robot starts at the origin heading
 /// along +x.
@@ -111,12 +113,6 @@ impl core::str::FromStr for Path {
             None => Err(PathError),
         }
     }
-}
-
-/// `a` wrapped into (−π, π].
-fn wrap(a: f32) -> f32 {
-    let w = a - TAU * F32Ext::floor((a + PI) / TAU);
-    if w <= -PI { w + TAU } else { w }
 }
 
 /// How the serpenoid steers.
@@ -217,6 +213,8 @@ impl Steerer {
 
 #[cfg(test)]
 mod tests {
+    use core::f32::consts::PI;
+
     use super::*;
 
     #[test]
