@@ -358,20 +358,45 @@ impl Sim {
 
     /// The motors' reflected rotor inertia `J`, implicit like MuJoCo's `armature`: each axis's
     /// velocity motor, which also carries the joint's damping `b` towards rest, pulls towards the
-    /// rate the axis had over the last step with `J / dt`. Its torque is then
-    /// `(b + J/dt)(target - ω) = -b ω - J (ω - ω₀) / dt`.
+    /// rate the axis had after the last step with a gain `c` of about `J / dt`. Its torque is then
+    /// `(b + c)(target - ω) = -b ω - c (ω - ω₀)`. `ω₀` is the bodies' relative angular
+    /// velocity about the axis, the solver's: the angle's rate over the step also holds the
+    /// solver's position corrections, and pulling towards those at `J / dt` drove a loaded joint
+    /// along with them (a posture's yaw joint drifted 4.7 deg at its torque limit, docs/sim.md).
+    ///
+    /// The motor acts on each of the step's `n` substeps' velocities. Under a constant
+    /// acceleration `a` their mean runs `(n + 1) / 2n · a dt` ahead of the step's start, so the
+    /// gain that makes the torque `J a` is `2n / (n + 1) · J / dt`.
     fn apply_armature(&mut self) {
-        let (b, c) = (self.spec.joint_damping, self.spec.armature / self.spec.dt);
+        let n = self.world.integration_parameters.num_solver_iterations as f32;
+        let c = 2.0 * n / (n + 1.0) * self.spec.armature / self.spec.dt;
+        let b = self.spec.joint_damping;
         if c == 0.0 {
             return;
         }
-        for (handle, rate) in self.body.joints.iter().zip(&self.rates) {
-            if let Some(joint) = self.world.impulse_joints.get_mut(*handle, false) {
+        for j in 0..self.body.joints.len() {
+            let rate = self.axis_velocities(j);
+            if let Some(joint) = self.world.impulse_joints.get_mut(self.body.joints[j], false) {
                 for (axis, r) in [JointAxis::AngZ, JointAxis::AngY].into_iter().zip(rate) {
                     joint.data.set_motor_velocity(axis, c * r / (b + c), b + c);
                 }
             }
         }
+    }
+
+    /// Joint `j`'s yaw and pitch rates as the solver has them: the relative angular velocity of
+    /// its two modules about the axes the motor torques act on (`apply_joint_torque`).
+    fn axis_velocities(&self, j: usize) -> [f32; 2] {
+        let (Some(f), Some(b)) = (
+            self.body.modules.get(j).and_then(|h| self.world.bodies.get(*h)),
+            self.body.modules.get(j + 1).and_then(|h| self.world.bodies.get(*h)),
+        ) else {
+            return [0.0; 2];
+        };
+        let yaw = self.angles.get(j).map_or(0.0, |a| a[0]);
+        let w = b.angvel() - f.angvel();
+        let rot = *f.rotation();
+        [w.dot(rot * Vector::Z), w.dot(rot * (Rotation::from_rotation_z(yaw) * Vector::Y))]
     }
 
     fn apply_joint_torque(&mut self, j: usize, yaw: f32, [t_yaw, t_pitch]: [f32; 2]) {

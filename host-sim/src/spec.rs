@@ -139,8 +139,7 @@ pub struct RobotSpec {
     /// `armature`). The thesis gives none; MuJoCo Menagerie's system-identified `dynamixel_2r` (MX-64
     /// and MX-106 servos, the class of the thesis's 6.5 N m joint) has 0.005. Without it a joint is
     /// a torque source on two 0.7 kg links, which full torque takes from rest to twice the speed
-    /// limit within one millisecond. 0 by default until the firmware's tuning and the postures are
-    /// measured against it (docs/sim.md, Armature).
+    /// limit within one millisecond, an acceleration no geared joint has (docs/sim.md, Armature).
     pub armature: f32,
     /// Largest motor torque, N m (table 3.1).
     pub torque_limit: f32,
@@ -179,7 +178,7 @@ impl Default for RobotSpec {
             link_length: 0.19,
             joint_range_deg: 42.5,
             joint_damping: 1.1,
-            armature: 0.0,
+            armature: 0.005,
             torque_limit: 6.5,
             speed_limit_deg_s: 65.0,
             wheel_radius: 0.025,

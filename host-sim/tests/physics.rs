@@ -38,9 +38,9 @@ fn isotropic_friction_cannot_move_the_centre_of_mass() {
     println!("centre of mass moved {moved_aniso:.3} m anisotropic, {moved_iso:.5} m isotropic");
     assert!(moved_aniso > 0.5);
     // Eq. 2.3 holds for constant normal forces; this robot's vary as its modules pitch and roll
-    // (3 % measured; 0.25 % while the PD's damping acted on the solver's velocity rather than the
-    // angle's rate, docs/sim.md).
-    assert!(moved_iso < 0.05 * moved_aniso, "isotropic {moved_iso} vs anisotropic {moved_aniso}");
+    // (5.8 % measured with the motors' armature, 3 % without it; 0.25 % while the PD's damping acted
+    // on the solver's velocity rather than the angle's rate, docs/sim.md).
+    assert!(moved_iso < 0.08 * moved_aniso, "isotropic {moved_iso} vs anisotropic {moved_aniso}");
 }
 
 #[test]

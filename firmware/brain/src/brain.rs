@@ -26,6 +26,11 @@ const TX_QUEUE: usize = 80;
 /// After the axes swap roles, the serpenoid grows from the new gait axis's angles to its full
 /// amplitude over this long, s: one period of the thesis gaits, so no setpoint steps.
 pub const RAMP_S: f32 = 1.0;
+/// When the serpenoid starts, it grows from the joints' angles over this long, s. Started at full
+/// amplitude, every joint's shaper ran at its speed limit at once, and the joints of an 8 or
+/// 11-module robot on wheels, at their torque limit against each other and the wheels' grip,
+/// jammed: 1.6 m in 20 s instead of 4.5 (docs/sil.md).
+pub const START_RAMP_S: f32 = 1.0;
 
 /// How the brain runs.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -89,9 +94,9 @@ pub struct Brain<const BLOB: usize = POLICY_BLOB_BYTES> {
     planner: Planner,
     /// Which face is down, so which axis takes the gait.
     lie: Lie,
-    /// When the axes last swapped roles, s, and the gait axis's angles then (in the gait's sense):
-    /// the serpenoid ramps from them.
-    ramp: Option<(f32, Vec<f32, MAX_JOINTS>)>,
+    /// When the serpenoid started or the axes last swapped roles, s, over how long it ramps, s,
+    /// and the gait axis's angles then (in the gait's sense), which it ramps from.
+    ramp: Option<(f32, f32, Vec<f32, MAX_JOINTS>)>,
     /// The serpenoid's steering.
     steerer: Steerer,
 }
@@ -244,8 +249,12 @@ impl<const BLOB: usize> Brain<BLOB> {
 
     fn send_serpenoid(&mut self, t: f32) {
         let (axis, sign) = (self.lie.gait_axis(), self.lie.sign());
+        if self.ramp.is_none() {
+            self.ramp =
+                Some((t, START_RAMP_S, self.joints.iter().map(|v| sign * v.angle_of(axis)).collect()));
+        }
         let steer = self.steer(t);
-        let ramp = self.ramp.as_ref().map(|(at, from)| ((t - at) / RAMP_S, from));
+        let ramp = self.ramp.as_ref().map(|(at, over, from)| ((t - at) / over, from));
         let targets: Vec<f32, MAX_JOINTS> = (0..self.joints.len())
             .map(|j| {
                 let gait = self.config.gait.angle(j, t) + steer;
@@ -314,7 +323,7 @@ impl<const BLOB: usize> Brain<BLOB> {
             }
         }
         let (axis, sign) = (lie.gait_axis(), lie.sign());
-        self.ramp = Some((t, self.joints.iter().map(|v| sign * v.angle_of(axis)).collect()));
+        self.ramp = Some((t, RAMP_S, self.joints.iter().map(|v| sign * v.angle_of(axis)).collect()));
         // The policy's switch setpoints go to the new gait axis; its previous torques were the
         // old axis's.
         self.torque_mode = false;
@@ -462,12 +471,20 @@ mod tests {
         let msgs = drain(&mut b);
         assert_eq!(msgs.len(), 1 + 4, "no heartbeat until the tenth period");
         assert!(matches!(msgs[0], Message::Sync(Sync { counter: 1 })));
-        for (j, m) in msgs[1..].iter().enumerate() {
-            let Message::Setpoint(s) = m else { panic!("{m:?}") };
-            assert_eq!((s.axis, s.mode), (Axis::Yaw, Mode::Position));
-            let expected = 0.5 * (2.0f32 * 0.25 - j as f32).sin();
-            assert!((s.position.to_si() - expected).abs() < 2e-3, "joint {j}: {:?}", s.position);
-        }
+        // The gait grows from the joints' angles (straight) over START_RAMP_S, then runs at full
+        // amplitude.
+        let check = |msgs: &[Message], t: f32, weight: f32| {
+            for (j, m) in msgs.iter().enumerate() {
+                let Message::Setpoint(s) = m else { panic!("{m:?}") };
+                assert_eq!((s.axis, s.mode), (Axis::Yaw, Mode::Position));
+                let expected = weight * 0.5 * (2.0f32 * t - j as f32).sin();
+                assert!((s.position.to_si() - expected).abs() < 2e-3, "t {t}, joint {j}: {:?}", s.position);
+            }
+        };
+        check(&msgs[1..], 0.25, 0.25 / START_RAMP_S);
+        b.on_period(START_RAMP_S + 0.25);
+        let msgs = drain(&mut b);
+        check(&msgs[1..5], START_RAMP_S + 0.25, 1.0);
     }
 
     #[test]

@@ -121,12 +121,11 @@ params! {
     21 notch_width_hz: "Hz", 0.1, 5000.0, 10.0;
     /// Command watchdog: no valid command for this long while enabled turns torque off; 0 = off.
     22 watchdog_s: "s", 0.0, 10.0, 0.03;
-    /// Stuck detection: torque above this ...
+    /// Stuck detection: torque above this, with the joint slower than `stuck_speed` ...
     23 stuck_torque: "N m", 0.0, 10.0, 1.0;
-    /// ... with the joint travelling less than this ...
+    /// ... and, in Position mode, the reference travelling more than this during the push ...
     24 stuck_travel: "rad", 0.0, 0.2, 0.5 * DEG;
-    /// ... while the Position-mode error is above this or the reference moves faster than
-    /// `stuck_speed` ...
+    /// ... or the Position-mode error above this ...
     25 stuck_error: "rad", 0.0, 1.0, 2.0 * DEG;
     /// ... for this long.
     26 stuck_s: "s", 0.001, 5.0, 0.04;
@@ -152,7 +151,7 @@ params! {
     /// of speed towards the ceiling (like a motor's torque-speed line). Keep it below J/dt for a
     /// smooth limit: the default suits J >= 0.05 kg m² at 200 Hz.
     36 governor_gain: "N m s/rad", 0.1, 1000.0, 10.0;
-    /// Stuck detection: the reference speed that counts as wanting motion.
+    /// Stuck detection: the measured speed below which the joint counts as not moving.
     37 stuck_speed: "rad/s", 0.0, 1.0, 0.02;
 }
 
@@ -193,28 +192,25 @@ impl JointConfig {
     /// The joints' parameters for the robot, found by measurement in the loop (`docs/sil.md`); the
     /// SIL runs and the RL environment both use it. The firmware defaults, with eq. 5.1's gain
     /// schedule on for the position loop (K 20 /rad, c 2) and the speed loop's I (K 4 s/rad, c 2),
-    /// except:
+    /// the over-speed fault at the defaults' 1.5 times the speed limit and the notch off, except:
     /// - the speed loop's P fixed at 4 N m s/rad: scheduled down to 2 at large errors, it let the
     ///   yaw joints of a robot knocked onto its side, which then hold the body up, fall at
     ///   78 deg/s while they straightened, and the pitch joints drag behind the gait there;
-    /// - the limiter's speed governor at gain 4 rather than 10: it is a speed feedback, and a joint
-    ///   drives two 0.7 kg links held sideways by Coulomb friction, about 3e-3 kg m² while they
-    ///   slide, on which gain 10 rings at the Nyquist rate (`gain dt / J` over 1);
-    /// - the stuck fault at 3 N m held for 100 ms: at 2 N m (a third of the torque limit) the pitch
-    ///   joints of a robot lying on its side, dragging its shells at μ 3, are flagged while they
-    ///   stick, and at the defaults' 40 ms a healthy yaw joint held by its wheels' friction was;
-    /// - the over-speed fault at 5 times the limit: full torque takes that light load from rest to
-    ///   twice the limit within one 1 ms tick, before the governor can act; a policy in Torque mode
-    ///   reaches 2.3 times the limit, and at 2.5 a robot knocked over latches the fault. The plant
-    ///   has no reflected rotor inertia yet, which on a geared joint bounds that acceleration;
-    /// - the notch stays off: the simulated robot has no structural resonance to notch.
+    /// - the limiter's speed governor at gain 6 rather than 10: at rest it allows `gain` times the
+    ///   speed limit, 6.8 N m, just over the torque limit, so a stalled joint still gets its full
+    ///   torque (at gain 4 it got 4.5 N m), while the governor stays gentle on the light load of
+    ///   two links held sideways by friction (docs/sim.md, Armature);
+    /// - the stuck fault at 2 N m (under a third of the torque limit) held for 125 ms: at 100 ms,
+    ///   healthy joints of 11 modules on wheels, at their torque limit while the gait starts, were
+    ///   flagged (docs/faults.md).
+    ///
+    /// The notch stays off: the simulated robot has no structural resonance to notch.
     pub fn robot() -> Self {
         Self {
             spd_kp_min: 4.0,
-            governor_gain: 4.0,
-            stuck_torque: 3.0,
-            stuck_s: 0.1,
-            overspeed_factor: 5.0,
+            governor_gain: 6.0,
+            stuck_torque: 2.0,
+            stuck_s: 0.125,
             ..JointConfig::default()
         }
     }

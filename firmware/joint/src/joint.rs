@@ -10,7 +10,7 @@ use crate::config::JointConfig;
 use crate::detect::{Detector, Evidence};
 use crate::filter::{Biquad, Differentiator};
 use crate::limiter::Limits;
-use crate::math::{all_finite, clamp};
+use crate::math::{abs, all_finite, clamp};
 use crate::pid::{Gains, Pid};
 use crate::schedule::LoopSchedule;
 use crate::shaper::{Reference, Shaper};
@@ -110,7 +110,7 @@ impl Joint {
             hard: config.limits(),
             pos_schedule: config.pos_schedule(),
             spd_schedule: config.spd_schedule(),
-            detector: Detector::new(&config),
+            detector: Detector::new(&config, dt),
             faults: FaultSet::EMPTY,
             last: Sensor::default(),
             applied: 0.0,
@@ -126,7 +126,7 @@ impl Joint {
         self.hard = config.limits();
         self.pos_schedule = config.pos_schedule();
         self.spd_schedule = config.spd_schedule();
-        self.detector.retune(&config);
+        self.detector.retune(&config, self.dt);
         self.accel = Differentiator::new(config.accel_lpf_hz, self.dt);
         let notch = if config.notch_hz > 0.0 {
             Biquad::notch(config.notch_hz, config.notch_width_hz, 1.0 / self.dt)
@@ -213,8 +213,16 @@ impl Joint {
         let entering = mode != self.mode;
         if let Command::Position { target, speed, .. } = command {
             let limits = self.config.shaper(speed);
-            if entering {
+            // A joint at rest that a load has pushed well towards its new target (a posture's
+            // neighbour lifting it) starts the move from where it is: planned from the old
+            // reference, it would first be dragged back against that load (docs/joint.md).
+            let pushed_ahead = self.shaper.done()
+                && abs(self.last.angle - self.shaper.target()) > self.config.stuck_error
+                && (target - self.last.angle) * (self.shaper.target() - self.last.angle) < 0.0;
+            if entering || pushed_ahead {
                 self.shaper = Shaper::plan(self.last.angle, self.last.speed, target, limits);
+                // What the position loop integrated against the old reference no longer applies.
+                self.pos_pid = Pid::default();
             } else {
                 self.shaper.retarget(target, limits);
             }
@@ -300,7 +308,7 @@ impl Joint {
             position_error,
             reference_speed,
         };
-        let faults = self.detector.check(&evidence, dt);
+        let faults = self.detector.check(&evidence);
         self.latch_all(faults);
         let out = if self.mode == Mode::Off { 0.0 } else { limited.torque };
         self.finish(out, limits)

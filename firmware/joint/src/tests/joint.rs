@@ -191,3 +191,22 @@ fn nan_commands_are_refused_and_sensor_loss_latches() {
     rig.joint.clear_faults();
     rig.joint.command(Command::Torque(1.0)).unwrap();
 }
+
+#[test]
+fn a_joint_pushed_towards_its_next_target_starts_the_move_from_where_it_is() {
+    let start = |next: f32| {
+        let mut rig = Rig::new(JointConfig::default(), 0.05);
+        rig.joint.command(Command::Position { target: 0.0, speed: None, feedforward: 0.0 }).unwrap();
+        rig.run(0.5);
+        // A load (a neighbour lifting the body) has pushed the joint 15 deg off its reference.
+        rig.plant.angle = 15.0 * DEG;
+        rig.step();
+        rig.joint.command(Command::Position { target: next, speed: None, feedforward: 0.0 }).unwrap();
+        rig.joint.shaper().reference().position / DEG
+    };
+    // Towards 20 deg, the move starts at 15: planned from the old reference, the joint would be
+    // dragged back to 0 first.
+    assert!((start(20.0 * DEG) - 15.0).abs() < 0.5, "{}", start(20.0 * DEG));
+    // Away from where it was pushed, the move starts from the reference as usual.
+    assert!(start(-20.0 * DEG).abs() < 0.01, "{}", start(-20.0 * DEG));
+}

@@ -9,17 +9,21 @@
 //! parameters it takes:
 //! - `base=default`: start from `JointConfig::default()`;
 //! - `surface=NAME`, `seed=S`, `armature=J`: the robot's;
-//! - `stuck=M:DEG`, `unpowered=M`: lock module M's yaw joint at DEG, or cut its motor;
+//! - `stuck=M:DEG[:TOL]`, `unpowered=M`: lock module M's yaw joint at DEG (within TOL deg, 0.02
+//!   by default), or cut its motor;
 //! - `blob=FILE`: another policy;
-//! - `steer=off`, `steer_gain`, `steer_lookahead`, `steer_max`, `steer_filter`: the serpenoid's
-//!   steering.
+//! - `course=straight|arc:R`: the path the steered serpenoid follows;
+//! - `steer=off`, `steer_gain`, `steer_lookahead`, `steer_max`, `steer_filter`, `steer_curve`:
+//!   the serpenoid's steering.
 //!
-//! It prints the distance, the lateral drift (and the widest), the energy, the yaw joints' RMS
+//! It prints the distance, the lateral drift (and the widest off the path, and when), the energy, the yaw joints' RMS
 //! tracking error against the gait over the second half (the steering's offset counts as error:
 //! `steer=off` for the gait's own tracking), the peak joint speed and torque, the longest push
 //! without travel, and every latched fault with the time it latched. With `trace=J` it also prints
-//! joint J's angles, speeds and torques (yaw, then pitch) every millisecond as CSV, the summary then
+//! joint J's angles, speeds and torques (yaw, then pitch) and its yaw reference's angle and speed every
+//! millisecond as CSV, the summary then
 //! going to stderr.
+use snake_brain::Path;
 use snake_joint::{JointConfig, PARAMS};
 use snake_protocol::Axis;
 use snake_sil::{Sil, SilConfig};
@@ -49,22 +53,25 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         match k {
             "blob" => {}
             "stuck" => {
-                let (m, a) = v.split_once(':').ok_or("stuck=M:DEG")?;
+                let mut parts = v.split(':');
+                let (m, a) = (parts.next(), parts.next().ok_or("stuck=M:DEG[:TOL]")?);
                 cfg.spec.faults.push(FaultSpec::Stuck {
-                    module: m.parse()?,
+                    module: m.ok_or("stuck=M:DEG[:TOL]")?.parse()?,
                     axis: Axis::Yaw,
                     angle_deg: a.parse()?,
-                    tolerance_deg: 0.02,
+                    tolerance_deg: parts.next().map_or(Ok(0.02), str::parse)?,
                 });
             }
             "unpowered" => cfg.spec.faults.push(FaultSpec::Unpowered { module: v.parse()?, axis: Axis::Yaw }),
             "steer" if v == "off" => cfg.steering = None,
-            "steer_gain" | "steer_lookahead" | "steer_max" | "steer_filter" => {
+            "course" => cfg.steering.get_or_insert_with(Default::default).path = v.parse()?,
+            "steer_gain" | "steer_lookahead" | "steer_max" | "steer_filter" | "steer_curve" => {
                 let s = cfg.steering.get_or_insert_with(Default::default);
                 let field = match k {
                     "steer_gain" => &mut s.gain,
                     "steer_lookahead" => &mut s.lookahead,
                     "steer_max" => &mut s.max_offset,
+                    "steer_curve" => &mut s.curve_offset,
                     _ => &mut s.filter_s,
                 };
                 *field = v.parse()?;
@@ -84,6 +91,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     cfg.joint = joint;
     cfg.spec.ground = ground;
     let gait = cfg.gait;
+    let cfg_path = cfg.steering.map_or(Path::Line, |s| s.path);
     let mut sil = Sil::new(cfg)?;
     let dt = f64::from(sil.sim().dt());
     let start = sil.sim().centre_of_mass();
@@ -92,11 +100,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut still = vec![[(0.0f32, 0.0f64); TRAVEL.len()]; modules - 1];
     let mut longest = [0.0f64; TRAVEL.len()];
     let mut latched = vec![[None; 2]; modules];
-    let mut widest = 0.0f32;
+    let (mut widest, mut widest_at) = (0.0f32, 0.0f64);
     for k in 0..(seconds / dt).round() as u64 {
         sil.step()?;
         let t = sil.sim().time();
-        widest = widest.max(sil.sim().centre_of_mass().y.abs());
+        let off = off_path(sil.sim().centre_of_mass() - start, cfg_path);
+        if off > widest {
+            (widest, widest_at) = (off, t);
+        }
         for (n, at) in sil.nodes().zip(&mut latched) {
             for (axis, at) in [Axis::Yaw, Axis::Pitch].into_iter().zip(at) {
                 if at.is_none() && !n.joint(axis).faults().is_empty() {
@@ -118,9 +129,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 }
             }
             if trace == Some(j) {
+                let r =
+                    sil.nodes().nth(j).map(|n| n.joint(Axis::Yaw).shaper().reference()).unwrap_or_default();
                 println!(
-                    "{t:.3},{:.5},{:.4},{:.4},{:.5},{:.4},{:.4}",
-                    angle[0], speed[0], torque[0], angle[1], speed[1], torque[1]
+                    "{t:.3},{:.5},{:.4},{:.4},{:.5},{:.4},{:.4},{:.5},{:.4}",
+                    angle[0], speed[0], torque[0], angle[1], speed[1], torque[1], r.position, r.speed
                 );
             }
             if !policy && t > seconds / 2.0 && k % 10 == 0 {
@@ -133,12 +146,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let moved = s.centre_of_mass() - start;
     let stats = sil.stats();
     let mut summary = format!(
-        "distance {:.3} m, drift {:.3} m (widest {:.3} m), energy {:.1} J, rms error {:.2} deg, max speed {:.1} deg/s, \
+        "distance {:.3} m, drift {:.3} m (widest {:.3} m at {:.1} s), energy {:.1} J, rms error {:.2} deg, max speed {:.1} deg/s, \
          max torque {:.2} N m, longest push above 2 N m without 0.05/0.1/0.2/0.5 deg of travel \
          {:.0}/{:.0}/{:.0}/{:.0} ms",
         moved.x,
         s.centre_of_mass().y,
         widest,
+        widest_at,
         s.energy(),
         (sq / count.max(1) as f64).sqrt().to_degrees(),
         stats.max_speed.to_degrees(),
@@ -163,4 +177,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         println!("{summary}");
     }
     Ok(())
+}
+
+/// How far `p` (from the start) is off `path`, which starts there heading along +x, m.
+fn off_path(p: rapier3d::math::Vector, path: Path) -> f32 {
+    match path {
+        Path::Line => p.y.abs(),
+        Path::Arc { radius } => (p.x.hypot(p.y - radius) - radius.abs()).abs(),
+    }
 }
