@@ -204,7 +204,8 @@ impl JointConfig {
     ///   healthy joints of 11 modules on wheels, at their torque limit while the gait starts, were
     ///   flagged (docs/faults.md).
     ///
-    /// The notch stays off: the simulated robot has no structural resonance to notch.
+    /// The notch stays off: the torques' spectrum in the loop shows no resonance, only a 0.027 N m
+    /// ripple at the loop's own Nyquist rate, where no notch can sit (docs/joint.md).
     pub fn robot() -> Self {
         Self {
             spd_kp_min: 4.0,

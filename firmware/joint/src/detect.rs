@@ -6,8 +6,8 @@ use crate::config::JointConfig;
 use crate::math::abs;
 
 /// The stuck test reads the speed through a low-pass whose time constant is this fraction of the
-/// stuck time (1.25 ms for `JointConfig::robot()`): a joint locked with a little play reads a lone speed sample over
-/// `stuck_speed` now and then (1.05 times it, once in 180 ms under the shipped policy,
+/// stuck time (1.25 ms for `JointConfig::robot()`): a joint locked with a little play reads a lone
+/// speed sample over `stuck_speed` now and then (1.05 times it, once in 180 ms under the shipped policy,
 /// docs/faults.md), which would restart the timer. This short a filter bridges such a sample and
 /// still starts the timer within a few milliseconds of a joint stopping; a joint that creeps keeps
 /// its speed for longer.
@@ -125,9 +125,8 @@ impl Detector {
         if speed > at.overspeed && driving(e) {
             faults.insert(Fault::OverSpeed);
         }
-        // Stuck: torque applied but no motion, away from a range end (in mode Off the applied
-        // torque is zero from the next period on). In Position mode the push counts only once the
-        // joint has somewhere to go: it is behind, or its reference has travelled on without it.
+        // Stuck: torque applied but no motion, away from a range end. In Position mode the push
+        // counts only once the joint has somewhere to go: it is behind, or its reference has travelled on without it.
         // A reference that merely creeps (a gait near its turn) leaves a healthy joint in static
         // friction until the error has built the torque to break away.
         let pushing =
@@ -140,9 +139,14 @@ impl Detector {
             self.reference_travel = 0.0;
         }
         if self.stuck_s >= at.stuck_s
-            && (e.mode != Mode::Position
-                || abs(e.position_error) > at.stuck_error
-                || self.reference_travel > at.stuck_travel_per_dt)
+            && match e.mode {
+                Mode::Torque | Mode::Speed => true,
+                Mode::Position => {
+                    abs(e.position_error) > at.stuck_error || self.reference_travel > at.stuck_travel_per_dt
+                }
+                // A joint held still, then turned off, is not stuck.
+                Mode::Off => false,
+            }
         {
             faults.insert(Fault::Stuck);
         }
@@ -225,6 +229,12 @@ mod tests {
         // A reference moving on at 10 deg/s: flagged after the stuck time.
         let at = time_to_stuck(|_| push(Mode::Position, 10f32.to_radians(), 0.1 * c.stuck_error)).unwrap();
         assert!(at < c.stuck_s + 2.0 * DT, "{at}");
+        // Held on target for a second, then turned off: not stuck.
+        let mut d = Detector::new(&c, DT);
+        for _ in 0..1000 {
+            assert!(!d.check(&push(Mode::Position, 0.0, 0.0)).contains(Fault::Stuck));
+        }
+        assert!(!d.check(&push(Mode::Off, 0.0, 0.0)).contains(Fault::Stuck));
         // Behind the reference by more than the stuck error: flagged after the stuck time.
         let at = time_to_stuck(|_| push(Mode::Position, 0.0, 2.0 * c.stuck_error)).unwrap();
         assert!(at < c.stuck_s + 2.0 * DT, "{at}");
