@@ -44,12 +44,14 @@ fn nine_modules_crawl_against_the_firmware() {
 }
 
 /// The two ground models under the firmware, where the loops see the plant at 1 kHz: the same
-/// distance within 5 % and energy within 15 %, for the serpenoid and the shipped policy
-/// (docs/sim.md, At the joint scale: the fast model once took 19 times the energy).
+/// distance within 5 % and energy within 15 %, for the serpenoid on 5, 9 and 11 modules and the
+/// shipped 9-module policy (docs/sim.md, At the joint scale: the fast model once took 19 times the
+/// energy).
 #[test]
 fn the_ground_models_agree_under_the_firmware() {
     let blob = include_bytes!("../../../../experiments/td3-n9-zero/policy.blob").to_vec();
-    for cfg in [SilConfig::new(9), SilConfig::with_policy(9, blob)] {
+    let runs = [SilConfig::new(5), SilConfig::new(9), SilConfig::new(11), SilConfig::with_policy(9, blob)];
+    for cfg in runs {
         let [fast, wheels] = [GroundModel::Fast, GroundModel::Wheels].map(|ground| {
             let mut cfg = cfg.clone();
             cfg.spec.ground = ground;
@@ -62,15 +64,17 @@ fn the_ground_models_agree_under_the_firmware() {
         });
         let (distance, energy) = (fast.distance / wheels.distance, fast.energy / wheels.energy);
         println!(
-            "{}: fast {:.3} m, {:.1} J; wheels {:.3} m, {:.1} J",
+            "{} N {}: fast {:.3} m, {:.1} J; wheels {:.3} m, {:.1} J",
             if cfg.policy.is_some() { "policy" } else { "serpenoid" },
+            cfg.spec.modules,
             fast.distance,
             fast.energy,
             wheels.distance,
             wheels.energy
         );
-        assert!((distance - 1.0).abs() < 0.05, "distance fast / wheels {distance}");
-        assert!((energy - 1.0).abs() < 0.15, "energy fast / wheels {energy}");
+        let n = cfg.spec.modules;
+        assert!((distance - 1.0).abs() < 0.05, "N {n}: distance fast / wheels {distance}");
+        assert!((energy - 1.0).abs() < 0.15, "N {n}: energy fast / wheels {energy}");
     }
 }
 
