@@ -247,11 +247,16 @@ impl<const BLOB: usize> Brain<BLOB> {
         self.period = self.period.wrapping_add(1);
     }
 
+    /// Starts the serpenoid's ramp at `t`, over `over` s, from the gait axis's angles now.
+    fn start_ramp(&mut self, t: f32, over: f32) {
+        let (axis, sign) = (self.lie.gait_axis(), self.lie.sign());
+        self.ramp = Some((t, over, self.joints.iter().map(|v| sign * v.angle_of(axis)).collect()));
+    }
+
     fn send_serpenoid(&mut self, t: f32) {
         let (axis, sign) = (self.lie.gait_axis(), self.lie.sign());
         if self.ramp.is_none() {
-            self.ramp =
-                Some((t, START_RAMP_S, self.joints.iter().map(|v| sign * v.angle_of(axis)).collect()));
+            self.start_ramp(t, START_RAMP_S);
         }
         let steer = self.steer(t);
         let ramp = self.ramp.as_ref().map(|(at, over, from)| ((t - at) / over, from));
@@ -322,8 +327,7 @@ impl<const BLOB: usize> Brain<BLOB> {
                 }));
             }
         }
-        let (axis, sign) = (lie.gait_axis(), lie.sign());
-        self.ramp = Some((t, RAMP_S, self.joints.iter().map(|v| sign * v.angle_of(axis)).collect()));
+        self.start_ramp(t, RAMP_S);
         // The policy's switch setpoints go to the new gait axis; its previous torques were the
         // old axis's.
         self.torque_mode = false;

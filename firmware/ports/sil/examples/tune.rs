@@ -104,7 +104,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     for k in 0..(seconds / dt).round() as u64 {
         sil.step()?;
         let t = sil.sim().time();
-        let off = off_path(sil.sim().centre_of_mass() - start, cfg_path);
+        let p = sil.sim().centre_of_mass() - start;
+        let off = cfg_path.track(p.x, p.y).0.abs();
         if off > widest {
             (widest, widest_at) = (off, t);
         }
@@ -177,12 +178,4 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         println!("{summary}");
     }
     Ok(())
-}
-
-/// How far `p` (from the start) is off `path`, which starts there heading along +x, m.
-fn off_path(p: rapier3d::math::Vector, path: Path) -> f32 {
-    match path {
-        Path::Line => p.y.abs(),
-        Path::Arc { radius } => (p.x.hypot(p.y - radius) - radius.abs()).abs(),
-    }
 }

@@ -49,8 +49,8 @@ fn widest_off_the_arc(ground: GroundModel, surface: &str, modules: usize, radius
     while sil.sim().time() < 20.0 {
         sil.step().unwrap();
         let p = sil.sim().centre_of_mass() - start;
+        widest = widest.max(Path::Arc { radius }.track(p.x, p.y).0.abs());
         let (dx, dy) = (p.x, p.y - radius);
-        widest = widest.max(((dx * dx + dy * dy).sqrt() - radius.abs()).abs());
         // The angle swept round the centre since the start, on the start's side of it.
         along = dx.atan2(-dy * radius.signum()).abs() * radius.abs();
     }
