@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The thesis's experiments (docs/EXPERIMENTS.md): `bash experiments/run.sh N` runs experiment N (1-5),
 # `bash experiments/run.sh all` every one. Training runs go to target/exp/; what ships (policies,
-# evaluation reports, plots) to experiments/.
+# evaluation reports, plots) to experiments/. The runs use the thesis's settings (`--preset
+# thesis`); an interrupted script run again resumes each run from its last checkpoint.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo build --release -q -p snake-tools
@@ -9,9 +10,12 @@ snake=target/release/snake
 runs=target/exp
 mkdir -p "$runs"
 
-train() { # NAME ARGS...: one training run, its policy and reward curve shipped
+train() { # NAME ARGS...: one training run, its policy and reward curve shipped. A run with a
+  # checkpoint resumes (after an interruption it goes on bit for bit; a finished one only exports).
   local name=$1; shift
-  "$snake" train --out "$runs/$name" "$@"
+  local resume=()
+  [ -f "$runs/$name/checkpoint.safetensors" ] && resume=(--resume)
+  "$snake" train --preset thesis --out "$runs/$name" "${resume[@]}" "$@"
   mkdir -p "experiments/$name"
   cp "$runs/$name"/{policy.safetensors,policy.blob,reward.svg,config.json} "experiments/$name/"
 }
@@ -35,8 +39,8 @@ case "${1:-all}" in
   2|all)
     for n in 5 7 9; do
       train "td3-n$n" --algorithm td3 --modules "$n" --randomise 0.5 --steps "$([ "$n" = 9 ] && echo 100000 || echo 80000)" --seed 2
-      # The 9-module run goes on for 150,000 more transitions from its checkpoint (an empty buffer).
-      [ "$n" = 9 ] && train td3-n9 --algorithm td3 --modules 9 --randomise 0.5 --steps 150000 --resume
+      # The 9-module run goes on from its checkpoint to 250,000 transitions.
+      [ "$n" = 9 ] && train td3-n9 --algorithm td3 --modules 9 --randomise 0.5 --steps 250000 --seed 2
       evaluate "td3-n$n" eval-zero --modules "$n" --randomise 0 --episodes 5
       evaluate "td3-n$n" eval-random --modules "$n" --randomise 1 --episodes 10
     done

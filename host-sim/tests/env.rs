@@ -69,6 +69,30 @@ fn the_serpenoid_gait_crawls_the_whole_episode_and_is_rewarded_for_it() {
     assert!(e.cost_of_transport.is_some_and(f64::is_finite) && e.energy > 0.0);
 }
 
+/// `snake train` trains on a 2 ms physics step (docs/training.md, Throughput); the robot runs and
+/// is evaluated on 1 ms. The serpenoid crawls alike on both, within the bars the two ground models
+/// are held to (5 % distance, 15 % energy).
+#[test]
+fn the_training_physics_step_crawls_as_the_fine_one() {
+    let gait = Serpenoid { frequency_hz: 0.5, ..Serpenoid::default() };
+    let episode = |dt: f32| {
+        let mut c = config(9);
+        c.max_seconds = 10.0;
+        c.robot.dt = dt;
+        let mut env = SnakeEnv::new(c).unwrap();
+        run(&mut env, |env, t| gait_action(env, &gait, t));
+        env.episode().clone()
+    };
+    let (fine, coarse) = (episode(0.001), episode(0.002));
+    println!(
+        "1 ms: {:.3} m, {:.1} J; 2 ms: {:.3} m, {:.1} J",
+        fine.distance, fine.energy, coarse.distance, coarse.energy
+    );
+    assert_eq!(coarse.end, Some(End::TimeLimit));
+    assert!((coarse.distance / fine.distance - 1.0).abs() < 0.05, "{coarse:?} against {fine:?}");
+    assert!((coarse.energy / fine.energy - 1.0).abs() < 0.15, "{coarse:?} against {fine:?}");
+}
+
 #[test]
 fn the_same_seed_gives_the_same_episode() {
     let episode = |seed| {

@@ -16,7 +16,7 @@ fn updates_per_second(config: &Config) -> f64 {
     for _ in 0..10_000 {
         let o: Vec<f32> = (0..SIZES.observation).map(|_| rng.symmetric()).collect();
         let a: Vec<f32> = (0..SIZES.action).map(|_| rng.symmetric()).collect();
-        buffer.push(&o, &a, rng.normal(), &o, false);
+        buffer.push(&o, &a, rng.normal(), &o, 0.99);
     }
     let mut agent = Agent::new(config, SIZES, &mut rng);
     let update = |agent: &mut Agent, rng: &mut Rng| {

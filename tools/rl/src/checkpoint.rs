@@ -1,11 +1,13 @@
 //! Checkpoints: one safetensors file holding every network (online and target), every Adam
-//! moment, and in its metadata the config, counters and random-stream states as JSON.
+//! moment, the replay buffer and each environment's actions since its last reset, and in its
+//! metadata the config, counters, random-stream and noise states and n-step queues as JSON.
 //!
-//! The replay buffer is not saved (at the default capacity it would be hundreds of megabytes):
-//! a resumed run starts with an empty buffer, every environment starts a new episode, and
-//! updates pause until the buffer again holds `learning_starts` transitions, which the restored
-//! policy (not random actions) collects. So a resumed run is reproducible from its checkpoint, but
-//! does not replay the uninterrupted run bit for bit.
+//! The environments themselves are not serialised: a resumed run resets each with the seed its
+//! episode began with and replays the actions since, which the environments' determinism brings
+//! back to the checkpointed state (checked bit for bit on the observation). So a resumed run is
+//! the uninterrupted run, bit for bit (tests/pendulum.rs, and `snake train`'s test on the crawl).
+//! The buffer is most of the file: 4 (2 observation + action + 2) bytes per transition held, 450
+//! MB for a full million on the snake.
 
 use std::collections::HashMap;
 use std::path::Path;
@@ -19,11 +21,13 @@ use crate::agent::Agent;
 use crate::config::Config;
 use crate::env::Env;
 use crate::mlp::Mlp;
+use crate::nstep::NStep;
 use crate::policy::{PolicyError, read};
+use crate::replay::ReplayBuffer;
 use crate::rng::Rng;
 use crate::trainer::{SetupError, Slot, Trainer, noise};
 
-const FORMAT: &str = "snake-rl checkpoint 1";
+const FORMAT: &str = "snake-rl checkpoint 2";
 
 /// Why a checkpoint could not be written or read.
 #[derive(Debug)]
@@ -41,6 +45,11 @@ pub enum CheckpointError {
     },
     /// The environments given do not match the checkpoint.
     Setup(SetupError),
+    /// Environment `env`, reset and replayed, did not reach its checkpointed observation: it is
+    /// not deterministic, or not the environment the run was checkpointed on.
+    Replay {
+        env: usize,
+    },
 }
 
 impl std::fmt::Display for CheckpointError {
@@ -53,6 +62,11 @@ impl std::fmt::Display for CheckpointError {
                 write!(f, "checkpoint tensor {name}: {found} values, expected {expected}")
             }
             Self::Setup(e) => write!(f, "checkpoint: {e}"),
+            Self::Replay { env } => write!(
+                f,
+                "checkpoint: environment {env} did not replay to its checkpointed state (not deterministic, \
+                 or another task than the checkpointed run's)"
+            ),
         }
     }
 }
@@ -69,9 +83,22 @@ struct State {
     updates: u64,
     log_alpha: Option<f32>,
     rng: Rng,
-    /// Per environment: its stream and noise state.
-    slots: Vec<(Rng, Vec<f32>)>,
+    slots: Vec<SlotState>,
     adam_steps: Vec<u64>,
+    /// The replay buffer's length and write position.
+    replay: (usize, usize),
+}
+
+/// An environment's slot, less its actions (a tensor).
+#[derive(Serialize, Deserialize)]
+struct SlotState {
+    rng: Rng,
+    noise: Vec<f32>,
+    reset_seed: u64,
+    episode_return: f32,
+    episode_length: u64,
+    observation: Vec<f32>,
+    nstep: NStep,
 }
 
 /// The agent's networks and optimisers, by checkpoint name.
@@ -141,9 +168,23 @@ impl<E: Env> Trainer<E> {
                 Agent::Td3(_) => None,
             },
             rng: self.rng.clone(),
-            slots: self.slots.iter().map(|s| (s.rng.clone(), s.noise.state.clone())).collect(),
+            slots: self
+                .slots
+                .iter()
+                .map(|s| SlotState {
+                    rng: s.rng.clone(),
+                    noise: s.noise.state.clone(),
+                    reset_seed: s.reset_seed,
+                    episode_return: s.episode_return,
+                    episode_length: s.episode_length,
+                    observation: s.observation.clone(),
+                    nstep: s.nstep.clone(),
+                })
+                .collect(),
             adam_steps: parts(&mut agent).adams.iter().map(|(_, a)| a.steps).collect(),
+            replay: self.buffer.cursor(),
         };
+        let mut buffer = self.buffer.clone();
         let json =
             |v: Result<String, serde_json::Error>| v.map_err(|e| CheckpointError::Metadata(e.to_string()));
         let metadata = HashMap::from([
@@ -151,7 +192,13 @@ impl<E: Env> Trainer<E> {
             ("config".to_string(), json(serde_json::to_string(&self.config))?),
             ("state".to_string(), json(serde_json::to_string(&state))?),
         ]);
-        let data: Vec<(String, Vec<u8>)> = (parts(&mut agent).arrays().into_iter())
+        let mut parts = parts(&mut agent);
+        let mut arrays: Vec<(String, &Vec<f32>)> =
+            parts.arrays().into_iter().map(|(n, v)| (n, &*v)).collect();
+        arrays.extend(buffer.columns().into_iter().map(|(n, v)| (format!("replay.{n}"), &*v)));
+        arrays.extend(self.slots.iter().enumerate().map(|(i, s)| (format!("slot{i}.actions"), &s.actions)));
+        let data: Vec<(String, Vec<u8>)> = arrays
+            .into_iter()
             .map(|(name, v)| (name, v.iter().flat_map(|x| x.to_le_bytes()).collect()))
             .collect();
         let views = data
@@ -210,17 +257,33 @@ impl<E: Env> Trainer<E> {
                     state.log_alpha.ok_or_else(|| CheckpointError::Metadata("no log_alpha".into()))?;
             }
         }
+        let tensor = |name: &str| read(&tensors, name).map(|(_, v)| v).map_err(CheckpointError::Tensors);
+        let mut buffer = ReplayBuffer::new(state.sizes.observation, state.sizes.action, config.buffer_size);
+        for (name, column) in buffer.columns() {
+            *column = tensor(&format!("replay.{name}"))?;
+        }
+        buffer.restore_cursor(state.replay).map_err(CheckpointError::Metadata)?;
         let mut slots = Vec::with_capacity(state.slots.len());
-        for (rng, noise_state) in state.slots {
-            let mut noise = noise(&config, state.sizes.action);
-            if noise_state.len() != noise.state.len() {
+        for (i, saved) in state.slots.into_iter().enumerate() {
+            let mut slot = Slot::new(saved.rng, noise(&config, state.sizes.action));
+            if saved.noise.len() != slot.noise.state.len() {
                 return Err(CheckpointError::Metadata("noise state length".into()));
             }
-            noise.state = noise_state;
-            slots.push(Slot { rng, noise, observation: Vec::new(), episode_return: 0.0, episode_length: 0 });
+            slot.noise.state = saved.noise;
+            slot.reset_seed = saved.reset_seed;
+            slot.episode_return = saved.episode_return;
+            slot.episode_length = saved.episode_length;
+            slot.observation = saved.observation;
+            slot.nstep = saved.nstep;
+            slot.actions = tensor(&format!("slot{i}.actions"))?;
+            slots.push(slot);
+        }
+        let mut envs = envs;
+        if let Some(env) = Trainer::replay_envs(&slots, &mut envs, state.sizes.action) {
+            return Err(CheckpointError::Replay { env });
         }
         let counters = (state.steps, state.episodes, state.update_credit);
-        Ok(Trainer::assemble(config, agent, state.rng, slots, envs, counters))
+        Ok(Trainer::assemble(config, agent, state.rng, slots, buffer, envs, counters))
     }
 
     /// Resumes from the checkpoint file at `path`.

@@ -34,6 +34,8 @@ pub struct Config {
     pub train_freq: u64,
     /// Gradient updates per batch (SB3's `gradient_steps`: 1).
     pub gradient_steps: u64,
+    /// Steps of reward summed before the target bootstraps (SB3's `n_steps`: 1).
+    pub n_step: usize,
 }
 
 impl Default for Config {
@@ -49,6 +51,7 @@ impl Default for Config {
             learning_starts: 100,
             train_freq: 1,
             gradient_steps: 1,
+            n_step: 1,
         }
     }
 }

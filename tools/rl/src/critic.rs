@@ -15,7 +15,7 @@ pub(crate) struct BatchTensors {
     pub actions: Tensor<2>,
     pub next_observations: Tensor<2>,
     pub rewards: Tensor<2>,
-    pub continues: Tensor<2>,
+    pub discounts: Tensor<2>,
 }
 
 pub(crate) fn plain() -> Device {
@@ -34,7 +34,7 @@ impl BatchTensors {
             actions: matrix(batch.actions.clone(), n, action_len, &autodiff()),
             next_observations: matrix(batch.next_observations.clone(), n, observation_len, &plain()),
             rewards: matrix(batch.rewards.clone(), n, 1, &plain()),
-            continues: matrix(batch.continues.clone(), n, 1, &plain()),
+            discounts: matrix(batch.discounts.clone(), n, 1, &plain()),
         }
     }
 }

@@ -6,14 +6,18 @@
 //!   bootstrap), `truncated` a time limit (it does).
 //! - [`Config`]: every hyperparameter, serde-able; defaults are Stable-Baselines3's (the thesis gives
 //!   none) with 64x64 networks and Ornstein-Uhlenbeck exploration for TD3 ([`config`](Config)).
-//! - [`Trainer`]: steps several environments in parallel on the machine's cores, stores their
-//!   transitions in environment order, updates at `gradient_steps` per `train_freq` transitions,
-//!   and reports to an [`Observer`] per finished episode ([`EpisodeEnd`]) and per update batch
-//!   ([`UpdateReport`]); either callback can return [`Control::Stop`]. Same seed and environment
-//!   count give the same run on the same machine, whatever the thread count.
+//! - [`Trainer`]: steps several environments in parallel on the machine's cores while it does the
+//!   gradient updates the stored transitions have paid for, stores the transitions in environment
+//!   order (as n-step returns with `n_step` > 1, [`NStep`]), updates at `gradient_steps` per
+//!   `train_freq` transitions, and reports to an [`Observer`] per finished episode
+//!   ([`EpisodeEnd`]) and per update batch ([`UpdateReport`]); either callback can return
+//!   [`Control::Stop`]. Same seed and environment count give the same run on the same machine,
+//!   whatever the thread count.
 //! - Checkpoints: [`Trainer::save`] / [`Trainer::load`] (networks, targets, Adam moments,
-//!   counters, random streams; not the replay buffer, which a resumed run refills with its
-//!   policy before updates resume). Bad files come back as [`CheckpointError`].
+//!   counters, random streams, the replay buffer, and each environment's reset seed and actions
+//!   since, which resuming replays): a resumed run is the uninterrupted run bit for bit. Bad files,
+//!   and environments that do not replay to their checkpointed state, come back as
+//!   [`CheckpointError`].
 //! - [`Policy`]: the deterministic actor (`tanh(mean)` for SAC) in plain f32, with
 //!   [`Policy::act`] and the safetensors export the quantizer reads ([`Policy::to_safetensors`]).
 //! - [`Pendulum`]: gymnasium's Pendulum-v1, the validation task (tests/pendulum.rs).
@@ -51,6 +55,7 @@ mod critic;
 mod env;
 mod mlp;
 mod noise;
+mod nstep;
 mod pendulum;
 mod policy;
 mod replay;
@@ -67,6 +72,7 @@ pub use critic::TwinCritic;
 pub use env::{Env, Step};
 pub use mlp::{LAYERS, Layer, Mlp};
 pub use noise::{Noise, NoiseConfig};
+pub use nstep::{NStep, Ready};
 pub use pendulum::{Pendulum, PendulumEpisode};
 pub use policy::{Policy, PolicyError};
 pub use replay::{Batch, ReplayBuffer};

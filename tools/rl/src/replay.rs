@@ -3,8 +3,10 @@
 
 use crate::rng::Rng;
 
-/// Transitions `(s, a, r, s', terminated)`; the oldest is overwritten once `capacity` is reached.
-#[derive(Clone, Debug)]
+/// Transitions `(s, a, r, s', d)`, with `d` the discount on the bootstrapped value `Q(s')`: `γ` for
+/// a one-step transition, `γ^k` for a `k`-step return, 0 where the episode terminated. The oldest
+/// is overwritten once `capacity` is reached.
+#[derive(Clone, Debug, PartialEq)]
 pub struct ReplayBuffer {
     observation_len: usize,
     action_len: usize,
@@ -15,8 +17,7 @@ pub struct ReplayBuffer {
     actions: Vec<f32>,
     rewards: Vec<f32>,
     next_observations: Vec<f32>,
-    /// 1 where the episode did not terminate, the factor on the bootstrapped value.
-    continues: Vec<f32>,
+    discounts: Vec<f32>,
 }
 
 /// A sampled minibatch, row-major `[batch][len]`.
@@ -27,7 +28,8 @@ pub struct Batch {
     pub actions: Vec<f32>,
     pub rewards: Vec<f32>,
     pub next_observations: Vec<f32>,
-    pub continues: Vec<f32>,
+    /// The factor on `Q(s')` in the target `r + d Q(s')`.
+    pub discounts: Vec<f32>,
 }
 
 impl ReplayBuffer {
@@ -44,7 +46,7 @@ impl ReplayBuffer {
             actions: Vec::new(),
             rewards: Vec::new(),
             next_observations: Vec::new(),
-            continues: Vec::new(),
+            discounts: Vec::new(),
         }
     }
 
@@ -57,14 +59,14 @@ impl ReplayBuffer {
     }
 
     /// Stores one transition; slices of the wrong length are the caller's bug and are cut or padded.
-    pub fn push(&mut self, observation: &[f32], action: &[f32], reward: f32, next: &[f32], terminated: bool) {
+    pub fn push(&mut self, observation: &[f32], action: &[f32], reward: f32, next: &[f32], discount: f32) {
         let (o, a) = (self.observation_len, self.action_len);
         if self.len < self.capacity {
             self.observations.extend(fit(observation, o));
             self.actions.extend(fit(action, a));
             self.rewards.push(reward);
             self.next_observations.extend(fit(next, o));
-            self.continues.push(if terminated { 0.0 } else { 1.0 });
+            self.discounts.push(discount);
             self.len += 1;
         } else {
             let i = self.next;
@@ -73,9 +75,51 @@ impl ReplayBuffer {
             put(&mut self.actions[i * a..(i + 1) * a], fit(action, a));
             self.rewards[i] = reward;
             put(&mut self.next_observations[i * o..(i + 1) * o], fit(next, o));
-            self.continues[i] = if terminated { 0.0 } else { 1.0 };
+            self.discounts[i] = discount;
         }
         self.next = (self.next + 1) % self.capacity;
+    }
+
+    /// The stored columns by name, for checkpoints.
+    pub(crate) fn columns(&mut self) -> [(&'static str, &mut Vec<f32>); 5] {
+        [
+            ("observations", &mut self.observations),
+            ("actions", &mut self.actions),
+            ("rewards", &mut self.rewards),
+            ("next_observations", &mut self.next_observations),
+            ("discounts", &mut self.discounts),
+        ]
+    }
+
+    /// Where the ring stands: transitions held, and the slot the next one goes to.
+    pub(crate) fn cursor(&self) -> (usize, usize) {
+        (self.len, self.next)
+    }
+
+    /// Sets the cursor after [`Self::columns`] were filled; an error if they do not hold `len`
+    /// transitions or the cursor is outside the capacity.
+    pub(crate) fn restore_cursor(&mut self, (len, next): (usize, usize)) -> Result<(), String> {
+        let (o, a) = (self.observation_len, self.action_len);
+        let lengths = [len * o, len * a, len, len * o, len];
+        let found = [
+            self.observations.len(),
+            self.actions.len(),
+            self.rewards.len(),
+            self.next_observations.len(),
+            self.discounts.len(),
+        ];
+        if len > self.capacity
+            || next >= self.capacity
+            || (len < self.capacity && next != len)
+            || found != lengths
+        {
+            return Err(format!(
+                "replay buffer of {len} transitions at {next} (capacity {}) with columns {found:?}",
+                self.capacity
+            ));
+        }
+        (self.len, self.next) = (len, next);
+        Ok(())
     }
 
     /// `size` transitions drawn uniformly with replacement; `None` while the buffer is empty.
@@ -90,7 +134,7 @@ impl ReplayBuffer {
             actions: Vec::with_capacity(size * a),
             rewards: Vec::with_capacity(size),
             next_observations: Vec::with_capacity(size * o),
-            continues: Vec::with_capacity(size),
+            discounts: Vec::with_capacity(size),
         };
         for _ in 0..size {
             let i = rng.below(self.len);
@@ -98,7 +142,7 @@ impl ReplayBuffer {
             batch.actions.extend_from_slice(&self.actions[i * a..(i + 1) * a]);
             batch.rewards.push(self.rewards[i]);
             batch.next_observations.extend_from_slice(&self.next_observations[i * o..(i + 1) * o]);
-            batch.continues.push(self.continues[i]);
+            batch.discounts.push(self.discounts[i]);
         }
         Some(batch)
     }
@@ -117,7 +161,7 @@ mod tests {
         let mut buffer = ReplayBuffer::new(1, 1, 3);
         for i in 0..5 {
             let x = i as f32;
-            buffer.push(&[x], &[x], x, &[x + 1.0], i == 4);
+            buffer.push(&[x], &[x], x, &[x + 1.0], if i == 4 { 0.0 } else { 0.99 });
         }
         assert_eq!(buffer.len(), 3);
         let batch = buffer.sample(200, &mut Rng::new(1)).unwrap_or_else(|| unreachable!());
@@ -125,9 +169,9 @@ mod tests {
         seen.sort_by(f32::total_cmp);
         seen.dedup();
         assert_eq!(seen, [2.0, 3.0, 4.0]);
-        for (r, (n, c)) in batch.rewards.iter().zip(batch.next_observations.iter().zip(&batch.continues)) {
+        for (r, (n, d)) in batch.rewards.iter().zip(batch.next_observations.iter().zip(&batch.discounts)) {
             assert_eq!(*n, r + 1.0);
-            assert_eq!(*c, if *r == 4.0 { 0.0 } else { 1.0 });
+            assert_eq!(*d, if *r == 4.0 { 0.0 } else { 0.99 });
         }
     }
 }

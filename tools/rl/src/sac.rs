@@ -105,7 +105,7 @@ impl Sac {
         let (next_actions, next_log_prob) = squashed(next_out, normal(plain()), act);
         let next_q = self.critic.target_min(t.next_observations.clone(), next_actions)
             - next_log_prob.mul_scalar(alpha);
-        let target = t.rewards.clone() + t.continues.clone() * next_q.mul_scalar(common.gamma);
+        let target = t.rewards.clone() + t.discounts.clone() * next_q;
         losses.critic = self.critic.update(&t, target, 0.5, lr);
 
         let q = self.critic.frozen(0, t.observations.clone(), actions.clone()).min_pair(self.critic.frozen(

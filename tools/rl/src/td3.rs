@@ -50,7 +50,7 @@ impl Td3 {
                 + matrix(smoothing, n, act, &plain()))
             .clamp(-1.0, 1.0);
         let next_q = self.critic.target_min(t.next_observations.clone(), next_actions);
-        let target = t.rewards.clone() + t.continues.clone() * next_q.mul_scalar(common.gamma);
+        let target = t.rewards.clone() + t.discounts.clone() * next_q;
         let critic = self.critic.update(&t, target, 1.0, c.learning_rate);
         self.updates += 1;
         let mut losses = Losses { critic, ..Losses::default() };

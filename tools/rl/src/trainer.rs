@@ -1,15 +1,25 @@
 //! The training loop: several environments stepped in parallel, their transitions stored in
 //! environment order, updates at the configured ratio, callbacks for progress and logs.
 //!
+//! Each round chooses every environment's action with the current actor, then steps the
+//! environments on worker threads while the calling thread does the gradient updates that the
+//! transitions already stored have paid for, and then steps environments too. Physics and learning
+//! so share the cores without either waiting; the updates of a round see the buffer as it was
+//! before that round's transitions.
+//!
 //! Reproducible: every environment owns a random stream (its reset seeds, exploration noise and
 //! warm-up actions) and the agent owns another (minibatches and update noise), and transitions
 //! enter the replay buffer in environment-index order whatever thread stepped them, so one seed
 //! and one environment count give the same run on the same machine.
 
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Mutex, PoisonError};
+
 use crate::agent::Agent;
 use crate::config::{Algorithm, Config};
-use crate::env::Env;
+use crate::env::{Env, Step};
 use crate::noise::Noise;
+use crate::nstep::NStep;
 use crate::policy::Policy;
 use crate::replay::ReplayBuffer;
 use crate::rng::Rng;
@@ -23,6 +33,49 @@ pub struct Slot {
     pub observation: Vec<f32>,
     pub episode_return: f32,
     pub episode_length: u64,
+    /// The steps waiting for their n-step return.
+    pub nstep: NStep,
+    /// The seed the current episode was reset with, and the actions taken since (flat): what a
+    /// resumed run replays to bring the environment back to this state.
+    pub reset_seed: u64,
+    pub actions: Vec<f32>,
+}
+
+impl Slot {
+    pub(crate) fn new(rng: Rng, noise: Noise) -> Self {
+        Self {
+            rng,
+            noise,
+            observation: Vec::new(),
+            episode_return: 0.0,
+            episode_length: 0,
+            nstep: NStep::default(),
+            reset_seed: 0,
+            actions: Vec::new(),
+        }
+    }
+
+    /// Resets `env` from this slot's stream and starts the episode's bookkeeping. (The n-step
+    /// queue empties itself when the trainer stores the last episode's end.)
+    fn start_episode<E: Env>(&mut self, env: &mut E) {
+        self.reset_seed = self.rng.next_u64();
+        self.actions.clear();
+        self.observation = env.reset(self.reset_seed);
+        self.noise.reset();
+        self.episode_return = 0.0;
+        self.episode_length = 0;
+    }
+
+    /// Brings `env` back to the state this slot recorded: its reset and the actions since. False
+    /// if the observation it reaches differs in any bit from the recorded one.
+    pub(crate) fn replay<E: Env>(&self, env: &mut E, action_len: usize) -> bool {
+        let mut observation = env.reset(self.reset_seed);
+        for action in self.actions.chunks(action_len.max(1)) {
+            observation = env.step(action).observation;
+        }
+        let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        bits(&observation) == bits(&self.observation)
+    }
 }
 
 /// An episode that just ended.
@@ -155,53 +208,52 @@ pub(crate) fn noise(config: &Config, action_len: usize) -> Noise {
     Noise::new(kind, action_len)
 }
 
-/// One environment's transition, produced on a worker thread.
-struct Transition<S> {
+/// One environment's step, produced on a worker thread.
+struct Stepped<S> {
+    /// The observation the action was chosen on.
     observation: Vec<f32>,
     action: Vec<f32>,
-    reward: f32,
-    next_observation: Vec<f32>,
-    terminated: bool,
+    step: Step,
+    /// The return, length and summary of the episode this step ended.
     ended: Option<(f32, u64, S)>,
 }
 
 impl<E: Env> Trainer<E> {
     /// A fresh run; networks and streams come from `config.seed`.
-    pub fn new(config: Config, envs: Vec<E>) -> Result<Self, SetupError> {
+    pub fn new(config: Config, mut envs: Vec<E>) -> Result<Self, SetupError> {
         let sizes = sizes_of(&envs)?;
         let mut rng = Rng::stream(config.seed, 0);
         let agent = Agent::new(&config, sizes, &mut rng);
-        let slots = (0..envs.len())
-            .map(|i| Slot {
-                rng: Rng::stream(config.seed, 1 + i as u64),
-                noise: noise(&config, sizes.action),
-                observation: Vec::new(),
-                episode_return: 0.0,
-                episode_length: 0,
-            })
+        let mut slots: Vec<Slot> = (0..envs.len())
+            .map(|i| Slot::new(Rng::stream(config.seed, 1 + i as u64), noise(&config, sizes.action)))
             .collect();
-        Ok(Self::assemble(config, agent, rng, slots, envs, (0, 0, 0)))
+        for (slot, env) in slots.iter_mut().zip(&mut envs) {
+            slot.start_episode(env);
+        }
+        let buffer = ReplayBuffer::new(sizes.observation, sizes.action, config.buffer_size);
+        Ok(Self::assemble(config, agent, rng, slots, buffer, envs, (0, 0, 0)))
     }
 
-    /// The trainer around restored parts; every environment starts a new episode.
+    /// The trainer around its parts, the environments in the slots' states.
     pub(crate) fn assemble(
         config: Config,
         agent: Agent,
         rng: Rng,
-        mut slots: Vec<Slot>,
-        mut envs: Vec<E>,
+        slots: Vec<Slot>,
+        buffer: ReplayBuffer,
+        envs: Vec<E>,
         (steps, episodes, update_credit): (u64, u64, u64),
     ) -> Self {
-        let sizes = agent.sizes();
-        for (slot, env) in slots.iter_mut().zip(&mut envs) {
-            slot.observation = env.reset(slot.rng.next_u64());
-            slot.noise.reset();
-            slot.episode_return = 0.0;
-            slot.episode_length = 0;
-        }
-        let buffer = ReplayBuffer::new(sizes.observation, sizes.action, config.buffer_size);
-        let threads = std::thread::available_parallelism().map_or(1, |n| n.get()).min(envs.len()).max(1);
+        let threads = cores().min(envs.len()).max(1);
         Self { config, agent, rng, slots, buffer, steps, episodes, update_credit, envs, threads }
+    }
+
+    /// Replays every environment to its slot's recorded state, in parallel; the first that does not
+    /// reach it, if any.
+    pub(crate) fn replay_envs(slots: &[Slot], envs: &mut [E], action_len: usize) -> Option<usize> {
+        let items: Vec<_> = envs.iter_mut().zip(slots).collect();
+        let (reached, ()) = parallel_map(items, cores(), |(env, slot)| slot.replay(env, action_len), || ());
+        reached.iter().position(|ok| !ok)
     }
 
     pub(crate) fn check_envs(envs: &[E], expected: Sizes, count: usize) -> Result<(), SetupError> {
@@ -244,48 +296,63 @@ impl<E: Env> Trainer<E> {
     fn step_all(&mut self, observer: &mut impl Observer<E::Episode>) -> Control {
         let random = self.steps < self.config.learning_starts;
         let agent = &self.agent;
-        let work = |(env, slot): (&mut E, &mut Slot)| -> Transition<E::Episode> {
-            let action: Vec<f32> = if random {
-                (0..agent.sizes().action).map(|_| slot.rng.symmetric()).collect()
-            } else {
-                agent.explore(&slot.observation, &mut slot.noise, &mut slot.rng)
-            };
+        let actions: Vec<Vec<f32>> = self
+            .slots
+            .iter_mut()
+            .map(|slot| {
+                if random {
+                    (0..agent.sizes().action).map(|_| slot.rng.symmetric()).collect()
+                } else {
+                    agent.explore(&slot.observation, &mut slot.noise, &mut slot.rng)
+                }
+            })
+            .collect();
+        let freq = self.config.train_freq.max(1);
+        let due = self.update_credit / freq;
+        self.update_credit -= due * freq;
+
+        let Self { config, agent, rng, slots, buffer, envs, threads, steps, .. } = self;
+        let steps = *steps;
+        let work = |((env, slot), action): ((&mut E, &mut Slot), Vec<f32>)| {
             let step = env.step(&action);
+            slot.actions.extend_from_slice(&action);
             slot.episode_return += step.reward;
             slot.episode_length += 1;
             let observation = std::mem::replace(&mut slot.observation, step.observation.clone());
             let ended = (step.terminated || step.truncated).then(|| {
                 let end = (slot.episode_return, slot.episode_length, env.episode());
-                slot.observation = env.reset(slot.rng.next_u64());
-                slot.noise.reset();
-                slot.episode_return = 0.0;
-                slot.episode_length = 0;
+                slot.start_episode(env);
                 end
             });
-            Transition {
-                observation,
-                action,
-                reward: step.reward,
-                next_observation: step.observation,
-                terminated: step.terminated,
-                ended,
-            }
+            Stepped { observation, action, step, ended }
         };
-        let pairs: Vec<(&mut E, &mut Slot)> = self.envs.iter_mut().zip(self.slots.iter_mut()).collect();
-        let transitions = parallel_map(pairs, self.threads, work);
+        let items: Vec<_> = envs.iter_mut().zip(slots.iter_mut()).zip(actions).collect();
+        let (stepped, mut control) = parallel_map(items, *threads, work, || {
+            let mut control = Control::Continue;
+            for _ in 0..due {
+                if update_batch(agent, buffer, rng, config, steps, observer) == Control::Stop {
+                    control = Control::Stop;
+                }
+            }
+            control
+        });
 
-        let mut control = Control::Continue;
-        for (env, t) in transitions.into_iter().enumerate() {
-            self.buffer.push(&t.observation, &t.action, t.reward, &t.next_observation, t.terminated);
+        let horizon = (self.config.n_step, self.config.gamma);
+        for (env, (s, slot)) in stepped.into_iter().zip(self.slots.iter_mut()).enumerate() {
+            let (terminated, next) = (s.step.terminated, &s.step.observation);
+            let step = (s.observation, s.action, s.step.reward);
+            for r in slot.nstep.push(step, horizon, s.ended.is_some(), terminated) {
+                self.buffer.push(&r.observation, &r.action, r.reward, next, r.discount);
+            }
             self.steps += 1;
-            if let Some((episode_return, length, summary)) = t.ended {
+            if let Some((episode_return, length, summary)) = s.ended {
                 let end = EpisodeEnd {
                     env,
                     episode: self.episodes,
                     episode_return,
                     length,
                     total_steps: self.steps,
-                    terminated: t.terminated,
+                    terminated,
                     summary,
                 };
                 self.episodes += 1;
@@ -297,49 +364,68 @@ impl<E: Env> Trainer<E> {
                 self.update_credit += 1;
             }
         }
-        while self.update_credit >= self.config.train_freq.max(1) {
-            self.update_credit -= self.config.train_freq.max(1);
-            if self.update_batch(observer) == Control::Stop {
-                control = Control::Stop;
-            }
-        }
         control
-    }
-
-    fn update_batch(&mut self, observer: &mut impl Observer<E::Episode>) -> Control {
-        let mut losses = Losses::default();
-        for _ in 0..self.config.gradient_steps {
-            let Some(batch) = self.buffer.sample(self.config.batch_size.max(1), &mut self.rng) else {
-                return Control::Continue;
-            };
-            losses = self.agent.update(&batch, &self.config, &mut self.rng);
-        }
-        observer.update(&UpdateReport { total_steps: self.steps, updates: self.agent.updates(), losses })
     }
 }
 
-/// `f` over `items` on up to `threads` threads, results in the items' order.
-fn parallel_map<T: Send, R: Send>(items: Vec<T>, threads: usize, f: impl Fn(T) -> R + Sync) -> Vec<R> {
-    if threads <= 1 || items.len() <= 1 {
-        return items.into_iter().map(f).collect();
+fn cores() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get())
+}
+
+/// `gradient_steps` updates on minibatches from `buffer`, reported to `observer` at `total_steps`.
+fn update_batch<S>(
+    agent: &mut Agent,
+    buffer: &ReplayBuffer,
+    rng: &mut Rng,
+    config: &Config,
+    total_steps: u64,
+    observer: &mut impl Observer<S>,
+) -> Control {
+    let mut losses = Losses::default();
+    for _ in 0..config.gradient_steps {
+        let Some(batch) = buffer.sample(config.batch_size.max(1), rng) else {
+            return Control::Continue;
+        };
+        losses = agent.update(&batch, config, rng);
     }
-    let chunk = items.len().div_ceil(threads);
-    let mut chunks: Vec<Vec<T>> = Vec::new();
-    let mut items = items.into_iter().peekable();
-    while items.peek().is_some() {
-        chunks.push(items.by_ref().take(chunk).collect());
-    }
-    let f = &f;
-    std::thread::scope(|scope| {
-        let mut chunks = chunks.into_iter();
-        let first = chunks.next().unwrap_or_default();
-        let handles: Vec<_> =
-            chunks.map(|c| scope.spawn(move || c.into_iter().map(f).collect::<Vec<R>>())).collect();
-        let mut out: Vec<R> = first.into_iter().map(f).collect();
-        for h in handles {
-            // A panicking environment is a bug in it; carry its panic to the caller.
-            out.extend(h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)));
+    observer.update(&UpdateReport { total_steps, updates: agent.updates(), losses })
+}
+
+/// `f` over `items` on `threads` threads, results in the items' order: this thread runs
+/// `meanwhile` while `threads - 1` workers take items one at a time, then it takes items too. So
+/// neither the updates nor the environments wait, and no more threads run than there are cores.
+fn parallel_map<T: Send, R: Send, M>(
+    items: Vec<T>,
+    threads: usize,
+    f: impl Fn(T) -> R + Sync,
+    meanwhile: impl FnOnce() -> M,
+) -> (Vec<R>, M) {
+    let count = items.len();
+    let items: Vec<Mutex<Option<T>>> = items.into_iter().map(|t| Mutex::new(Some(t))).collect();
+    let results: Vec<Mutex<Option<R>>> = (0..count).map(|_| Mutex::new(None)).collect();
+    let next = AtomicUsize::new(0);
+    let take = || {
+        loop {
+            let i = next.fetch_add(1, Ordering::Relaxed);
+            let (Some(item), Some(result)) = (items.get(i), results.get(i)) else { break };
+            // Each index is taken once, so neither lock is ever contended or poisoned by another.
+            let t = item.lock().unwrap_or_else(PoisonError::into_inner).take();
+            if let Some(t) = t {
+                *result.lock().unwrap_or_else(PoisonError::into_inner) = Some(f(t));
+            }
         }
-        out
-    })
+    };
+    let m = std::thread::scope(|scope| {
+        let workers: Vec<_> = (1..threads.min(count)).map(|_| scope.spawn(take)).collect();
+        let m = meanwhile();
+        take();
+        for w in workers {
+            // A panicking environment is a bug in it; carry its panic to the caller.
+            w.join().unwrap_or_else(|e| std::panic::resume_unwind(e));
+        }
+        m
+    });
+    let out =
+        results.into_iter().filter_map(|r| r.into_inner().unwrap_or_else(PoisonError::into_inner)).collect();
+    (out, m)
 }

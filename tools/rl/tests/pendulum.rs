@@ -3,8 +3,8 @@
 use std::time::Instant;
 
 use snake_rl::{
-    Algorithm, Config, Control, EpisodeEnd, NoiseConfig, Observer, Pendulum, PendulumEpisode, SacConfig,
-    Td3Config, Trainer,
+    Algorithm, Config, Control, Env, EpisodeEnd, NoiseConfig, Observer, Pendulum, PendulumEpisode, SacConfig,
+    Step, Td3Config, Trainer,
 };
 
 /// Keeps every episode's return.
@@ -64,37 +64,78 @@ fn short(algorithm: Algorithm) -> Config {
     Config { algorithm, learning_starts: 200, batch_size: 64, seed: 11, ..Config::default() }
 }
 
+/// One-step returns and an update per transition (the thesis), and `snake train`'s 3-step returns
+/// at one update per 3 transitions, where the updates overlap the stepping.
 #[test]
 fn same_seed_same_run_whatever_the_threads() {
     for algorithm in [Algorithm::Td3(Td3Config::default()), Algorithm::Sac(SacConfig::default())] {
-        let (a, ra) = train(short(algorithm.clone()), 3, 900, 1);
-        let (b, rb) = train(short(algorithm.clone()), 3, 900, 2);
-        assert_eq!(ra, rb);
-        assert_eq!(a.agent, b.agent);
-        let (c, _) = train(Config { seed: 12, ..short(algorithm) }, 3, 900, 2);
-        assert_ne!(a.agent, c.agent);
+        for (n_step, train_freq) in [(1, 1), (3, 3)] {
+            let config = Config { n_step, train_freq, ..short(algorithm.clone()) };
+            let (a, ra) = train(config.clone(), 3, 900, 1);
+            let (b, rb) = train(config.clone(), 3, 900, 2);
+            assert_eq!(ra, rb);
+            assert_eq!(a.agent, b.agent);
+            assert!(a.agent.updates() > 0);
+            let (c, _) = train(Config { seed: 12, ..config }, 3, 900, 2);
+            assert_ne!(a.agent, c.agent);
+        }
     }
 }
 
+/// Pendulum with half the torque: not the environment the checkpoint was taken on.
+#[derive(Clone, Debug, Default)]
+struct Weaker(Pendulum);
+
+impl Env for Weaker {
+    type Episode = PendulumEpisode;
+    fn observation_len(&self) -> usize {
+        self.0.observation_len()
+    }
+    fn action_len(&self) -> usize {
+        self.0.action_len()
+    }
+    fn reset(&mut self, seed: u64) -> Vec<f32> {
+        self.0.reset(seed)
+    }
+    fn step(&mut self, action: &[f32]) -> Step {
+        self.0.step(&action.iter().map(|a| a * 0.5).collect::<Vec<_>>())
+    }
+    fn episode(&self) -> PendulumEpisode {
+        self.0.episode()
+    }
+}
+
+/// A run checkpointed mid-episode and resumed in a new trainer is the uninterrupted run, bit for
+/// bit: networks, optimisers, buffer, streams and every environment's state.
 #[test]
-fn checkpoints_resume_the_agent_and_reject_garbage() {
+fn a_resumed_run_is_the_uninterrupted_run_and_garbage_is_refused() {
     for algorithm in [Algorithm::Td3(Td3Config::default()), Algorithm::Sac(SacConfig::default())] {
-        let (trainer, _) = train(short(algorithm), 2, 600, 2);
-        let bytes = trainer.checkpoint().unwrap_or_else(|e| panic!("{e}"));
+        let config = Config { n_step: 3, train_freq: 2, ..short(algorithm) };
+        let (mut whole, _) = train(config.clone(), 2, 650, 2);
+        let bytes = whole.checkpoint().unwrap_or_else(|e| panic!("{e}"));
         let envs = || vec![Pendulum::default(); 2];
         let resume = || Trainer::resume(&bytes, envs()).unwrap_or_else(|e| panic!("{e}"));
-        let (mut a, mut b) = (resume(), resume());
-        assert_eq!(a.agent, trainer.agent);
-        assert_eq!((a.steps, a.episodes, &a.config), (trainer.steps, trainer.episodes, &trainer.config));
-        a.run(400, &mut ());
-        b.run(400, &mut ());
-        assert_eq!(a.agent, b.agent, "a resumed run is reproducible");
-        assert_ne!(a.agent, trainer.agent, "and it trains");
+        let mut resumed = resume();
+        assert_eq!(resumed.agent, whole.agent);
+        assert_eq!((resumed.steps, resumed.episodes), (whole.steps, whole.episodes));
+        assert_eq!(resumed.slots, whole.slots);
+        let before = whole.agent.clone();
+        let (mut tail, mut resumed_tail) = (Returns::default(), Returns::default());
+        whole.run(500, &mut tail);
+        resumed.run(500, &mut resumed_tail);
+        assert_eq!(resumed.agent, whole.agent, "the resumed run trains as the uninterrupted one");
+        assert_eq!((&resumed.slots, &resumed.buffer), (&whole.slots, &whole.buffer));
+        assert_eq!(resumed_tail.0, tail.0);
+        assert_ne!(whole.agent, before, "and it trains");
 
         assert!(Trainer::resume(&bytes, vec![Pendulum::default(); 3]).is_err());
+        assert!(matches!(
+            Trainer::resume(&bytes, vec![Weaker::default(); 2]),
+            Err(snake_rl::CheckpointError::Replay { env: 0 })
+        ));
         assert!(Trainer::resume(&bytes[..bytes.len() / 2], envs()).is_err());
         assert!(Trainer::resume(b"not a checkpoint", envs()).is_err());
-        for (from, to) in [(&b"checkpoint 1"[..], &b"checkpoint 9"[..]), (b"update_credit", b"update_crediX")]
+        for (from, to) in [(&b"checkpoint 2"[..], &b"checkpoint 9"[..]), (b"update_credit", b"update_crediX")]
         {
             let at =
                 bytes.windows(from.len()).position(|w| w == from).unwrap_or_else(|| panic!("no {from:?}"));

@@ -4,12 +4,11 @@
 use std::path::PathBuf;
 
 use indicatif::{ProgressBar, ProgressStyle};
-use snake_rl::{
-    Algorithm, Config, Control, EpisodeEnd, Observer, SacConfig, Td3Config, Trainer, UpdateReport,
-};
+use snake_rl::{Config, Control, EpisodeEnd, Observer, Trainer, UpdateReport};
 use snake_sim::env::Episode;
 
 use crate::train::log::{EpisodeLog, Record, read, write_reward_curves};
+use crate::train::preset::Preset;
 use crate::train::{Crawl, Task, export};
 
 #[derive(Debug, clap::Args)]
@@ -19,22 +18,29 @@ pub struct Args {
     /// The algorithm.
     #[arg(long, default_value = "td3", value_parser = ["td3", "sac"])]
     algorithm: String,
-    /// Transitions to train for, summed over the environments.
+    /// The run's transitions, summed over the environments; a resumed run trains up to it.
     #[arg(long, default_value_t = 100_000)]
     steps: u64,
-    /// Environments stepped in parallel.
-    #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u64).range(1..=64))]
-    envs: u64,
+    /// The settings: `fast` (16 environments, 2 ms physics, one update per 4 transitions, 3-step
+    /// returns) or `thesis` (SB3's defaults, 2 environments, 1 ms physics). `--envs`,
+    /// `--physics-ms` and `--config` override it.
+    #[arg(long, value_enum, default_value_t = Preset::Fast)]
+    preset: Preset,
+    /// Environments stepped in parallel (default: the preset's).
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=256))]
+    envs: Option<u64>,
     /// Seed of everything random in the run.
     #[arg(long, default_value_t = 0)]
     seed: u64,
     /// Hyperparameters (JSON, `snake_rl::Config`) instead of the defaults.
     #[arg(long)]
     config: Option<PathBuf>,
-    /// Checkpoint every this many transitions.
-    #[arg(long, default_value_t = 10_000)]
+    /// Checkpoint every this many transitions (the checkpoint holds the replay buffer: up to 450
+    /// MB).
+    #[arg(long, default_value_t = 100_000)]
     checkpoint_every: u64,
-    /// Continue the run checkpointed in --out.
+    /// Continue the run checkpointed in --out (with the same task, preset and --envs) up to
+    /// --steps: bit for bit the run that was not interrupted.
     #[arg(long)]
     resume: bool,
     /// Where the log, plots, checkpoint and exported policy go.
@@ -46,14 +52,11 @@ struct Progress {
     bar: ProgressBar,
     log: EpisodeLog,
     error: Option<String>,
-    steps: u64,
-    updates: u64,
 }
 
 impl Observer<Episode> for Progress {
     fn episode(&mut self, end: EpisodeEnd<Episode>) -> Control {
         let s = &end.summary;
-        self.steps = end.total_steps;
         self.bar.set_position(end.total_steps);
         self.bar.set_message(format!(
             "episode {} reward {:.0} speed {:.3} m/s ({:?})",
@@ -74,8 +77,6 @@ impl Observer<Episode> for Progress {
     }
 
     fn update(&mut self, report: &UpdateReport) -> Control {
-        self.steps = report.total_steps;
-        self.updates = report.updates;
         self.bar.set_position(report.total_steps);
         Control::Continue
     }
@@ -87,22 +88,23 @@ fn config(args: &Args) -> Result<Config, String> {
             let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
             serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?
         }
-        None => Config::default(),
+        None => args.preset.config(&args.algorithm),
     };
     config.seed = args.seed;
-    if args.config.is_none() {
-        config.algorithm = match args.algorithm.as_str() {
-            "sac" => Algorithm::Sac(SacConfig::default()),
-            _ => Algorithm::Td3(Td3Config::default()),
-        };
-    }
     Ok(config)
+}
+
+/// The task with the preset's physics step unless `--physics-ms` was given.
+fn task(args: &Args) -> Task {
+    Task { physics_ms: Some(args.task.physics_ms.unwrap_or(args.preset.physics_ms())), ..args.task.clone() }
 }
 
 pub fn exec(args: &Args) -> Result<(), String> {
     std::fs::create_dir_all(&args.out).map_err(|e| format!("{}: {e}", args.out.display()))?;
     let checkpoint = args.out.join("checkpoint.safetensors");
-    let envs = args.task.envs(args.envs as usize)?;
+    let envs_count = args.envs.map_or(args.preset.envs(), |n| n as usize);
+    let task = task(args);
+    let envs = task.envs(envs_count)?;
     let mut trainer = if args.resume {
         Trainer::load(&checkpoint, envs).map_err(|e| format!("{}: {e}", checkpoint.display()))?
     } else {
@@ -115,32 +117,46 @@ pub fn exec(args: &Args) -> Result<(), String> {
         .map_err(|e| e.to_string())?;
         Trainer::new(config, envs).map_err(|e| format!("{e:?}"))?
     };
-    // A resumed run's step count is in its log.
-    let start = if args.resume {
-        read(&args.out.join("episodes.jsonl"))?.last().map_or(0, |r| r.total_steps)
-    } else {
-        0
-    };
-    let bar = ProgressBar::new(start + args.steps).with_position(start);
+    let start = trainer.steps;
+    if args.resume {
+        keep_log_until(&args.out.join("episodes.jsonl"), start)?;
+    }
+    let bar = ProgressBar::new(args.steps.max(start)).with_position(start);
     bar.set_style(
         ProgressStyle::with_template("{bar:30} {pos}/{len} steps {elapsed}/{duration} {msg}")
             .map_err(|e| e.to_string())?,
     );
     let log = EpisodeLog::open(&args.out.join("episodes.jsonl"))?;
-    let mut progress = Progress { bar, log, error: None, steps: start, updates: 0 };
+    let mut progress = Progress { bar, log, error: None };
     let chunk = args.checkpoint_every.max(1);
-    for done in (0..args.steps).step_by(chunk as usize) {
-        trainer.run(chunk.min(args.steps - done), &mut progress);
+    // Chunks end on multiples of --checkpoint-every, so an interrupted run checkpoints where the
+    // whole one did.
+    while trainer.steps < args.steps {
+        let next = (trainer.steps / chunk + 1) * chunk;
+        trainer.run(next.min(args.steps) - trainer.steps, &mut progress);
         if let Some(e) = progress.error.take() {
             return Err(e);
         }
         trainer.save(&checkpoint).map_err(|e| format!("{}: {e}", checkpoint.display()))?;
     }
     progress.bar.finish();
-    finish(args, &trainer, &progress)
+    finish(args, &trainer)
 }
 
-fn finish(args: &Args, trainer: &Trainer<Crawl>, progress: &Progress) -> Result<(), String> {
+/// Drops the episodes a run logged after its last checkpoint: the resumed run runs them again.
+fn keep_log_until(path: &std::path::Path, steps: u64) -> Result<(), String> {
+    let records = read(path)?;
+    if records.last().is_some_and(|r| r.total_steps > steps) {
+        let _ = std::fs::remove_file(path);
+        let mut log = EpisodeLog::open(path)?;
+        for r in records.iter().filter(|r| r.total_steps <= steps) {
+            log.write(r)?;
+        }
+    }
+    Ok(())
+}
+
+fn finish(args: &Args, trainer: &Trainer<Crawl>) -> Result<(), String> {
     let records = read(&args.out.join("episodes.jsonl"))?;
     let returns: Vec<f64> = records.iter().map(|r| r.summary.reward).collect();
     let title = format!("{} on {} modules", args.algorithm.to_uppercase(), args.task.modules);
@@ -148,7 +164,12 @@ fn finish(args: &Args, trainer: &Trainer<Crawl>, progress: &Progress) -> Result<
     let report = export(&trainer.policy(), &args.task, &args.out)?;
     let last: Vec<&Record> = records.iter().rev().take(20).collect();
     let mean = |f: fn(&Record) -> f64| last.iter().map(|r| f(r)).sum::<f64>() / last.len().max(1) as f64;
-    println!("{} episodes, {} transitions, {} updates", records.len(), progress.steps, progress.updates);
+    println!(
+        "{} episodes, {} transitions, {} updates",
+        records.len(),
+        trainer.steps,
+        trainer.agent.updates()
+    );
     println!(
         "last {} episodes: reward {:.0}, forward speed {:.3} m/s, {:.0} % reached the time limit",
         last.len(),
@@ -169,16 +190,35 @@ mod tests {
     use super::super::{eval, parse};
 
     /// The whole pipeline on a small budget: train, checkpoint, resume, export both forms, and
-    /// evaluate them; the quantized policy drives the robot as the float one does.
+    /// evaluate them. The interrupted and resumed run is the uninterrupted one, bit for bit, and
+    /// the quantized policy drives the robot as the float one does.
     #[test]
     fn train_resume_export_and_evaluate_both_forms() {
-        let out = std::env::temp_dir().join(format!("snake-train-{}", std::process::id()));
-        let base = format!(
-            "--modules 5 --envs 2 --checkpoint-every 300 --episode-seconds 4 --out {}",
-            out.display()
-        );
-        super::exec(&parse(&format!("{base} --steps 600"))).unwrap();
-        super::exec(&parse(&format!("{base} --steps 300 --resume"))).unwrap();
+        let dir = std::env::temp_dir().join(format!("snake-train-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let config = dir.join("config.json");
+        std::fs::write(
+            &config,
+            r#"{"train_freq": 2, "n_step": 3, "learning_starts": 100, "batch_size": 64}"#,
+        )
+        .unwrap();
+        let base = |out: &str| {
+            format!(
+                "--modules 5 --envs 2 --checkpoint-every 300 --episode-seconds 4 --config {} --out {}",
+                config.display(),
+                dir.join(out).display()
+            )
+        };
+        super::exec(&parse(&format!("{} --steps 900", base("whole")))).unwrap();
+        super::exec(&parse(&format!("{} --steps 600", base("cut")))).unwrap();
+        super::exec(&parse(&format!("{} --steps 900 --resume", base("cut")))).unwrap();
+        let (whole, out) = (dir.join("whole"), dir.join("cut"));
+        for file in ["episodes.jsonl", "policy.safetensors"] {
+            assert!(
+                std::fs::read(whole.join(file)).unwrap() == std::fs::read(out.join(file)).unwrap(),
+                "{file}: the resumed run differs from the uninterrupted one"
+            );
+        }
         let log = super::read(&out.join("episodes.jsonl")).unwrap();
         assert!(
             log.len() >= 2 && log.last().unwrap().total_steps > 600,
@@ -203,6 +243,6 @@ mod tests {
         let wrong =
             format!("--modules 7 --policy {} --out {}", out.join("policy.blob").display(), out.display());
         assert!(eval::evaluate(&parse(&wrong)).is_err(), "a 5-module blob on 7 modules");
-        std::fs::remove_dir_all(&out).unwrap();
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }

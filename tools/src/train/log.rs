@@ -78,14 +78,32 @@ pub fn moving_average(values: &[f64], n: usize) -> Vec<f64> {
 /// Episode return against episode, each run's raw returns faint and their 20-episode moving average
 /// bold, as the thesis's reward figures show them.
 pub fn write_reward_curves(path: &Path, title: &str, runs: &[(&str, Vec<f64>)]) -> Result<(), String> {
-    draw(path, title, runs).map_err(|e| format!("{}: {e}", path.display()))
+    let runs: Vec<(&str, Vec<(f64, f64)>)> =
+        runs.iter().map(|(l, r)| (*l, r.iter().enumerate().map(|(i, r)| (i as f64, *r)).collect())).collect();
+    write_curves(path, title, ("episode", "episode reward"), &runs)
 }
 
-fn draw(path: &Path, title: &str, runs: &[(&str, Vec<f64>)]) -> Result<(), Box<dyn std::error::Error>> {
+/// Any per-episode figure against any x (episode, wall-clock seconds), drawn as
+/// [`write_reward_curves`] draws the reward; `axes` are the x and y descriptions.
+pub fn write_curves(
+    path: &Path,
+    title: &str,
+    axes: (&str, &str),
+    runs: &[(&str, Vec<(f64, f64)>)],
+) -> Result<(), String> {
+    draw(path, title, axes, runs).map_err(|e| format!("{}: {e}", path.display()))
+}
+
+fn draw(
+    path: &Path,
+    title: &str,
+    (x, y): (&str, &str),
+    runs: &[(&str, Vec<(f64, f64)>)],
+) -> Result<(), Box<dyn std::error::Error>> {
     let root = SVGBackend::new(path, (1000, 500)).into_drawing_area();
     root.fill(&WHITE)?;
-    let episodes = runs.iter().map(|(_, r)| r.len()).max().unwrap_or(0).max(2);
-    let all = runs.iter().flat_map(|(_, r)| r.iter().copied());
+    let right = runs.iter().flat_map(|(_, r)| r.iter().map(|p| p.0)).fold(1.0, f64::max);
+    let all = runs.iter().flat_map(|(_, r)| r.iter().map(|p| p.1));
     let (lo, hi) = all.fold((f64::MAX, f64::MIN), |(a, b), v| (a.min(v), b.max(v)));
     let (lo, hi) = if lo < hi { (lo, hi) } else { (-1.0, 1.0) };
     let mut c = ChartBuilder::on(&root)
@@ -93,20 +111,16 @@ fn draw(path: &Path, title: &str, runs: &[(&str, Vec<f64>)]) -> Result<(), Box<d
         .margin(10)
         .x_label_area_size(35)
         .y_label_area_size(70)
-        .build_cartesian_2d(0f64..episodes as f64, lo..hi)?;
-    c.configure_mesh().x_desc("episode").y_desc("episode reward").draw()?;
-    for (k, (label, returns)) in runs.iter().enumerate() {
+        .build_cartesian_2d(0f64..right, lo..hi)?;
+    c.configure_mesh().x_desc(x).y_desc(y).draw()?;
+    for (k, (label, points)) in runs.iter().enumerate() {
         let color = Palette99::pick(k).to_rgba();
-        c.draw_series(LineSeries::new(
-            returns.iter().enumerate().map(|(i, r)| (i as f64, *r)),
-            color.mix(0.25),
-        ))?;
-        c.draw_series(LineSeries::new(
-            moving_average(returns, 20).into_iter().enumerate().map(|(i, r)| (i as f64, r)),
-            color.stroke_width(2),
-        ))?
-        .label(*label)
-        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], color.stroke_width(2)));
+        c.draw_series(LineSeries::new(points.iter().copied(), color.mix(0.25)))?;
+        let returns: Vec<f64> = points.iter().map(|p| p.1).collect();
+        let smooth = points.iter().zip(moving_average(&returns, 20)).map(|(p, r)| (p.0, r));
+        c.draw_series(LineSeries::new(smooth, color.stroke_width(2)))?
+            .label(*label)
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], color.stroke_width(2)));
     }
     c.configure_series_labels().background_style(WHITE.mix(0.8)).border_style(BLACK).draw()?;
     root.present()?;

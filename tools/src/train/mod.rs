@@ -3,6 +3,7 @@
 
 pub mod actor;
 pub mod log;
+pub mod preset;
 
 use std::path::PathBuf;
 
@@ -72,6 +73,10 @@ pub struct Task {
     /// Episode time limit, simulated seconds.
     #[arg(long, default_value_t = 20.0)]
     pub episode_seconds: f32,
+    /// Physics step, milliseconds (default 1; `snake train`'s preset may choose another); the
+    /// control period (20 ms) must be a whole number of them.
+    #[arg(long)]
+    pub physics_ms: Option<f32>,
 }
 
 /// The thesis's defective robot (section 5.1.5), on the yaw joints of modules 3, 5 and 7.
@@ -86,7 +91,11 @@ pub fn thesis_faults() -> Vec<FaultSpec> {
 impl Task {
     /// The environment configuration, validated by building one environment.
     pub fn config(&self) -> Result<EnvConfig, String> {
-        let mut robot = RobotSpec { modules: usize::from(self.modules), ..RobotSpec::default() };
+        let mut robot = RobotSpec {
+            modules: usize::from(self.modules),
+            dt: self.physics_ms.unwrap_or(1.0) * 1e-3,
+            ..RobotSpec::default()
+        };
         robot.surface = SurfaceChoice::Named(self.surface.clone());
         robot.faults = match self.faults.as_str() {
             "none" => Vec::new(),

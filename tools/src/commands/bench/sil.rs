@@ -1,4 +1,4 @@
-//! `snake bench`: speed figures measured side by side in one run.
+//! `snake bench sil`: the firmware in the loop against host-sim alone.
 
 use std::time::Instant;
 
@@ -9,24 +9,15 @@ use snake_sim::run::run_gait;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    #[command(subcommand)]
-    what: What,
-}
-
-#[derive(Debug, clap::Subcommand)]
-enum What {
-    /// Realtime factor of the firmware in the loop against host-sim alone, and the robot-bus load.
-    Sil {
-        /// Modules in the robot.
-        #[arg(long, default_value_t = 9, value_parser = clap::value_parser!(u8).range(4..=63))]
-        modules: u8,
-        /// Simulated seconds per run.
-        #[arg(long, default_value_t = 10.0)]
-        seconds: f64,
-        /// Runs of each, the median is reported.
-        #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..=21))]
-        runs: u32,
-    },
+    /// Modules in the robot.
+    #[arg(long, default_value_t = 9, value_parser = clap::value_parser!(u8).range(4..=63))]
+    modules: u8,
+    /// Simulated seconds per run.
+    #[arg(long, default_value_t = 10.0)]
+    seconds: f64,
+    /// Runs of each, the median is reported.
+    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..=21))]
+    runs: u32,
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -35,7 +26,7 @@ fn median(mut v: Vec<f64>) -> f64 {
 }
 
 pub fn exec(args: &Args) -> Result<(), String> {
-    let What::Sil { modules, seconds, runs } = args.what;
+    let &Args { modules, seconds, runs } = args;
     if !(seconds.is_finite() && seconds > 0.0) {
         return Err(format!("--seconds {seconds}: must be positive"));
     }

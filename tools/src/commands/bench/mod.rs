@@ -1,0 +1,26 @@
+//! `snake bench`: speed figures measured side by side in one run.
+
+mod sil;
+mod train;
+
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    #[command(subcommand)]
+    what: What,
+}
+
+#[derive(Debug, clap::Subcommand)]
+enum What {
+    /// Realtime factor of the firmware in the loop against host-sim alone, and the robot-bus load.
+    Sil(sil::Args),
+    /// The trainer's transitions and updates per second, the thesis's settings against the fast
+    /// ones; with `--minutes`, reward against wall-clock time for both.
+    Train(train::Args),
+}
+
+pub fn exec(args: &Args) -> Result<(), String> {
+    match &args.what {
+        What::Sil(a) => sil::exec(a),
+        What::Train(a) => train::exec(a),
+    }
+}
