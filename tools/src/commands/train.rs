@@ -170,13 +170,17 @@ fn finish(args: &Args, trainer: &Trainer<Crawl>) -> Result<(), String> {
         trainer.steps,
         trainer.agent.updates()
     );
-    println!(
-        "last {} episodes: reward {:.0}, forward speed {:.3} m/s, {:.0} % reached the time limit",
-        last.len(),
-        mean(|r| r.summary.reward),
-        mean(|r| r.summary.forward_speed),
-        100.0 * mean(|r| f64::from(u8::from(r.summary.end.is_some_and(|e| !e.is_failure()))))
-    );
+    if last.is_empty() {
+        println!("no episode has ended yet");
+    } else {
+        println!(
+            "last {} episodes: reward {:.0}, forward speed {:.3} m/s, {:.0} % reached the time limit",
+            last.len(),
+            mean(|r| r.summary.reward),
+            mean(|r| r.summary.forward_speed),
+            100.0 * mean(|r| f64::from(u8::from(r.summary.end.is_some_and(|e| !e.is_failure()))))
+        );
+    }
     println!("{report}");
     println!(
         "wrote episodes.jsonl, reward.svg, checkpoint.safetensors, policy.safetensors, policy.blob in {}",
