@@ -8,16 +8,13 @@ use snake_rl::{Config, Control, EpisodeEnd, Observer, Trainer, UpdateReport};
 use snake_sim::env::Episode;
 
 use crate::train::log::{EpisodeLog, Record, read, write_reward_curves};
-use crate::train::preset::Preset;
-use crate::train::{Crawl, Task, export};
+use crate::train::preset::{Learning, Preset};
+use crate::train::{Crawl, export};
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
     #[command(flatten)]
-    task: Task,
-    /// The algorithm.
-    #[arg(long, default_value = "td3", value_parser = ["td3", "sac"])]
-    algorithm: String,
+    learning: Learning,
     /// The run's transitions, summed over the environments; a resumed run trains up to it.
     #[arg(long, default_value_t = 100_000)]
     steps: u64,
@@ -88,22 +85,17 @@ fn config(args: &Args) -> Result<Config, String> {
             let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
             serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?
         }
-        None => args.preset.config(&args.algorithm),
+        None => args.preset.config(&args.learning.algorithm),
     };
     config.seed = args.seed;
     Ok(config)
-}
-
-/// The task with the preset's physics step unless `--physics-ms` was given.
-fn task(args: &Args) -> Task {
-    Task { physics_ms: Some(args.task.physics_ms.unwrap_or(args.preset.physics_ms())), ..args.task.clone() }
 }
 
 pub fn exec(args: &Args) -> Result<(), String> {
     std::fs::create_dir_all(&args.out).map_err(|e| format!("{}: {e}", args.out.display()))?;
     let checkpoint = args.out.join("checkpoint.safetensors");
     let envs_count = args.envs.map_or(args.preset.envs(), |n| n as usize);
-    let task = task(args);
+    let task = args.preset.task(&args.learning.task);
     let envs = task.envs(envs_count)?;
     let mut trainer = if args.resume {
         Trainer::load(&checkpoint, envs).map_err(|e| format!("{}: {e}", checkpoint.display()))?
@@ -159,9 +151,10 @@ fn keep_log_until(path: &std::path::Path, steps: u64) -> Result<(), String> {
 fn finish(args: &Args, trainer: &Trainer<Crawl>) -> Result<(), String> {
     let records = read(&args.out.join("episodes.jsonl"))?;
     let returns: Vec<f64> = records.iter().map(|r| r.summary.reward).collect();
-    let title = format!("{} on {} modules", args.algorithm.to_uppercase(), args.task.modules);
-    write_reward_curves(&args.out.join("reward.svg"), &title, &[(&args.algorithm, returns)])?;
-    let report = export(&trainer.policy(), &args.task, &args.out)?;
+    let title =
+        format!("{} on {} modules", args.learning.algorithm.to_uppercase(), args.learning.task.modules);
+    write_reward_curves(&args.out.join("reward.svg"), &title, &[(&args.learning.algorithm, returns)])?;
+    let report = export(&trainer.policy(), &args.learning.task, &args.out)?;
     let last: Vec<&Record> = records.iter().rev().take(20).collect();
     let mean = |f: fn(&Record) -> f64| last.iter().map(|r| f(r)).sum::<f64>() / last.len().max(1) as f64;
     println!(

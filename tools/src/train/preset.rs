@@ -4,6 +4,18 @@
 
 use snake_rl::{Algorithm, Config, SacConfig, Td3Config};
 
+use super::Task;
+
+/// What a training run learns: the task and the algorithm (`snake train`, `snake bench train`).
+#[derive(Debug, Clone, clap::Args)]
+pub struct Learning {
+    #[command(flatten)]
+    pub task: Task,
+    /// The algorithm.
+    #[arg(long, default_value = "td3", value_parser = ["td3", "sac"])]
+    pub algorithm: String,
+}
+
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum Preset {
     /// As the thesis trains (SB3's defaults): 2 environments, 1 ms physics, batch 256, one
@@ -37,6 +49,11 @@ impl Preset {
             Self::Thesis => 1.0,
             Self::Fast => 2.0,
         }
+    }
+
+    /// `task` on this preset's physics step, unless the task gives its own.
+    pub fn task(self, task: &Task) -> Task {
+        Task { physics_ms: Some(task.physics_ms.unwrap_or(self.physics_ms())), ..task.clone() }
     }
 
     /// The learner's hyperparameters for `algorithm` (`td3` or `sac`).

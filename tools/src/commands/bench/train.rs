@@ -10,16 +10,13 @@ use snake_rl::{Control, EpisodeEnd, Observer, Trainer};
 use snake_sim::env::{Episode, SnakeEnv};
 
 use crate::train::log::{moving_average, write_curves};
-use crate::train::preset::Preset;
+use crate::train::preset::{Learning, Preset};
 use crate::train::{Crawl, Task, rollout};
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
     #[command(flatten)]
-    task: Task,
-    /// The algorithm.
-    #[arg(long, default_value = "td3", value_parser = ["td3", "sac"])]
-    algorithm: String,
+    learning: Learning,
     /// Wall-clock seconds each preset is timed for, after its warm-up.
     #[arg(long, default_value_t = 20.0)]
     seconds: f64,
@@ -29,7 +26,7 @@ pub struct Args {
     /// Seed of the training runs.
     #[arg(long, default_value_t = 0)]
     seed: u64,
-    /// Where the plot goes.
+    /// Where the plots go.
     #[arg(long, default_value = "target/bench-train")]
     out: PathBuf,
 }
@@ -38,9 +35,8 @@ const PRESETS: [Preset; 2] = [Preset::Thesis, Preset::Fast];
 
 /// A trainer for `preset` on the task.
 fn trainer(args: &Args, preset: Preset) -> Result<Trainer<Crawl>, String> {
-    let task =
-        Task { physics_ms: Some(args.task.physics_ms.unwrap_or(preset.physics_ms())), ..args.task.clone() };
-    let config = snake_rl::Config { seed: args.seed, ..preset.config(&args.algorithm) };
+    let task = preset.task(&args.learning.task);
+    let config = snake_rl::Config { seed: args.seed, ..preset.config(&args.learning.algorithm) };
     Trainer::new(config, task.envs(preset.envs())?).map_err(|e| e.to_string())
 }
 
@@ -92,8 +88,8 @@ struct Evaluation {
 const EVAL_EPISODES: u64 = 10;
 
 fn evaluate(args: &Args, policy: &snake_rl::Policy) -> Result<Evaluation, String> {
-    let mut env =
-        SnakeEnv::new(Task { physics_ms: None, ..args.task.clone() }.config()?).map_err(|e| e.to_string())?;
+    let mut env = SnakeEnv::new(Task { physics_ms: None, ..args.learning.task.clone() }.config()?)
+        .map_err(|e| e.to_string())?;
     let episodes = (0..EVAL_EPISODES)
         .map(|k| rollout(&mut env, 1_000_000 + k, &mut |o| policy.act(o), |_| {}).map(|r| r.0))
         .collect::<Result<Vec<_>, _>>()?;
@@ -130,20 +126,20 @@ pub fn exec(args: &Args) -> Result<(), String> {
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     println!(
         "{} on {} modules, {cores} cores, each preset timed for {} s after its warm-up",
-        args.algorithm.to_uppercase(),
-        args.task.modules,
+        args.learning.algorithm.to_uppercase(),
+        args.learning.task.modules,
         args.seconds
     );
     println!("preset  envs  physics  batch  transitions/update  n-step  transitions/s  updates/s");
     let mut rates = Vec::new();
     for preset in PRESETS {
         let r = rate(args, preset)?;
-        let c = preset.config(&args.algorithm);
+        let c = preset.config(&args.learning.algorithm);
         println!(
             "{:<6}  {:>4}  {:>4} ms  {:>5}  {:>18}  {:>6}  {:>13.0}  {:>9.0}",
             preset.name(),
             preset.envs(),
-            args.task.physics_ms.unwrap_or(preset.physics_ms()),
+            args.learning.task.physics_ms.unwrap_or(preset.physics_ms()),
             c.batch_size,
             c.train_freq as f64 / c.gradient_steps.max(1) as f64,
             c.n_step,
@@ -189,7 +185,8 @@ pub fn exec(args: &Args) -> Result<(), String> {
         rewards.push((preset.name(), c.rewards));
         speeds.push((preset.name(), c.speeds));
     }
-    let what = format!("{} on {} modules", args.algorithm.to_uppercase(), args.task.modules);
+    let what =
+        format!("{} on {} modules", args.learning.algorithm.to_uppercase(), args.learning.task.modules);
     for (file, y, runs) in
         [("reward-time.svg", "episode reward", rewards), ("speed-time.svg", "forward speed, m/s", speeds)]
     {
