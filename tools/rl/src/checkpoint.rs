@@ -184,7 +184,6 @@ impl<E: Env> Trainer<E> {
             adam_steps: parts(&mut agent).adams.iter().map(|(_, a)| a.steps).collect(),
             replay: self.buffer.cursor(),
         };
-        let mut buffer = self.buffer.clone();
         let json =
             |v: Result<String, serde_json::Error>| v.map_err(|e| CheckpointError::Metadata(e.to_string()));
         let metadata = HashMap::from([
@@ -195,7 +194,7 @@ impl<E: Env> Trainer<E> {
         let mut parts = parts(&mut agent);
         let mut arrays: Vec<(String, &Vec<f32>)> =
             parts.arrays().into_iter().map(|(n, v)| (n, &*v)).collect();
-        arrays.extend(buffer.columns().into_iter().map(|(n, v)| (format!("replay.{n}"), &*v)));
+        arrays.extend(self.buffer.columns().into_iter().map(|(n, v)| (format!("replay.{n}"), v)));
         arrays.extend(self.slots.iter().enumerate().map(|(i, s)| (format!("slot{i}.actions"), &s.actions)));
         let data: Vec<(String, Vec<u8>)> = arrays
             .into_iter()
@@ -259,7 +258,7 @@ impl<E: Env> Trainer<E> {
         }
         let tensor = |name: &str| read(&tensors, name).map(|(_, v)| v).map_err(CheckpointError::Tensors);
         let mut buffer = ReplayBuffer::new(state.sizes.observation, state.sizes.action, config.buffer_size);
-        for (name, column) in buffer.columns() {
+        for (name, column) in buffer.columns_mut() {
             *column = tensor(&format!("replay.{name}"))?;
         }
         buffer.restore_cursor(state.replay).map_err(CheckpointError::Metadata)?;

@@ -81,7 +81,18 @@ impl ReplayBuffer {
     }
 
     /// The stored columns by name, for checkpoints.
-    pub(crate) fn columns(&mut self) -> [(&'static str, &mut Vec<f32>); 5] {
+    pub(crate) fn columns(&self) -> [(&'static str, &Vec<f32>); 5] {
+        [
+            ("observations", &self.observations),
+            ("actions", &self.actions),
+            ("rewards", &self.rewards),
+            ("next_observations", &self.next_observations),
+            ("discounts", &self.discounts),
+        ]
+    }
+
+    /// [`Self::columns`] to fill from a checkpoint, before [`Self::restore_cursor`].
+    pub(crate) fn columns_mut(&mut self) -> [(&'static str, &mut Vec<f32>); 5] {
         [
             ("observations", &mut self.observations),
             ("actions", &mut self.actions),
@@ -96,18 +107,12 @@ impl ReplayBuffer {
         (self.len, self.next)
     }
 
-    /// Sets the cursor after [`Self::columns`] were filled; an error if they do not hold `len`
+    /// Sets the cursor after [`Self::columns_mut`] were filled; an error if they do not hold `len`
     /// transitions or the cursor is outside the capacity.
     pub(crate) fn restore_cursor(&mut self, (len, next): (usize, usize)) -> Result<(), String> {
         let (o, a) = (self.observation_len, self.action_len);
         let lengths = [len * o, len * a, len, len * o, len];
-        let found = [
-            self.observations.len(),
-            self.actions.len(),
-            self.rewards.len(),
-            self.next_observations.len(),
-            self.discounts.len(),
-        ];
+        let found = self.columns().map(|(_, v)| v.len());
         if len > self.capacity
             || next >= self.capacity
             || (len < self.capacity && next != len)
