@@ -1,8 +1,10 @@
 #!/usr/bin/env bash
-# The thesis's experiments (docs/EXPERIMENTS.md): `bash experiments/run.sh N` runs experiment N (1-5),
-# `bash experiments/run.sh all` every one. Training runs go to target/exp/; what ships (policies,
-# evaluation reports, plots) to experiments/. The runs use the thesis's settings (`--preset
-# thesis`); an interrupted script run again resumes each run from its last checkpoint.
+# The thesis's experiments (docs/EXPERIMENTS.md): `bash experiments/run.sh N` runs experiment N (1-6),
+# `bash experiments/run.sh all` every one, `bash experiments/run.sh quantize` re-quantizes every shipped
+# float policy on its training task (after a change of the blob format). Training runs go to target/exp/; what ships (policies,
+# evaluation reports, plots) to experiments/. Experiments 1-5 use the thesis's settings (`--preset
+# thesis`), experiment 6 the default `fast` preset with 3 seeds per robot; an interrupted script run
+# again resumes each run from its last checkpoint.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo build --release -q -p snake-tools
@@ -10,12 +12,12 @@ snake=target/release/snake
 runs=target/exp
 mkdir -p "$runs"
 
-train() { # NAME ARGS...: one training run, its policy and reward curve shipped. A run with a
+train() { # PRESET NAME ARGS...: one training run, its policy and reward curve shipped. A run with a
   # checkpoint resumes (after an interruption it goes on bit for bit; a finished one only exports).
-  local name=$1; shift
+  local preset=$1 name=$2; shift 2
   local resume=()
   [ -f "$runs/$name/checkpoint.safetensors" ] && resume=(--resume)
-  "$snake" train --preset thesis --out "$runs/$name" "${resume[@]}" "$@"
+  "$snake" train --preset "$preset" --out "$runs/$name" "${resume[@]}" "$@"
   mkdir -p "experiments/$name"
   cp "$runs/$name"/{policy.safetensors,policy.blob,reward.svg,config.json} "experiments/$name/"
 }
@@ -29,8 +31,8 @@ evaluate() { # NAME OUT ARGS...: K episodes of a shipped policy, float and quant
 
 case "${1:-all}" in
   1|all)
-    train td3-n9-zero --algorithm td3 --modules 9 --randomise 0 --steps 150000 --seed 1
-    train sac-n9-zero --algorithm sac --modules 9 --randomise 0 --steps 150000 --seed 1
+    train thesis td3-n9-zero --algorithm td3 --modules 9 --randomise 0 --steps 150000 --seed 1
+    train thesis sac-n9-zero --algorithm sac --modules 9 --randomise 0 --steps 150000 --seed 1
     "$snake" curves --title "SAC and TD3, 9 modules, zero initial states (fig. 5.1)" \
       --out experiments/fig-5.1-sac-td3.svg TD3="$runs/td3-n9-zero" SAC="$runs/sac-n9-zero"
     evaluate td3-n9-zero eval --modules 9 --randomise 0 --episodes 5
@@ -38,15 +40,15 @@ case "${1:-all}" in
     ;;&
   2|all)
     for n in 5 7 9; do
-      train "td3-n$n" --algorithm td3 --modules "$n" --randomise 0.5 --steps "$([ "$n" = 9 ] && echo 100000 || echo 80000)" --seed 2
+      train thesis "td3-n$n" --algorithm td3 --modules "$n" --randomise 0.5 --steps "$([ "$n" = 9 ] && echo 100000 || echo 80000)" --seed 2
       # The 9-module run goes on from its checkpoint to 250,000 transitions.
-      [ "$n" = 9 ] && train td3-n9 --algorithm td3 --modules 9 --randomise 0.5 --steps 250000 --seed 2
+      [ "$n" = 9 ] && train thesis td3-n9 --algorithm td3 --modules 9 --randomise 0.5 --steps 250000 --seed 2
       evaluate "td3-n$n" eval-zero --modules "$n" --randomise 0 --episodes 5
       evaluate "td3-n$n" eval-random --modules "$n" --randomise 1 --episodes 10
     done
     ;;&
   3|all)
-    train td3-n11-defective --algorithm td3 --modules 11 --faults thesis --randomise 0.5 --steps 100000 --seed 3
+    train thesis td3-n11-defective --algorithm td3 --modules 11 --faults thesis --randomise 0.5 --steps 100000 --seed 3
     evaluate td3-n11-defective eval --modules 11 --faults thesis --randomise 0.5 --episodes 10
     ;;&
   4|all)
@@ -56,6 +58,32 @@ case "${1:-all}" in
     ;;&
   5|all)
     "$snake" gait-search --modules 9 --out experiments/gait-search-n9
+    ;;&
+  6|all)
+    # Issue 15: 5, 7 and 9 modules and the defective robot, 3 seeds each, evaluated from randomised
+    # starts (probability 1, 20 episodes); the 7-module policies on the unseen surfaces.
+    for seed in 1 2 3; do
+      for n in 9 5 7; do
+        train fast "fast-n$n-s$seed" --modules "$n" --steps 600000 --seed "$seed"
+        evaluate "fast-n$n-s$seed" eval-random --modules "$n" --randomise 1 --episodes 20
+      done
+      train fast "fast-n11-defective-s$seed" --modules 11 --faults thesis --steps 600000 --seed "$seed"
+      evaluate "fast-n11-defective-s$seed" eval-random --modules 11 --faults thesis --randomise 1 --episodes 20
+      for s in unseen-1 unseen-2 unseen-3; do
+        evaluate "fast-n7-s$seed" "$s" --modules 7 --surface "$s" --randomise 1 --episodes 20
+      done
+    done
     ;;
-  *) echo "usage: $0 1|2|3|4|5|all" >&2; exit 2 ;;
+  quantize)
+    requantize() { # NAME TASK...: the blob again from the shipped float weights, as `snake train` exports it
+      local name=$1; shift
+      "$snake" quantize --weights "experiments/$name/policy.safetensors" --rollouts 4 \
+        --out "experiments/$name/policy.blob" "$@"
+    }
+    requantize td3-n9-zero --modules 9 --randomise 0
+    requantize sac-n9-zero --modules 9 --randomise 0
+    for n in 5 7 9; do requantize "td3-n$n" --modules "$n" --randomise 0.5; done
+    requantize td3-n11-defective --modules 11 --faults thesis --randomise 0.5
+    ;;
+  *) echo "usage: $0 1|2|3|4|5|6|all|quantize" >&2; exit 2 ;;
 esac

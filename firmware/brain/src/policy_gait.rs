@@ -25,8 +25,8 @@ use crate::brain::Brain;
 use crate::roles::Lie;
 
 /// Bus inbox of [`Brain::new`]: the largest blob (16 modules, 64x64 hidden layers, every varint at
-/// its longest) is 12,609 bytes (test).
-pub const POLICY_BLOB_BYTES: usize = 13 * 1024;
+/// its longest) is 23,903 bytes (test).
+pub const POLICY_BLOB_BYTES: usize = 24 * 1024;
 
 /// Why a period with a policy ran the serpenoid.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -122,7 +122,7 @@ impl<const BLOB: usize> Brain<BLOB> {
     }
 
     /// Checks `blob` (in flash, or anywhere the caller has it) for this brain's module count and
-    /// widens it into `store` (`snake_policy::MAX_WEIGHTS` entries always do); a refusal is counted.
+    /// unpacks it into `store` (`snake_policy::MAX_WEIGHTS` entries always do); a refusal is counted.
     pub fn load_policy<'w>(&mut self, blob: &[u8], store: &'w mut [i16]) -> Result<Policy<'w>, BlobError> {
         let loaded = Policy::load(blob, self.config.modules, store);
         self.count_refusal(loaded)

@@ -17,7 +17,7 @@ use crate::policy::{LAYERS, Policy};
 pub const MAGIC: [u8; 4] = *b"SNKP";
 /// Format version this firmware reads; bumped whenever the layout, the arithmetic or the observation
 /// normalisation changes meaning.
-pub const VERSION: u16 = 1;
+pub const VERSION: u16 = 2;
 
 const CRC_BYTES: usize = 4;
 
@@ -95,7 +95,7 @@ pub fn encode(modules: u8, layers: &[Layer<'_>; LAYERS], buf: &mut [u8]) -> Resu
 
 impl<'w> Policy<'w> {
     /// Checks `blob` and returns the policy it holds, if it is for a snake of `modules` modules, with
-    /// its weights widened into `store` (see [`Policy::new`]).
+    /// its weights unpacked into `store` (see [`Policy::new`]).
     pub fn load(blob: &[u8], modules: u8, store: &'w mut [i16]) -> Result<Self, BlobError> {
         let (n, layers) = decode(blob)?;
         let policy = Policy::new(n, &layers, store)?;

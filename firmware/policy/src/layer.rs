@@ -1,19 +1,21 @@
-//! One fully connected layer: int8 weights with a scale per output channel, int16 activations
-//! (zero point 0), int32 accumulators, and TFLM requantisation of each output.
+//! One fully connected layer: int16 weights with a scale per output channel, int16 activations
+//! (zero point 0), int64 accumulators, and TFLM requantisation of each output.
 
 use serde::{Deserialize, Serialize};
 
 use crate::blob::BlobError;
 use crate::kernel::{Kernel, ROW_ALIGN};
-use crate::requant::{Prepared, Requant};
+use crate::requant::{ACC_LIMIT, Prepared, Requant};
 use crate::tanh::tanh_q15;
 
 /// Widest hidden layer the firmware's buffers hold.
 pub const MAX_HIDDEN: usize = 64;
 
 /// Largest |bias|. With it, `bias + sum(w * x)` over at most 93 inputs stays below
-/// 2^30 + 93 * 2^7 * 2^15 < 2^31, so the accumulator cannot overflow.
-pub const BIAS_LIMIT: i32 = 1 << 30;
+/// 2^46 + 93 * 2^15 * 2^15 < 2^47, the accumulators the requantisation takes.
+pub const BIAS_LIMIT: i64 = 1 << 46;
+
+const _: () = assert!(BIAS_LIMIT + crate::obs::MAX_OBSERVATION as i64 * (1 << 30) < ACC_LIMIT);
 
 /// What follows a layer's requantisation.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -32,10 +34,10 @@ pub struct Layer<'a> {
     pub inputs: u16,
     /// Output width (channels).
     pub outputs: u16,
-    /// Weights, int8 as two's-complement bytes, row-major: `outputs` rows of `inputs`.
+    /// Weights, int16 little-endian, row-major: `outputs` rows of `inputs`.
     pub weights: &'a [u8],
     /// Bias of each output channel, in accumulator units.
-    pub bias: heapless::Vec<i32, MAX_HIDDEN>,
+    pub bias: heapless::Vec<i64, MAX_HIDDEN>,
     /// Requantisation of each output channel: accumulator to output units.
     pub scale: heapless::Vec<Requant, MAX_HIDDEN>,
 }
@@ -46,7 +48,7 @@ impl Layer<'_> {
         let outputs = usize::from(self.outputs);
         if usize::from(self.inputs) != inputs
             || !(1..=MAX_HIDDEN).contains(&outputs)
-            || self.weights.len() != inputs * outputs
+            || self.weights.len() != 2 * inputs * outputs
             || self.bias.len() != outputs
             || self.scale.len() != outputs
         {
@@ -69,14 +71,13 @@ pub(crate) const fn stride(inputs: usize) -> usize {
     inputs.next_multiple_of(ROW_ALIGN)
 }
 
-/// A checked layer as inference runs it: the int8 weights widened to int16 once, at load, so the
-/// inner loop multiplies 16-bit pairs (two MACs per `SMLAD` on a Cortex-M4, as CMSIS-NN's kernels
-/// do), in rows of [`stride`].
+/// A checked layer as inference runs it: the weights unpacked once, at load, into aligned int16 rows
+/// of [`stride`], so the inner loop multiplies 16-bit pairs (two MACs per `SMLALD` on a Cortex-M4).
 #[derive(Clone, Debug, PartialEq)]
 pub(crate) struct Dense<'w> {
     stride: usize,
     weights: &'w [i16],
-    bias: heapless::Vec<i32, MAX_HIDDEN>,
+    bias: heapless::Vec<i64, MAX_HIDDEN>,
     scale: heapless::Vec<Prepared, MAX_HIDDEN>,
 }
 
@@ -86,14 +87,14 @@ impl<'w> Dense<'w> {
         stride(layer.inputs.into()) * usize::from(layer.outputs)
     }
 
-    /// `layer` (already checked) with its weights widened into `store`, of [`Dense::store_len`].
-    pub(crate) fn widen(layer: &Layer<'_>, store: &'w mut [i16]) -> Self {
+    /// `layer` (already checked) with its weights unpacked into `store`, of [`Dense::store_len`].
+    pub(crate) fn unpack(layer: &Layer<'_>, store: &'w mut [i16]) -> Self {
         let inputs = usize::from(layer.inputs);
         let stride = stride(inputs);
-        for (row, bytes) in store.chunks_exact_mut(stride).zip(layer.weights.chunks_exact(inputs)) {
+        for (row, bytes) in store.chunks_exact_mut(stride).zip(layer.weights.chunks_exact(2 * inputs)) {
             let (values, pad) = row.split_at_mut(inputs);
-            for (w, &b) in values.iter_mut().zip(bytes) {
-                *w = i16::from(b as i8);
+            for (w, pair) in values.iter_mut().zip(bytes.as_chunks::<2>().0) {
+                *w = i16::from_le_bytes(*pair);
             }
             pad.fill(0);
         }
@@ -120,7 +121,7 @@ impl<'w> Dense<'w> {
         &self,
         kernel: &impl Kernel,
         x: &[i16],
-        acc: &mut [i32],
+        acc: &mut [i64],
         y: &mut [i16],
         activation: Activation,
     ) {

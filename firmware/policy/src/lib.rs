@@ -4,17 +4,17 @@
 //! # Arithmetic
 //!
 //! The actor is `6N-3 -> H1 (ReLU) -> H2 (ReLU) -> N-1 (tanh)`, `H1, H2 <= MAX_HIDDEN`. Weights are
-//! int8 with a scale per output channel, activations int16 with zero point 0, accumulators int32,
-//! and each output is requantised as TensorFlow Lite Micro and CMSIS-NN do (a Q31 mantissa and a
-//! shift, [`requant`]). The observation enters in Q15 ([`obs`]); the output layer's pre-activation is
+//! int16 with a scale per output channel, activations int16 with zero point 0, accumulators int64,
+//! and each output is requantised as TensorFlow Lite Micro does for int16 activations (a mantissa
+//! and a shift, [`requant`]). The observation enters in Q15 ([`obs`]); the output layer's pre-activation is
 //! Q3.12 and goes through an integer tanh ([`tanh`]) to a Q15 action ([`action`]). No float, no
 //! allocation, no panic: every target computes the same bits, checked against golden vectors on x86
 //! and on a Cortex-M4 under QEMU (`firmware/ports/qemu`).
 //!
 //! # Blobs
 //!
-//! [`Policy::load`] checks a blob ([`blob`]) and widens its int8 weights into an int16 store the
-//! caller owns (so the inner loop is two MACs per `SMLAD` on the Cortex-M4); [`Policy::act`] runs it
+//! [`Policy::load`] checks a blob ([`blob`]) and unpacks its weights into an aligned int16 store the
+//! caller owns (so the inner loop is two MACs per `SMLALD` on the Cortex-M4); [`Policy::act`] runs it
 //! with activation buffers the caller owns ([`Scratch`]). The quantizer (`snake quantize`) writes blobs.
 #![cfg_attr(not(test), no_std)]
 #![cfg_attr(test, allow(clippy::unwrap_used, clippy::expect_used, clippy::panic, clippy::indexing_slicing))]

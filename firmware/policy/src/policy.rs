@@ -21,10 +21,10 @@ pub type Actions = heapless::Vec<i16, MAX_ACTIONS>;
 pub struct ObservationLength;
 
 /// Activation buffers the caller owns, so the policy itself stays immutable. Every field's size is a
-/// multiple of 4 bytes and the i32 field aligns the struct, so each buffer starts 4-byte aligned.
+/// multiple of 8 bytes and the i64 field aligns the struct, so each buffer starts 8-byte aligned.
 #[derive(Clone, Debug)]
 pub struct Scratch {
-    acc: [i32; MAX_HIDDEN],
+    acc: [i64; MAX_HIDDEN],
     input: [i16; stride(MAX_OBSERVATION)],
     a: [i16; MAX_HIDDEN],
     b: [i16; MAX_HIDDEN],
@@ -48,8 +48,8 @@ impl Default for Scratch {
     }
 }
 
-/// A checked quantized actor. Its weights live, widened to int16, in a store the caller owns (the
-/// blob itself can be dropped once loaded).
+/// A checked quantized actor. Its weights live, unpacked into aligned rows, in a store the caller
+/// owns (the blob itself can be dropped once loaded).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Policy<'w> {
     layout: Layout,
@@ -59,7 +59,7 @@ pub struct Policy<'w> {
 impl<'w> Policy<'w> {
     /// The actor of an N-module snake from its layers, with the checks a loaded blob gets: the
     /// first layer takes 6N-3 inputs, each layer takes the previous one's outputs, the last gives
-    /// N-1, and every width, scale and bias is in range. The weights are widened into `store`,
+    /// N-1, and every width, scale and bias is in range. The weights are unpacked into `store`,
     /// which needs one entry per weight plus the padding of each row to a multiple of `ROW_ALIGN` values
     /// ([`MAX_WEIGHTS`] always do); inference runs fastest with a 4-byte aligned store.
     pub fn new(modules: u8, layers: &[Layer<'_>; LAYERS], store: &'w mut [i16]) -> Result<Self, BlobError> {
@@ -76,7 +76,7 @@ impl<'w> Policy<'w> {
         let (s1, rest) = store.split_at_mut_checked(Dense::store_len(l1)).ok_or(BlobError::NoRoom)?;
         let (s2, rest) = rest.split_at_mut_checked(Dense::store_len(l2)).ok_or(BlobError::NoRoom)?;
         let (s3, _) = rest.split_at_mut_checked(Dense::store_len(l3)).ok_or(BlobError::NoRoom)?;
-        let layers = [Dense::widen(l1, s1), Dense::widen(l2, s2), Dense::widen(l3, s3)];
+        let layers = [Dense::unpack(l1, s1), Dense::unpack(l2, s2), Dense::unpack(l3, s3)];
         Ok(Self { layout, layers })
     }
 

@@ -2,11 +2,10 @@
 
 use std::path::PathBuf;
 
-use snake_policy::{Layout, MAX_WEIGHTS};
-
 use crate::quantize::actor::FloatActor;
-use crate::quantize::quantizer::{QuantLayer, action_error, quantize};
+use crate::quantize::quantizer::{MAX_ACTION_ERROR, QuantLayer, quantize_checked};
 use crate::quantize::random_observations;
+use crate::train::{Task, rollout_observations};
 
 #[derive(Debug, clap::Args)]
 #[command(group = clap::ArgGroup::new("source").required(true))]
@@ -20,16 +19,21 @@ pub struct Args {
     /// Hidden widths of the random actor.
     #[arg(long, value_delimiter = ',', default_values_t = [64usize, 64])]
     hidden: Vec<usize>,
-    /// Number of modules N (observation 6N-3, actions N-1).
-    #[arg(long, value_parser = clap::value_parser!(u8).range(2..=16))]
-    modules: u8,
+    /// The robot (N: observation 6N-3, actions N-1) and, with `--rollouts`, the task it runs.
+    #[command(flatten)]
+    task: Task,
+    /// Calibrate on the observations of the float actor on the task in this many episodes from rest
+    /// and as many from randomised states, and measure the error on as many others (what `snake
+    /// train` does), instead of on random in-range observations (0).
+    #[arg(long, default_value_t = 0)]
+    rollouts: u64,
     /// Where to write the blob.
     #[arg(long)]
     out: PathBuf,
-    /// Random in-range observations to calibrate the activation scales on.
+    /// Random in-range observations to calibrate the activation scales on (without `--rollouts`).
     #[arg(long, default_value_t = 1000)]
     calibration: usize,
-    /// Random in-range observations to measure the action error on.
+    /// Random in-range observations to measure the action error on (without `--rollouts`).
     #[arg(long, default_value_t = 10_000)]
     observations: usize,
     /// Seed of the calibration and evaluation observations.
@@ -40,12 +44,12 @@ pub struct Args {
     #[arg(long)]
     save_float: Option<PathBuf>,
     /// Refuse the result (exit 1, no blob) if the largest action error reaches this.
-    #[arg(long, default_value_t = 0.02)]
+    #[arg(long, default_value_t = MAX_ACTION_ERROR)]
     max_error: f64,
 }
 
 pub fn exec(args: &Args) -> Result<(), String> {
-    let layout = Layout::new(args.modules).map_err(|_| "modules out of range".to_string())?;
+    let layout = args.task.layout()?;
     let actor = match (&args.weights, args.random_init) {
         (Some(path), _) => {
             let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
@@ -60,27 +64,38 @@ pub fn exec(args: &Args) -> Result<(), String> {
     if let Some(path) = &args.save_float {
         std::fs::write(path, actor.to_safetensors()?).map_err(|e| format!("{}: {e}", path.display()))?;
     }
-    let q = quantize(&actor, &random_observations(layout, args.calibration, args.seed))?;
+    let (calibration, evaluation, source) = if args.rollouts > 0 {
+        let k = args.rollouts;
+        let calibration = rollout_observations(&actor, &args.task, 0..k)?;
+        (
+            calibration,
+            rollout_observations(&actor, &args.task, k..2 * k)?,
+            format!("rollout observations of {} episodes", 2 * k),
+        )
+    } else {
+        let calibration = random_observations(layout, args.calibration, args.seed);
+        (
+            calibration,
+            random_observations(layout, args.observations, args.seed + 1),
+            "random observations".into(),
+        )
+    };
+    let q = quantize_checked(&actor, &calibration, &evaluation, args.max_error)?;
     println!(
         "layer  in  out  input scale   weight scale (min..max)   output scale   shift (min..max)  clamped biases"
     );
-    for (l, layer) in q.layers.iter().enumerate() {
+    for (l, layer) in q.quantized.layers.iter().enumerate() {
         print_layer(l, layer);
     }
-    let mut store = vec![0; MAX_WEIGHTS];
-    let policy = q.policy(&mut store)?;
-    let blob = q.blob()?;
-    let observations = random_observations(layout, args.observations, args.seed + 1);
-    let e = action_error(&actor, &policy, &observations)?;
     println!(
-        "action error, float vs quantized, {} observations ({} actions): mean {:.6}, max {:.6}",
-        args.observations, e.actions, e.mean, e.max
+        "action error, float vs quantized, {} {source} ({} actions): mean {:.6}, max {:.6}",
+        evaluation.len(),
+        q.error.actions,
+        q.error.mean,
+        q.error.max
     );
-    println!("blob: {} bytes, {} multiply-accumulates per inference", blob.len(), policy.macs());
-    if e.max >= args.max_error {
-        return Err(format!("largest action error {:.6} reaches --max-error {}", e.max, args.max_error));
-    }
-    std::fs::write(&args.out, &blob).map_err(|e| format!("{}: {e}", args.out.display()))?;
+    println!("blob: {} bytes, {} multiply-accumulates per inference", q.blob.len(), q.macs);
+    std::fs::write(&args.out, &q.blob).map_err(|e| format!("{}: {e}", args.out.display()))?;
     println!("wrote {}", args.out.display());
     Ok(())
 }

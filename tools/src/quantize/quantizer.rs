@@ -1,5 +1,5 @@
-//! Float actor -> integer policy: per-output-channel int8 weights, int16 activations whose scales
-//! come from a calibration set, int32 biases, TFLM multipliers.
+//! Float actor -> integer policy: per-output-channel int16 weights, int16 activations whose scales
+//! come from a calibration set, int64 biases, TFLM multipliers.
 
 use snake_policy::blob::encode;
 use snake_policy::requant::{MANTISSA_MIN, SHIFT_MAX, SHIFT_MIN};
@@ -11,16 +11,20 @@ use super::actor::FloatActor;
 pub const OBSERVATION_SCALE: f64 = 1.0 / 32768.0;
 /// Scale of the output layer's pre-activation: Q3.12, what the integer tanh takes.
 pub const PRE_TANH_SCALE: f64 = 1.0 / 4096.0;
-/// Head-room over the largest hidden activation seen in calibration.
-pub const CALIBRATION_MARGIN: f64 = 1.25;
+/// Head-room over the largest hidden activation seen in calibration. A trained actor's episodes
+/// differ: held-out ones reached 1.34 times the calibration peak of 4 episodes (td3-n11-defective,
+/// layer 1), where a saturated activation cost 0.088 of action error. A factor of 2 costs one bit of
+/// the 15 and about 0.001 of error.
+pub const CALIBRATION_MARGIN: f64 = 2.0;
 
 /// One quantized layer and the real scales it was made with.
 #[derive(Clone, Debug, PartialEq)]
 pub struct QuantLayer {
     pub inputs: usize,
     pub outputs: usize,
+    /// int16, little-endian.
     pub weights: Vec<u8>,
-    pub bias: Vec<i32>,
+    pub bias: Vec<i64>,
     pub scale: Vec<Requant>,
     pub input_scale: f64,
     pub weight_scales: Vec<f64>,
@@ -66,10 +70,13 @@ pub fn quantize_multiplier(m: f64) -> Option<Requant> {
         .then_some(Requant { multiplier: mantissa as i32, shift: exponent as i8 })
 }
 
-/// The weight scale of one output channel: `max |w| / 127`, or 1 for an all-zero row.
+/// Largest weight magnitude: symmetric, so that -w quantizes to -q.
+const WEIGHT_MAX: f64 = i16::MAX as f64;
+
+/// The weight scale of one output channel: `max |w| / 32767`, or 1 for an all-zero row.
 fn weight_scale(row: &[f32]) -> f64 {
     let max = row.iter().fold(0f64, |m, &w| m.max(f64::from(w.abs())));
-    if max > 0.0 { max / 127.0 } else { 1.0 }
+    if max > 0.0 { max / WEIGHT_MAX } else { 1.0 }
 }
 
 /// Quantizes `actor`, choosing each hidden layer's activation scale from its largest output over
@@ -110,14 +117,14 @@ pub fn quantize(actor: &FloatActor, calibration: &[Vec<f32>]) -> Result<Quantize
             };
             for (row, &b) in layer.weight.chunks_exact(layer.inputs).zip(&layer.bias) {
                 let ws = weight_scale(row);
-                q.weights.extend(
-                    row.iter().map(|&w| (f64::from(w) / ws).round().clamp(-127.0, 127.0) as i8 as u8),
-                );
+                q.weights.extend(row.iter().flat_map(|&w| {
+                    ((f64::from(w) / ws).round().clamp(-WEIGHT_MAX, WEIGHT_MAX) as i16).to_le_bytes()
+                }));
                 let acc_scale = input_scale * ws;
                 let bias = (f64::from(b) / acc_scale).round();
-                let limit = f64::from(BIAS_LIMIT);
+                let limit = BIAS_LIMIT as f64;
                 q.clamped_biases += usize::from(bias.abs() > limit);
-                q.bias.push(bias.clamp(-limit, limit) as i32);
+                q.bias.push(bias.clamp(-limit, limit) as i64);
                 let m = acc_scale / output_scale;
                 q.scale.push(
                     quantize_multiplier(m)
@@ -148,7 +155,7 @@ impl Quantized {
         layers.try_into().map_err(|_| format!("the actor has {LAYERS} layers"))
     }
 
-    /// The checked policy, its weights widened into `store`.
+    /// The checked policy, its weights unpacked into `store`.
     pub fn policy<'w>(&self, store: &'w mut [i16]) -> Result<Policy<'w>, String> {
         Policy::new(self.modules, &self.layers()?, store)
             .map_err(|e| format!("refused by the policy checks: {e:?}"))
@@ -157,14 +164,52 @@ impl Quantized {
     /// The blob, after checking that it loads.
     pub fn blob(&self) -> Result<Vec<u8>, String> {
         let layers = self.layers()?;
-        let macs: usize = self.layers.iter().map(|l| l.weights.len()).sum();
-        let mut buf = vec![0; macs + 16 * self.layers.iter().map(|l| l.outputs).sum::<usize>() + 64];
+        let weight_bytes: usize = self.layers.iter().map(|l| l.weights.len()).sum();
+        let mut buf = vec![0; weight_bytes + 16 * self.layers.iter().map(|l| l.outputs).sum::<usize>() + 64];
         let len = encode(self.modules, &layers, &mut buf).map_err(|_| "blob buffer too small".to_string())?;
         buf.truncate(len);
         Policy::load(&buf, self.modules, &mut vec![0; MAX_WEIGHTS])
             .map_err(|e| format!("the blob does not load: {e:?}"))?;
         Ok(buf)
     }
+}
+
+/// The largest float-versus-quantized action error a blob may have (issue 15: on rollout
+/// observations), unless the user sets another.
+pub const MAX_ACTION_ERROR: f64 = 0.02;
+
+/// A blob that passed the error bound, with what was measured on the way.
+#[derive(Clone, Debug)]
+pub struct Checked {
+    pub quantized: Quantized,
+    pub blob: Vec<u8>,
+    pub error: ActionError,
+    pub macs: usize,
+}
+
+/// Quantizes `actor` on `calibration`, measures the action error on `evaluation`, and refuses the
+/// result when the largest error reaches `max_error`: a blob that drives the robot differently from
+/// the network it was trained as is never written.
+pub fn quantize_checked(
+    actor: &FloatActor,
+    calibration: &[Vec<f32>],
+    evaluation: &[Vec<f32>],
+    max_error: f64,
+) -> Result<Checked, String> {
+    let quantized = quantize(actor, calibration)?;
+    let mut store = vec![0; MAX_WEIGHTS];
+    let policy = quantized.policy(&mut store)?;
+    let error = action_error(actor, &policy, evaluation)?;
+    if error.max >= max_error {
+        return Err(format!(
+            "the quantized actor's largest action error, {:.6} (mean {:.6}) over {} actions, reaches the bound \
+             {max_error}: no blob written",
+            error.max, error.mean, error.actions
+        ));
+    }
+    let macs = policy.macs();
+    let blob = quantized.blob()?;
+    Ok(Checked { quantized, blob, error, macs })
 }
 
 /// Float-versus-quantized action error over a set of observations.

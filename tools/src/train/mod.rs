@@ -13,7 +13,7 @@ use snake_sim::env::{Course, EnvConfig, Episode, SnakeEnv};
 use snake_sim::{FaultSpec, RobotSpec, SurfaceChoice};
 
 use crate::quantize::actor::FloatActor;
-use crate::quantize::quantizer::{action_error, quantize};
+use crate::quantize::quantizer::{MAX_ACTION_ERROR, quantize_checked};
 
 /// The environment as the trainer sees it.
 #[derive(Debug)]
@@ -120,6 +120,12 @@ impl Task {
         Ok(config)
     }
 
+    /// The observation and action sizes of this task's robot.
+    pub fn layout(&self) -> Result<snake_policy::Layout, String> {
+        snake_policy::Layout::new(self.modules)
+            .map_err(|_| format!("--modules {}: out of range", self.modules))
+    }
+
     /// `count` environments of this task.
     pub fn envs(&self, count: usize) -> Result<Vec<Crawl>, String> {
         let config = self.config()?;
@@ -147,30 +153,50 @@ pub fn rollout(
     }
 }
 
-/// Writes the float actor (`policy.safetensors`) and its quantized blob (`policy.blob`) into `out`,
-/// calibrated on the observations of the actor's own rollouts (one randomised, one from rest);
-/// returns the quantizer's report.
+/// The observations `actor` sees on `task` in the episodes of `seeds`, each run twice: from rest and
+/// from a randomised state, whatever the task's `randomise`. That is what the quantizer calibrates
+/// on and is measured on: the actor's own states, the recovery from a disturbed start included
+/// (its hidden activations run several times higher there than in a crawl from rest).
+pub fn rollout_observations(
+    actor: &FloatActor,
+    task: &Task,
+    seeds: std::ops::Range<u64>,
+) -> Result<Vec<Vec<f32>>, String> {
+    let mut observations = Vec::new();
+    for randomise in [0.0, 1.0] {
+        let mut env =
+            SnakeEnv::new(Task { randomise, ..task.clone() }.config()?).map_err(|e| e.to_string())?;
+        for seed in seeds.clone() {
+            observations.extend(rollout(&mut env, seed, &mut |o| actor.act(o), |_| {})?.1);
+        }
+    }
+    Ok(observations)
+}
+
+/// Seeds of the episodes the export calibrates on (from rest and randomised), and as many others it
+/// measures the error on.
+pub const EXPORT_ROLLOUTS: u64 = 4;
+
+/// Writes the float actor (`policy.safetensors`) and its quantized blob (`policy.blob`) into `out`:
+/// calibrated on the actor's own episodes ([`rollout_observations`] of [`EXPORT_ROLLOUTS`] seeds) and
+/// measured on as many others.
+/// A blob whose largest action error reaches [`MAX_ACTION_ERROR`] is not written (an error, after
+/// the float weights are). Returns the quantizer's report.
 pub fn export(policy: &snake_rl::Policy, task: &Task, out: &std::path::Path) -> Result<String, String> {
     let float = policy.to_safetensors().map_err(|e| e.to_string())?;
     std::fs::write(out.join("policy.safetensors"), &float).map_err(|e| e.to_string())?;
-    let mut env = SnakeEnv::new(task.config()?).map_err(|e| e.to_string())?;
-    let layout = env.layout();
-    let mut calibration = Vec::new();
-    for seed in 0..2 {
-        let (_, seen) = rollout(&mut env, seed, &mut |o| policy.act(o), |_| {})?;
-        calibration.extend(seen);
-    }
-    let actor = FloatActor::from_safetensors(&float, layout)?;
-    let q = quantize(&actor, &calibration)?;
-    let mut store = vec![0; snake_policy::MAX_WEIGHTS];
-    let e = action_error(&actor, &q.policy(&mut store)?, &calibration)?;
-    let blob = q.blob()?;
-    std::fs::write(out.join("policy.blob"), &blob).map_err(|e| e.to_string())?;
+    let actor = FloatActor::from_safetensors(&float, task.layout()?)?;
+    let calibration = rollout_observations(&actor, task, 0..EXPORT_ROLLOUTS)?;
+    let evaluation = rollout_observations(&actor, task, EXPORT_ROLLOUTS..2 * EXPORT_ROLLOUTS)?;
+    let q = quantize_checked(&actor, &calibration, &evaluation, MAX_ACTION_ERROR)
+        .map_err(|e| format!("{}: {e}", out.join("policy.blob").display()))?;
+    std::fs::write(out.join("policy.blob"), &q.blob).map_err(|e| e.to_string())?;
     Ok(format!(
-        "quantized: {} bytes; on {} rollout observations the action error is {:.5} mean, {:.5} max",
-        blob.len(),
-        calibration.len(),
-        e.mean,
-        e.max
+        "quantized: {} bytes; on {} observations of {} other episodes the action error is {:.5} mean, {:.5} max",
+        q.blob.len(),
+        evaluation.len(),
+        2 * EXPORT_ROLLOUTS,
+        q.error.mean,
+        q.error.max
     ))
 }

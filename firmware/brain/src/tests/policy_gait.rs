@@ -336,15 +336,15 @@ fn stale_inputs_fall_back_to_the_serpenoid_and_are_counted() {
 fn the_inbox_holds_the_largest_blob() {
     let inputs = 6 * usize::from(MAX_MODULES) - 3;
     let actions = usize::from(MAX_MODULES) - 1;
-    let weights = vec![0x80u8; inputs * MAX_HIDDEN + MAX_HIDDEN * MAX_HIDDEN + MAX_HIDDEN * actions];
-    let (w1, rest) = weights.split_at(inputs * MAX_HIDDEN);
-    let (w2, w3) = rest.split_at(MAX_HIDDEN * MAX_HIDDEN);
-    // The longest varints: a bias of -2^30 and a mantissa of 2^31 - 1 take five bytes each.
+    let weights = vec![0x80u8; 2 * (inputs * MAX_HIDDEN + MAX_HIDDEN * MAX_HIDDEN + MAX_HIDDEN * actions)];
+    let (w1, rest) = weights.split_at(2 * inputs * MAX_HIDDEN);
+    let (w2, w3) = rest.split_at(2 * MAX_HIDDEN * MAX_HIDDEN);
+    // The longest varints: a bias of -2^46 takes seven bytes, a mantissa of 2^31 - 1 five.
     let layer = |inputs: usize, outputs: usize, weights| Layer {
         inputs: inputs as u16,
         outputs: outputs as u16,
         weights,
-        bias: (0..outputs).map(|_| -(1 << 30)).collect(),
+        bias: (0..outputs).map(|_| -snake_policy::BIAS_LIMIT).collect(),
         scale: (0..outputs).map(|_| Requant { multiplier: i32::MAX, shift: -31 }).collect(),
     };
     let layers =
@@ -352,6 +352,7 @@ fn the_inbox_holds_the_largest_blob() {
     let mut buf = vec![0; 2 * POLICY_BLOB_BYTES];
     let len = snake_policy::blob::encode(MAX_MODULES, &layers, &mut buf).unwrap();
     assert!(len <= POLICY_BLOB_BYTES, "{len} bytes");
+    println!("largest blob: {len} bytes");
     assert!(Policy::load(&buf[..len], MAX_MODULES, &mut vec![0; MAX_WEIGHTS]).is_ok());
 }
 

@@ -28,7 +28,7 @@ fn goldens_give_the_expected_bits() {
 #[test]
 fn encode_reproduces_the_blob() {
     let (modules, layers) = decode(N9).unwrap();
-    let mut buf = [0u8; 4096];
+    let mut buf = [0u8; 8192];
     let len = encode(modules, &layers, &mut buf).unwrap();
     assert_eq!(&buf[..len], N9);
     assert!(encode(modules, &layers, &mut buf[..len - 1]).is_err());
@@ -39,9 +39,9 @@ fn encode_reproduces_the_blob() {
 fn any_exact_kernel_gives_the_golden_bits() {
     struct Naive;
     impl crate::Kernel for Naive {
-        fn accumulate(&self, w: &[i16], stride: usize, x: &[i16], acc: &mut [i32]) {
+        fn accumulate(&self, w: &[i16], stride: usize, x: &[i16], acc: &mut [i64]) {
             for (j, a) in acc.iter_mut().enumerate() {
-                *a += (0..stride).map(|i| i32::from(w[j * stride + i]) * i32::from(x[i])).sum::<i32>();
+                *a += (0..stride).map(|i| i64::from(w[j * stride + i]) * i64::from(x[i])).sum::<i64>();
             }
         }
     }
@@ -63,7 +63,7 @@ fn a_short_observation_is_refused() {
 #[test]
 fn the_store_must_hold_the_weights() {
     let (_, layers) = decode(N5).unwrap();
-    let macs: usize = layers.iter().map(|l| l.weights.len()).sum();
+    let macs: usize = layers.iter().map(|l| l.weights.len() / 2).sum();
     // 16 rows of 27 observations are padded to 32; the hidden rows are whole blocks already.
     let needed = macs + 16 * 5;
     let mut store = vec![0; needed];

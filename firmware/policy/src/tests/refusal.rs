@@ -49,10 +49,10 @@ fn every_truncation_is_refused() {
 fn wrong_n_version_and_magic_are_refused() {
     assert_eq!(load(N5, 7), Err(BlobError::WrongModules));
     let mut b = body(N5).to_vec();
-    assert_eq!(b[4], 1, "version 1 is one varint byte after the magic");
-    b[4] = 2;
-    assert_eq!(load(&sealed(&b), 5), Err(BlobError::UnsupportedVersion));
+    assert_eq!(b[4], 2, "version 2 is one varint byte after the magic");
     b[4] = 1;
+    assert_eq!(load(&sealed(&b), 5), Err(BlobError::UnsupportedVersion), "the int8 format of version 1");
+    b[4] = 2;
     b[0] = b'X';
     assert_eq!(load(&sealed(&b), 5), Err(BlobError::BadMagic));
     b[0] = b'S';

@@ -1,7 +1,7 @@
 //! The Cortex-M4 multiply-accumulate kernel: the whole matrix-vector product in one assembly loop,
-//! `LDRD` two weight pairs and two activation pairs, `SMLAD` two MACs at a time, sixteen MACs per
-//! inner iteration and one block of eight after it where the row length asks, as CMSIS-NN's int16
-//! kernels do. The result is the exact integer sum, as from the portable kernel, so the golden
+//! `LDRD` two weight pairs and two activation pairs, `SMLALD` two MACs at a time into a 64-bit
+//! accumulator (a register pair), sixteen MACs per inner iteration and one block of eight after it
+//! where the row length asks. The result is the exact integer sum, as from the portable kernel, so the golden
 //! vectors come out the same (checked by `main`).
 
 use snake_policy::{Kernel, Portable, ROW_ALIGN};
@@ -16,29 +16,29 @@ macro_rules! rows {
     ($w:expr, $x:expr, $xe:expr, $o:expr, $oe:expr $(, $tail:literal)*) => {
         core::arch::asm!(
             "2:",
-            "ldr {acc}, [{o}]",
+            "ldrd {lo}, {hi}, [{o}]",
             "mov {xc}, {xb}",
             "3:",
             "ldrd {a}, {b}, [{w}], #8",
             "ldrd {c}, {d}, [{xc}], #8",
-            "smlad {acc}, {a}, {c}, {acc}",
-            "smlad {acc}, {b}, {d}, {acc}",
+            "smlald {lo}, {hi}, {a}, {c}",
+            "smlald {lo}, {hi}, {b}, {d}",
             "ldrd {a}, {b}, [{w}], #8",
             "ldrd {c}, {d}, [{xc}], #8",
-            "smlad {acc}, {a}, {c}, {acc}",
-            "smlad {acc}, {b}, {d}, {acc}",
+            "smlald {lo}, {hi}, {a}, {c}",
+            "smlald {lo}, {hi}, {b}, {d}",
             "ldrd {a}, {b}, [{w}], #8",
             "ldrd {c}, {d}, [{xc}], #8",
-            "smlad {acc}, {a}, {c}, {acc}",
-            "smlad {acc}, {b}, {d}, {acc}",
+            "smlald {lo}, {hi}, {a}, {c}",
+            "smlald {lo}, {hi}, {b}, {d}",
             "ldrd {a}, {b}, [{w}], #8",
             "ldrd {c}, {d}, [{xc}], #8",
-            "smlad {acc}, {a}, {c}, {acc}",
-            "smlad {acc}, {b}, {d}, {acc}",
+            "smlald {lo}, {hi}, {a}, {c}",
+            "smlald {lo}, {hi}, {b}, {d}",
             "cmp {xc}, {xe}",
             "bne 3b",
             $($tail,)*
-            "str {acc}, [{o}], #4",
+            "strd {lo}, {hi}, [{o}], #8",
             "cmp {o}, {oe}",
             "bne 2b",
             w = inout(reg) $w => _,
@@ -47,7 +47,8 @@ macro_rules! rows {
             o = inout(reg) $o => _,
             oe = in(reg) $oe,
             xc = out(reg) _,
-            acc = out(reg) _,
+            lo = out(reg) _,
+            hi = out(reg) _,
             a = out(reg) _,
             b = out(reg) _,
             c = out(reg) _,
@@ -58,11 +59,12 @@ macro_rules! rows {
 }
 
 impl Kernel for Dsp {
-    fn accumulate(&self, w: &[i16], stride: usize, x: &[i16], acc: &mut [i32]) {
+    fn accumulate(&self, w: &[i16], stride: usize, x: &[i16], acc: &mut [i64]) {
         let rows = acc.len();
         let blocks = stride / 16;
-        // LDRD faults on unaligned addresses; the policy keeps rows aligned when the store is.
-        let aligned = (w.as_ptr() as usize | x.as_ptr() as usize).is_multiple_of(4);
+        // The pair loads want aligned words, and LDRD/STRD of the accumulators aligned ones too; the
+        // policy keeps rows aligned when the store is.
+        let aligned = (w.as_ptr() as usize | x.as_ptr() as usize | acc.as_ptr() as usize).is_multiple_of(4);
         if rows == 0
             || blocks == 0
             || !stride.is_multiple_of(ROW_ALIGN)
@@ -92,12 +94,12 @@ impl Kernel for Dsp {
                     o.end,
                     "ldrd {a}, {b}, [{w}], #8",
                     "ldrd {c}, {d}, [{xc}], #8",
-                    "smlad {acc}, {a}, {c}, {acc}",
-                    "smlad {acc}, {b}, {d}, {acc}",
+                    "smlald {lo}, {hi}, {a}, {c}",
+                    "smlald {lo}, {hi}, {b}, {d}",
                     "ldrd {a}, {b}, [{w}], #8",
                     "ldrd {c}, {d}, [{xc}], #8",
-                    "smlad {acc}, {a}, {c}, {acc}",
-                    "smlad {acc}, {b}, {d}, {acc}"
+                    "smlald {lo}, {hi}, {a}, {c}",
+                    "smlald {lo}, {hi}, {b}, {d}"
                 );
             }
         }

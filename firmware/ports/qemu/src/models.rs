@@ -7,10 +7,10 @@ use snake_policy::{LAYERS, Layer, Layout, MAX_ACTIONS, MAX_OBSERVATION, Requant}
 /// Hidden width of the cost figures.
 pub const HIDDEN: usize = 64;
 /// Room for the largest such blob.
-pub const BLOB_CAPACITY: usize = 16 * 1024;
+pub const BLOB_CAPACITY: usize = 24 * 1024;
 
-/// Weight bytes for the three layers at their largest.
-const WEIGHT_BYTES: usize = HIDDEN * MAX_OBSERVATION + HIDDEN * HIDDEN + MAX_ACTIONS * HIDDEN;
+/// Weight bytes (two per weight) for the three layers at their largest.
+const WEIGHT_BYTES: usize = 2 * (HIDDEN * MAX_OBSERVATION + HIDDEN * HIDDEN + MAX_ACTIONS * HIDDEN);
 
 struct XorShift(u32);
 
@@ -33,13 +33,13 @@ pub fn random_blob(modules: u8, blob: &mut [u8]) -> usize {
     let mut rest: &[u8] = &bytes;
     let layers: [Layer<'_>; LAYERS] = core::array::from_fn(|l| {
         let (inputs, outputs) = (widths[l], widths[l + 1]);
-        let (weights, tail) = rest.split_at(inputs * outputs);
+        let (weights, tail) = rest.split_at(2 * inputs * outputs);
         rest = tail;
         Layer {
             inputs: inputs as u16,
             outputs: outputs as u16,
             weights,
-            bias: (0..outputs).map(|_| (rng.next() % 200_001) as i32 - 100_000).collect(),
+            bias: (0..outputs).map(|_| i64::from(rng.next() % 200_001) - 100_000).collect(),
             scale: (0..outputs)
                 .map(|_| Requant { multiplier: (1 << 30) | (rng.next() >> 2) as i32, shift: -9 })
                 .collect(),

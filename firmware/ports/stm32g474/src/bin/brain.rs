@@ -5,7 +5,7 @@
 //! One loop, two events: the control period (a ticker) runs `Brain::on_period_with`, feeds the
 //! independent watchdog and sends what the brain queued; a received CAN frame goes to
 //! `Brain::on_frame`. This brain has no bus inbox (`Brain<0>`): a policy transfer is answered
-//! `TooLarge` (the 13 KiB reassembly buffer would take the RAM past the 32 KiB goal); a new policy
+//! `TooLarge` (the 24 KiB reassembly buffer would take the RAM past the 32 KiB goal); a new policy
 //! is flashed.
 #![no_std]
 #![no_main]
