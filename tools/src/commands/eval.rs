@@ -27,6 +27,17 @@ pub struct Args {
     /// Where the report and plots go.
     #[arg(long, default_value = "target/eval")]
     out: PathBuf,
+    /// Fail (exit 1, after the report) when fewer episodes than this fraction succeed.
+    #[arg(long, value_parser = fraction)]
+    min_success: Option<f64>,
+    /// Fail when the mean forward speed is below this, m/s.
+    #[arg(long)]
+    min_speed: Option<f64>,
+}
+
+fn fraction(s: &str) -> Result<f64, String> {
+    let v: f64 = s.parse().map_err(|e| format!("{e}"))?;
+    (0.0..=1.0).contains(&v).then_some(v).ok_or_else(|| format!("{v} is not in [0, 1]"))
 }
 
 /// What `eval.json` holds.
@@ -38,11 +49,35 @@ pub struct Report {
     pub faults: String,
     pub randomise: f32,
     pub episodes: Vec<Episode>,
+    #[serde(flatten)]
+    pub summary: Summary,
+}
+
+/// The means over a set of episodes.
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct Summary {
+    /// Fraction of the episodes that did not end in a failure.
     pub success_rate: f64,
     pub forward_speed: f64,
     pub lateral_rms: f64,
     pub energy: f64,
+    /// Over the episodes that have one (those that moved forward).
     pub cost_of_transport: Option<f64>,
+}
+
+impl Summary {
+    pub fn of(episodes: &[Episode]) -> Self {
+        let cots: Vec<f64> = episodes.iter().filter_map(|e| e.cost_of_transport).collect();
+        Self {
+            success_rate: mean(
+                episodes.iter().map(|e| f64::from(u8::from(!e.end.is_some_and(|e| e.is_failure())))),
+            ),
+            forward_speed: mean(episodes.iter().map(|e| e.forward_speed)),
+            lateral_rms: mean(episodes.iter().map(|e| e.lateral_rms)),
+            energy: mean(episodes.iter().map(|e| e.energy)),
+            cost_of_transport: (!cots.is_empty()).then(|| mean(cots.iter().copied())),
+        }
+    }
 }
 
 fn mean(values: impl Iterator<Item = f64>) -> f64 {
@@ -71,20 +106,13 @@ pub fn evaluate(args: &Args) -> Result<Report, String> {
     })??;
     report::write_csv(&args.out.join("trajectories.csv"), &samples).map_err(|e| e.to_string())?;
     report::write_plots(&args.out, &samples).map_err(|e| e.to_string())?;
-    let cots: Vec<f64> = episodes.iter().filter_map(|e| e.cost_of_transport).collect();
     let report = Report {
         policy: args.policy.display().to_string(),
         modules: args.task.modules,
         surface: args.task.surface.clone(),
         faults: args.task.faults.clone(),
         randomise: args.task.randomise,
-        success_rate: mean(
-            episodes.iter().map(|e| f64::from(u8::from(!e.end.is_some_and(|e| e.is_failure())))),
-        ),
-        forward_speed: mean(episodes.iter().map(|e| e.forward_speed)),
-        lateral_rms: mean(episodes.iter().map(|e| e.lateral_rms)),
-        energy: mean(episodes.iter().map(|e| e.energy)),
-        cost_of_transport: (!cots.is_empty()).then(|| mean(cots.iter().copied())),
+        summary: Summary::of(&episodes),
         episodes,
     };
     let json = serde_json::to_string_pretty(&report).map_err(|e| e.to_string())?;
@@ -106,17 +134,32 @@ pub fn exec(args: &Args) -> Result<(), String> {
             e.energy
         );
     }
+    let s = r.summary;
     println!(
         "success {:.0} %, forward speed {:.3} m/s, lateral deviation {:.3} m RMS, energy {:.1} J, cost of transport {}",
-        100.0 * r.success_rate,
-        r.forward_speed,
-        r.lateral_rms,
-        r.energy,
-        r.cost_of_transport.map_or("-".into(), |c| format!("{c:.3}"))
+        100.0 * s.success_rate,
+        s.forward_speed,
+        s.lateral_rms,
+        s.energy,
+        s.cost_of_transport.map_or("-".into(), |c| format!("{c:.3}"))
     );
     println!(
         "wrote eval.json, trajectories.csv, positions.svg, velocities.svg, paths.svg in {}",
         args.out.display()
     );
+    if let Some(min) = args.min_success.filter(|&m| s.success_rate < m) {
+        return Err(format!(
+            "{}: success {:.0} % is below --min-success {min}",
+            args.policy.display(),
+            100.0 * s.success_rate
+        ));
+    }
+    if let Some(min) = args.min_speed.filter(|&m| s.forward_speed < m || s.forward_speed.is_nan()) {
+        return Err(format!(
+            "{}: forward speed {:.3} m/s is below --min-speed {min}",
+            args.policy.display(),
+            s.forward_speed
+        ));
+    }
     Ok(())
 }

@@ -50,7 +50,7 @@ pub struct Args {
     #[arg(long, default_value = "straight")]
     course: Path,
     /// The policy blob (`snake train` writes one); default: the shipped 9-module policy
-    /// (experiments/td3-n9-zero).
+    /// (experiments/fast-n9-s1).
     #[arg(long)]
     policy: Option<PathBuf>,
     /// Brain control rate, Hz (default: 50 with a policy, the rate it was trained at; 100 with the
@@ -106,9 +106,9 @@ fn widest_off(path: &Path, samples: &[snake_sim::run::Sample]) -> f32 {
         .fold(0.0, f32::max)
 }
 
-/// The 9-module policy the main command runs: TD3, 150,000 steps from zero initial states
-/// (docs/EXPERIMENTS.md, experiment 1).
-const SHIPPED_POLICY: &[u8] = include_bytes!("../../../experiments/td3-n9-zero/policy.blob");
+/// The 9-module policy the main command runs: TD3 with the fast preset, 600,000 transitions from
+/// randomised starts, seed 1 (docs/EXPERIMENTS.md, experiment 6).
+const SHIPPED_POLICY: &[u8] = include_bytes!("../../../experiments/fast-n9-s1/policy.blob");
 const SHIPPED_MODULES: usize = 9;
 
 impl Args {

@@ -233,7 +233,7 @@ mod tests {
                 );
                 let r = eval::evaluate(&parse(&line)).unwrap();
                 assert_eq!(r.episodes.len(), 2);
-                r.forward_speed
+                r.summary.forward_speed
             })
             .collect();
         assert!((speeds[0] - speeds[1]).abs() < 0.02, "float {} vs quantized {}", speeds[0], speeds[1]);

@@ -87,14 +87,14 @@ fn a_stuck_joint_is_flagged_under_the_serpenoid_at_any_angle_on_any_module() {
     println!("{stalled} healthy joints stalled at their torque limit and were flagged");
 }
 
-/// The README's policy (9 modules) in Torque mode, a yaw joint stuck at −30 to 20 deg on the first,
-/// a middle or the last joint, and combined with an unpowered one. Measured (`--example tune`):
-/// flagged at 0.12-0.30 s. The 5-module policy is not covered: with a joint stuck straight on
+/// The README's policy (9 modules, experiments/fast-n9-s1) in Torque mode, a yaw joint stuck at
+/// −30 to 20 deg on the first, a middle or the last joint, and combined with an unpowered one,
+/// flagged within 0.31 s (the thesis-settings policy td3-n9-zero: 0.12-0.30 s, `--example tune`). The 5-module policy is not covered: with a joint stuck straight on
 /// module 2 it is flagged at 0.48 s, on module 4 not within 1.5 s, as that policy pushes the joint
 /// under `stuck_torque` (docs/faults.md).
 #[test]
 fn a_stuck_joint_is_flagged_under_the_shipped_policy() {
-    let blob = include_bytes!("../../../../experiments/td3-n9-zero/policy.blob");
+    let blob = include_bytes!("../../../../experiments/fast-n9-s1/policy.blob");
     for angle in [-30.0, 0.0, 20.0] {
         for module in [1, 4, 8] {
             let held = check(

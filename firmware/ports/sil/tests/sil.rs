@@ -45,8 +45,9 @@ fn nine_modules_crawl_against_the_firmware() {
 
 /// The two ground models under the firmware, where the loops see the plant at 1 kHz: the same
 /// distance within 5 % and energy within 15 %, for the serpenoid on 5, 9 and 11 modules and the
-/// shipped 9-module policy (docs/sim.md, At the joint scale: the fast model once took 19 times the
-/// energy).
+/// thesis-settings 9-module policy (experiment 1; docs/sim.md, At the joint scale: the fast model
+/// once took 19 times the energy). The shipped fast-preset policy is 7 % apart (15.9 against 17.1 m):
+/// not yet held to it.
 #[test]
 fn the_ground_models_agree_under_the_firmware() {
     let blob = include_bytes!("../../../../experiments/td3-n9-zero/policy.blob").to_vec();
@@ -172,14 +173,15 @@ fn a_policy_blob_drives_the_yaw_joints_with_torques() {
     assert!(matches!(Sil::new(refused), Err(snake_sil::SilError::Policy(_))), "a 9-module blob on 5 modules");
 }
 
-/// The policy the README's main command runs, quantized, through the firmware.
+/// The policy the README's main command runs, quantized, through the firmware: 15.9 m in 20 s, 0.80
+/// m/s (1.19 in the environment: docs/EXPERIMENTS.md, experiment 6).
 #[test]
 fn the_shipped_policy_crawls_through_the_firmware() {
-    let blob = include_bytes!("../../../../experiments/td3-n9-zero/policy.blob").to_vec();
+    let blob = include_bytes!("../../../../experiments/fast-n9-s1/policy.blob").to_vec();
     let mut sil = Sil::new(SilConfig::with_policy(9, blob)).unwrap();
     let report = sil.run(20.0, |_| {}).unwrap();
     println!("shipped policy through the firmware: {:.3} m in 20 s", report.summary.distance);
-    assert!(report.summary.distance > 4.0, "{}", report.summary);
+    assert!(report.summary.distance > 14.0, "{}", report.summary);
     assert_eq!(report.stats.late, 0);
     assert!(sil.brain().observed().fallbacks <= 1);
     for n in sil.nodes() {

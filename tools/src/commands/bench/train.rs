@@ -9,6 +9,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use snake_rl::{Control, EpisodeEnd, Observer, Trainer};
 use snake_sim::env::{Episode, SnakeEnv};
 
+use crate::commands::eval::Summary;
 use crate::train::log::{moving_average, write_curves};
 use crate::train::preset::{Learning, Preset};
 use crate::train::{Crawl, Task, rollout};
@@ -78,28 +79,16 @@ impl Observer<Episode> for Curve {
     }
 }
 
-/// What the deterministic policy does at the end of a run, on the 1 ms plant.
-struct Evaluation {
-    success: f64,
-    speed: f64,
-    cost_of_transport: f64,
-}
-
 const EVAL_EPISODES: u64 = 10;
 
-fn evaluate(args: &Args, policy: &snake_rl::Policy) -> Result<Evaluation, String> {
+/// What the deterministic policy does at the end of a run, on the 1 ms plant.
+fn evaluate(args: &Args, policy: &snake_rl::Policy) -> Result<Summary, String> {
     let mut env = SnakeEnv::new(Task { physics_ms: None, ..args.learning.task.clone() }.config()?)
         .map_err(|e| e.to_string())?;
     let episodes = (0..EVAL_EPISODES)
         .map(|k| rollout(&mut env, 1_000_000 + k, &mut |o| policy.act(o), |_| {}).map(|r| r.0))
         .collect::<Result<Vec<_>, _>>()?;
-    let mean =
-        |f: &dyn Fn(&Episode) -> f64| episodes.iter().map(f).sum::<f64>() / episodes.len().max(1) as f64;
-    Ok(Evaluation {
-        success: mean(&|e| f64::from(u8::from(!e.end.is_some_and(|e| e.is_failure())))),
-        speed: mean(&|e| e.forward_speed),
-        cost_of_transport: mean(&|e| e.cost_of_transport.unwrap_or(f64::NAN)),
-    })
+    Ok(Summary::of(&episodes))
 }
 
 fn curve(args: &Args, preset: Preset, minutes: f64) -> Result<(Curve, Trainer<Crawl>), String> {
@@ -178,9 +167,9 @@ pub fn exec(args: &Args) -> Result<(), String> {
             "{:<6} its policy on the 1 ms plant, {EVAL_EPISODES} episodes: success {:.0} %, {:.3} m/s, cost of \
              transport {:.3}",
             "",
-            e.success * 100.0,
-            e.speed,
-            e.cost_of_transport
+            e.success_rate * 100.0,
+            e.forward_speed,
+            e.cost_of_transport.unwrap_or(f64::NAN)
         );
         rewards.push((preset.name(), c.rewards));
         speeds.push((preset.name(), c.speeds));

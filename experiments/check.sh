@@ -1,0 +1,26 @@
+#!/usr/bin/env bash
+# The shipped policies against issue 15's bars (docs/EXPERIMENTS.md, experiment 6), on fewer episodes
+# than the tables (CI): `snake eval` of the float and the quantized form of each, from randomised
+# starts (probability 1), failing under the bar. `bash experiments/check.sh [EPISODES]` (default 5).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+episodes=${1:-5}
+cargo build --release -q -p snake-tools
+snake=target/release/snake
+out=$(mktemp -d)
+trap 'rm -rf "$out"' EXIT
+
+check() { # NAME MIN_SUCCESS MIN_SPEED TASK...
+  local name=$1 success=$2 speed=$3; shift 3
+  for form in safetensors blob; do
+    "$snake" eval --policy "experiments/$name/policy.$form" --out "$out/$name-$form" --episodes "$episodes" \
+      --randomise 1 --min-success "$success" --min-speed "$speed" "$@" | tail -2 | head -1 |
+      sed "s|^|$name $form: |"
+  done
+}
+
+# Issue 15: 5, 7 and 9 modules, at least 90 % success at 0.3 m/s or more.
+for name in fast-n5-s1 fast-n7-s1 fast-n9-s1; do
+  n=${name#fast-n}; n=${n%-s*}
+  check "$name" 0.9 0.3 --modules "$n"
+done
