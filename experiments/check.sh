@@ -24,3 +24,12 @@ for name in fast-n5-s1 fast-n7-s1 fast-n9-s1; do
   n=${name#fast-n}; n=${n%-s*}
   check "$name" 0.9 0.3 --modules "$n"
 done
+
+# The defective 11-module robot: at least 80 % at 0.15 m/s or more.
+check fast-n11-defective-s1 0.8 0.15 --modules 11 --faults thesis
+
+# The 7-module policy on the unseen surfaces: at least 80 % success. Not on unseen-2, the slippery one,
+# where it fails (docs/EXPERIMENTS.md, experiment 6).
+for surface in unseen-1 unseen-3; do
+  check fast-n7-s1 0.8 0 --modules 7 --surface "$surface"
+done
