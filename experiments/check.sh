@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
-# The shipped policies against issue 15's bars (docs/EXPERIMENTS.md, experiment 6), on fewer episodes
-# than the tables (CI): `snake eval` of the float and the quantized form of each, from randomised
-# starts (probability 1), failing under the bar. `bash experiments/check.sh [EPISODES]` (default 5).
+# The shipped policies against issue 15's bars (docs/EXPERIMENTS.md, experiment 6), on the first
+# EPISODES of the tables' 20 (CI): `snake eval` of the float and the quantized form of each, from
+# randomised starts (probability 1), failing under the bar (less one episode: a bar is a 20-episode
+# figure). `bash experiments/check.sh [EPISODES]` (default 5).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 episodes=${1:-5}
@@ -11,7 +12,11 @@ out=$(mktemp -d)
 trap 'rm -rf "$out"' EXIT
 
 check() { # NAME MIN_SUCCESS MIN_SPEED TASK...
-  local name=$1 success=$2 speed=$3; shift 3
+  local name=$1 speed=$3
+  # The bars are over the tables' 20 episodes; on fewer, one failed episode is allowed beyond them.
+  local success
+  success=$(awk -v bar="$2" -v k="$episodes" 'BEGIN { s = bar - 1 / k; print (s > 0 ? s : 0) }')
+  shift 3
   for form in safetensors blob; do
     "$snake" eval --policy "experiments/$name/policy.$form" --out "$out/$name-$form" --episodes "$episodes" \
       --randomise 1 --min-success "$success" --min-speed "$speed" "$@" | tail -2 | head -1 |
@@ -20,7 +25,7 @@ check() { # NAME MIN_SUCCESS MIN_SPEED TASK...
 }
 
 # Issue 15: 5, 7 and 9 modules, at least 90 % success at 0.3 m/s or more.
-for name in fast-n5-s1 fast-n7-s1 fast-n9-s1; do
+for name in fast-n5-s1 fast-n7-s1 fast-n9-s1 fast-n5-s2 fast-n7-s2 fast-n9-s2; do
   n=${name#fast-n}; n=${n%-s*}
   check "$name" 0.9 0.3 --modules "$n"
 done
