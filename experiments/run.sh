@@ -15,6 +15,12 @@ mkdir -p "$runs"
 train() { # PRESET NAME ARGS...: one training run, its policy and reward curve shipped. A run with a
   # checkpoint resumes (after an interruption it goes on bit for bit; a finished one only exports).
   local preset=$1 name=$2; shift 2
+  # Shipped, and not in progress here: done (a fresh checkout has no target/exp). Delete
+  # experiments/NAME to train it again.
+  if [ -f "experiments/$name/policy.safetensors" ] && [ ! -f "$runs/$name/checkpoint.safetensors" ]; then
+    echo "$name: shipped in experiments/$name, not trained again"
+    return
+  fi
   local resume=()
   [ -f "$runs/$name/checkpoint.safetensors" ] && resume=(--resume)
   "$snake" train --preset "$preset" --out "$runs/$name" "${resume[@]}" "$@"
