@@ -36,7 +36,8 @@ pub struct Args {
     /// Random in-range observations to measure the action error on (without `--rollouts`).
     #[arg(long, default_value_t = 10_000)]
     observations: usize,
-    /// Seed of the calibration and evaluation observations.
+    /// Seed of the random calibration and evaluation observations (`--rollouts` takes the episodes
+    /// of seeds 0..2K, as `snake train`'s export does).
     #[arg(long, default_value_t = 2)]
     seed: u64,
     /// Also write the float actor's weights here (safetensors): a random actor can then be quantized
