@@ -25,12 +25,20 @@ train() { # PRESET NAME ARGS...: one training run, its policy and reward curve s
   [ -f "$runs/$name/checkpoint.safetensors" ] && resume=(--resume)
   "$snake" train --preset "$preset" --out "$runs/$name" "${resume[@]}" "$@"
   mkdir -p "experiments/$name"
-  cp "$runs/$name"/{policy.safetensors,policy.blob,reward.svg,config.json} "experiments/$name/"
+  local f
+  for f in policy.safetensors policy.blob reward.svg config.json; do
+    # An unchanged file keeps its date, so its evaluation reports stand (see evaluate).
+    cmp -s "$runs/$name/$f" "experiments/$name/$f" || cp "$runs/$name/$f" "experiments/$name/"
+  done
 }
 
 evaluate() { # NAME OUT ARGS...: K episodes of a shipped policy, float and quantized
   local name=$1 out=$2; shift 2
   for form in safetensors blob; do
+    # Evaluated since the policy last changed: the report stands (evaluation is seeded).
+    if [ "experiments/$name/$out-$form/eval.json" -nt "experiments/$name/policy.$form" ]; then
+      continue
+    fi
     "$snake" eval --policy "experiments/$name/policy.$form" --out "experiments/$name/$out-$form" "$@"
   done
 }

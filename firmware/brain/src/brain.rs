@@ -5,8 +5,8 @@ use snake_policy::{Policy, Scratch};
 use snake_protocol::transfer::{Reassembler, TransferKind};
 use snake_protocol::units::{Fixed16, Torque};
 use snake_protocol::{
-    Axis, AxisMask, ClassicFrame, Command, Destination, Heartbeat, Message, Mode, ModuleId, NodeCommand,
-    NodeState, Setpoint, Source, Sync,
+    Axis, AxisMask, ClassicFrame, Command, Destination, Fault, FaultSet, Heartbeat, Message, Mode, ModuleId,
+    NodeCommand, NodeState, Setpoint, Source, Sync,
 };
 
 use crate::planner::Planner;
@@ -31,6 +31,11 @@ pub const RAMP_S: f32 = 1.0;
 /// 11-module robot on wheels, at their torque limit against each other and the wheels' grip,
 /// jammed: 1.6 m in 20 s instead of 4.5 (docs/sil.md).
 pub const START_RAMP_S: f32 = 1.0;
+/// After the axes swap roles, the brain re-arms the joints the fall whipped past their over-speed
+/// bound this long later, s, once the body lies still. Knocked onto its side at 10 s, a 7-module
+/// robot's yaw joints latched over-speed 80 ms into the fall at up to 169 deg/s, and held nothing
+/// straight from then on (docs/planner.md).
+pub const FALL_SETTLE_S: f32 = 0.5;
 
 /// How the brain runs.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -69,6 +74,8 @@ pub struct Observed {
     pub last_fallback: Option<Fallback>,
     /// Times the axes swapped roles (the robot rolled onto another face).
     pub swaps: u32,
+    /// Joints whose over-speed, latched in a fall, the brain cleared once the body lay still.
+    pub fall_clears: u32,
 }
 
 /// The brain node. `BLOB` is the largest policy blob it takes over the bus (0 on a brain that only
@@ -99,6 +106,8 @@ pub struct Brain<const BLOB: usize = POLICY_BLOB_BYTES> {
     ramp: Option<(f32, f32, Vec<f32, MAX_JOINTS>)>,
     /// The serpenoid's steering.
     steerer: Steerer,
+    /// When the joints a fall whipped are re-armed, s ([`FALL_SETTLE_S`] after a swap).
+    rearm_at: Option<f32>,
 }
 
 impl Brain {
@@ -132,6 +141,7 @@ impl<const BLOB: usize> Brain<BLOB> {
             lie: Lie::Upright,
             ramp: None,
             steerer: Steerer::default(),
+            rearm_at: None,
         }
     }
 
@@ -219,6 +229,10 @@ impl<const BLOB: usize> Brain<BLOB> {
         } else if rolled {
             self.send_gait_axis();
             self.hold_straight();
+            self.rearm_at = Some(t + FALL_SETTLE_S);
+        } else if self.rearm_at.is_some_and(|at| t >= at) {
+            self.rearm_at = None;
+            self.rearm_after_fall();
         }
         self.send(Message::Sync(Sync { counter: self.period as u8 }));
         if self.period.is_multiple_of(HEARTBEAT_PERIODS) {
@@ -335,6 +349,44 @@ impl<const BLOB: usize> Brain<BLOB> {
         true
     }
 
+    /// Clears the over-speed of every joint that latched it and nothing else, and takes those
+    /// joints back into the gait and the straight hold. Over-speed in a fall is the world's doing; a
+    /// joint that latched anything more (stuck, unpowered) stays off.
+    fn rearm_after_fall(&mut self) {
+        let mut cleared = 0;
+        for j in 0..self.joints.len() {
+            let Some(m) = self.modules().nth(j) else { continue };
+            let Some(view) = self.joints.get_mut(j) else { continue };
+            let mut whipped = [false; 2];
+            for (f, whipped) in view.faults.iter_mut().zip(&mut whipped) {
+                if only_overspeed(*f) {
+                    // The node's next state confirms it; until then the joint takes commands again.
+                    *f = FaultSet::EMPTY;
+                    *whipped = true;
+                    cleared += 1;
+                }
+            }
+            let axes = match whipped {
+                [true, true] => Some(AxisMask::BOTH),
+                [true, false] => Some(AxisMask::YAW),
+                [false, true] => Some(AxisMask::PITCH),
+                [false, false] => None,
+            };
+            if let Some(axes) = axes {
+                self.send(Message::NodeCommand(NodeCommand {
+                    dest: Destination::Module(m),
+                    command: Command::ClearFaults(axes),
+                }));
+            }
+        }
+        if cleared > 0 {
+            self.observed.fall_clears = self.observed.fall_clears.saturating_add(cleared);
+            self.hold_straight();
+            // Re-enables the gait axis in Torque mode with the policy's switch setpoints.
+            self.torque_mode = false;
+        }
+    }
+
     fn send_gait_axis(&mut self) {
         self.send(Message::NodeCommand(NodeCommand {
             dest: Destination::All,
@@ -430,6 +482,10 @@ fn push(tx: &mut Deque<ClassicFrame, TX_QUEUE>, observed: &mut Observed, msg: Me
 /// A Position-mode setpoint with a shaper speed limit (0: the joint's own); the target is within
 /// ±3.27 rad by the gait's and the joints' limits, and a larger one saturates (the joint then
 /// refuses it as out of range, and counts it).
+fn only_overspeed(f: FaultSet) -> bool {
+    !f.is_empty() && f.iter().all(|f| f == Fault::OverSpeed)
+}
+
 pub(crate) fn position(module: ModuleId, axis: Axis, target: f32, speed: f32) -> Message {
     Message::Setpoint(Setpoint {
         dest: Destination::Module(module),

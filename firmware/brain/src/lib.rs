@@ -29,7 +29,7 @@ mod view;
 #[cfg(test)]
 mod tests;
 
-pub use brain::{Brain, BrainConfig, MAX_JOINTS, Observed, RAMP_S, START_RAMP_S};
+pub use brain::{Brain, BrainConfig, FALL_SETTLE_S, MAX_JOINTS, Observed, RAMP_S, START_RAMP_S};
 pub use planner::{Abort, LAG_GRACE_S, MoveLog, Planner, SETTLE_BAND, Status};
 pub use policy_gait::{Fallback, POLICY_BLOB_BYTES};
 pub use posture::{MAX_MOVES, MAX_PARAMS, Move, Posture, PostureError};

@@ -49,7 +49,7 @@ mod tests;
 pub use config::{JointConfig, PARAMS, ParamError, ParamInfo};
 pub use joint::{Command, CommandError, Joint, Output, Sensor};
 pub use limiter::{Limited, Limits};
-pub use node::{Counters, Node, NodeConfig, PARAM_SET_BYTES, TX_QUEUE};
+pub use node::{Counters, Node, NodeConfig, PARAM_SET_BYTES, STATE_LEAD_TICKS, TX_QUEUE};
 pub use pid::{Gains, Pid, PidOutput};
 pub use schedule::{GainSchedule, weight};
 pub use shaper::{Reference, Shaper, ShaperLimits};

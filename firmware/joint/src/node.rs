@@ -3,8 +3,9 @@
 //! Sans-IO, in the style of quinn-proto: the port hands in frames ([`Node::on_frame`]) and sensor
 //! frames ([`Node::on_sensor`], one control tick each), and drains what to send with
 //! [`Node::poll_transmit`]. The node handles frames addressed to it or to all, validates every field,
-//! and counts what it refuses. It publishes both joint states after each sync, a heartbeat on a
-//! timer, and a fault frame whenever a joint's latched faults change.
+//! and counts what it refuses. It publishes both joint states once per sync period, timed to reach
+//! the brain just before its next sync, a heartbeat on a timer, and a fault frame whenever a joint's
+//! latched faults change.
 
 use heapless::Deque;
 use snake_protocol::plant::{ActuatorFrame, JointSensor, SensorFrame};
@@ -23,6 +24,13 @@ use crate::joint::{Command, Joint, Sensor};
 pub const TX_QUEUE: usize = 32;
 /// Largest parameter-set transfer, bytes.
 pub const PARAM_SET_BYTES: usize = 512;
+/// Ticks before the next sync is due at which the node sends its joint states.
+///
+/// The brain builds its observation at its sync, so a state sent when the sync arrives is a whole
+/// period old when it is used (19 ms at 50 Hz), where the policy was trained on states of the control
+/// step itself. Sent on the last tick, the states queue behind the frames that open the period and miss
+/// it; one tick earlier they arrive in time (docs/sil.md has the measurements).
+pub const STATE_LEAD_TICKS: u32 = 1;
 
 /// How a node runs.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -66,6 +74,8 @@ pub struct Node {
     pitch: Channel,
     gait: Axis,
     state_due: bool,
+    /// When this period's states go out.
+    timing: StateTiming,
     ticks: u32,
     heartbeat_elapsed: f32,
     counters: Counters,
@@ -87,6 +97,7 @@ impl Node {
             },
             gait: Axis::Yaw,
             state_due: false,
+            timing: StateTiming::default(),
             ticks: 0,
             heartbeat_elapsed: 0.0,
             counters: Counters::default(),
@@ -183,7 +194,7 @@ impl Node {
                 self.channels_mut().into_iter().for_each(|c| c.joint.latch(Fault::EmergencyStop));
             }
             Message::Sync(_) => {
-                self.state_due = true;
+                self.state_due |= self.timing.on_sync();
                 // The brain is alive: a held position or speed setpoint stays valid.
                 for c in self.channels_mut() {
                     if matches!(c.joint.mode(), Mode::Position | Mode::Speed) {
@@ -344,6 +355,7 @@ impl Node {
         let [yaw, pitch] = sensor.joints;
         let torques = [self.tick_joint(Axis::Yaw, yaw), self.tick_joint(Axis::Pitch, pitch)];
         self.ticks = self.ticks.wrapping_add(1);
+        self.timing.on_tick();
         self.publish();
         Some(ActuatorFrame { module: self.config.id, seq: sensor.seq, torques })
     }
@@ -373,7 +385,8 @@ impl Node {
                 self.state_due = true;
             }
         }
-        if core::mem::take(&mut self.state_due) {
+        // A fault's states, and a late period's, go out at once, besides the period's own.
+        if self.timing.take_due() | core::mem::take(&mut self.state_due) {
             for axis in Axis::ALL {
                 let state = self.state(*axis);
                 self.send(Message::JointState(state));
@@ -426,6 +439,47 @@ impl Node {
         if self.tx.push_back(msg.encode()).is_err() {
             self.counters.tx_dropped = self.counters.tx_dropped.saturating_add(1);
         }
+    }
+}
+
+/// When the joint states of a sync period go out: [`STATE_LEAD_TICKS`] before the next sync is due,
+/// with the period learnt from the spacing of the last two syncs. Until the period is known, or when a
+/// sync comes before the states went out, they go out on the sync, so every period has its states.
+#[derive(Clone, Copy, Debug, Default)]
+struct StateTiming {
+    /// Ticks since the last sync.
+    since_sync: u32,
+    /// Ticks between the last two syncs; `None` before the second.
+    period: Option<u32>,
+    /// Whether a sync has been seen.
+    synced: bool,
+    /// Whether this period's states went out.
+    sent: bool,
+    /// Whether they go out on this tick.
+    due: bool,
+}
+
+impl StateTiming {
+    /// A sync arrived; returns whether the last period's states are still to go out.
+    fn on_sync(&mut self) -> bool {
+        let late = self.synced && !self.sent;
+        let period = if self.synced { Some(self.since_sync) } else { None };
+        // Before the period is known there is no slot: this period's states go out now.
+        *self = Self { since_sync: 0, period, synced: true, sent: false, due: period.is_none() };
+        late
+    }
+
+    fn on_tick(&mut self) {
+        self.since_sync = self.since_sync.saturating_add(1);
+        let slot = self.period.and_then(|p| p.checked_sub(STATE_LEAD_TICKS)).filter(|t| *t > 0);
+        self.due |= !self.sent && slot == Some(self.since_sync);
+    }
+
+    /// Whether the states go out now; they count as this period's.
+    fn take_due(&mut self) -> bool {
+        let due = core::mem::take(&mut self.due);
+        self.sent |= due;
+        due
     }
 }
 

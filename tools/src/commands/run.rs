@@ -264,13 +264,14 @@ pub fn exec(args: &Args) -> Result<(), String> {
     );
     let brain = sil.brain().observed();
     println!(
-        "brain            {} fault reports, {} nodes lost, {} undecodable frames, {} periods on the serpenoid for stale inputs, {} axis swaps (lying {:?})",
+        "brain            {} fault reports, {} nodes lost, {} undecodable frames, {} periods on the serpenoid for stale inputs, {} axis swaps (lying {:?}), {} joints re-armed after a fall",
         brain.fault_reports,
         brain.lost,
         brain.undecodable,
         brain.fallbacks,
         brain.swaps,
-        sil.brain().lie()
+        sil.brain().lie(),
+        brain.fall_clears
     );
     for n in sil.nodes() {
         let (yaw, pitch) = (n.joint(snake_protocol::Axis::Yaw), n.joint(snake_protocol::Axis::Pitch));

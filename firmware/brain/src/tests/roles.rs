@@ -2,11 +2,13 @@
 
 use snake_protocol::units::{Angle, Position, Roll, Speed, Torque, Velocity};
 use snake_protocol::{
-    Axis, AxisMask, BodyState, Command, Destination, FaultSet, JointState, LimitSet, Message, Mode, ModuleId,
-    NodeCommand,
+    Axis, AxisMask, BodyState, Command, Destination, Fault, FaultReport, FaultSet, JointState, LimitSet,
+    Message, Mode, ModuleId, NodeCommand,
 };
 
-use crate::{Abort, Brain, BrainConfig, Lie, Move, Posture, PostureError, RAMP_S, Serpenoid, Status};
+use crate::{
+    Abort, Brain, BrainConfig, FALL_SETTLE_S, Lie, Move, Posture, PostureError, RAMP_S, Serpenoid, Status,
+};
 
 const MODULES: u8 = 5;
 const JOINTS: usize = MODULES as usize - 1;
@@ -139,6 +141,80 @@ fn rolled_onto_its_side_the_pitch_joints_take_the_gait_without_a_jump() {
     let msgs = drain(&mut b);
     assert_eq!((b.lie(), gait_axis_commands(&msgs)), (Lie::Upright, vec![Axis::Yaw]));
     assert_eq!(targets(&msgs, Axis::Pitch), [0.0; JOINTS]);
+}
+
+#[test]
+fn after_a_fall_the_brain_rearms_joints_that_only_overspeed_latched() {
+    let mut b = brain();
+    let angles = [[0.0f32; 2]; JOINTS];
+    let set = |faults: &[Fault]| {
+        let mut set = FaultSet::EMPTY;
+        faults.iter().for_each(|f| set.insert(*f));
+        set
+    };
+    // The fall latched: yaw 1 over-speed; yaw 2 over-speed and stuck; pitch 3 stuck.
+    let latched = [
+        (0, Axis::Yaw, set(&[Fault::OverSpeed])),
+        (1, Axis::Yaw, set(&[Fault::OverSpeed, Fault::Stuck])),
+        (2, Axis::Pitch, set(&[Fault::Stuck])),
+    ];
+    let period = |b: &mut Brain, k: usize, roll: f32| {
+        feed(b, roll, &angles);
+        for (j, axis, faults) in latched {
+            if b.observed().fall_clears == 0 || j != 0 {
+                b.on_frame(&Message::Fault(FaultReport { source: module(j), axis, faults }).encode());
+            }
+        }
+        b.on_period(k as f32 * DT);
+        drain(b)
+    };
+    for k in 0..10 {
+        period(&mut b, k, 0.0);
+    }
+    let rolled = 10;
+    period(&mut b, rolled, 90.0);
+    assert_eq!(b.lie(), Lie::RightSide);
+    let clears = |msgs: &[Message]| -> Vec<(Destination, AxisMask)> {
+        msgs.iter()
+            .filter_map(|m| match m {
+                Message::NodeCommand(NodeCommand { dest, command: Command::ClearFaults(axes) }) => {
+                    Some((*dest, *axes))
+                }
+                _ => None,
+            })
+            .collect()
+    };
+    let settle = (FALL_SETTLE_S / DT).round() as usize;
+    let (at, msgs) = (rolled + 1..=rolled + settle + 1)
+        .map(|k| (k, period(&mut b, k, 90.0)))
+        .find(|(_, msgs)| !clears(msgs).is_empty())
+        .expect("the brain re-arms");
+    assert!(at >= rolled + settle, "not while the body may still move: {} s", (at - rolled) as f32 * DT);
+    assert_eq!(
+        clears(&msgs),
+        [(Destination::Module(module(0)), AxisMask::YAW)],
+        "only the joint that only overspeed latched"
+    );
+    assert_eq!(b.observed().fall_clears, 1);
+    let held: Vec<ModuleId> = msgs
+        .iter()
+        .filter_map(|m| match m {
+            Message::Setpoint(s) if s.axis == Axis::Yaw && s.mode == Mode::Position => Some(s.dest),
+            _ => None,
+        })
+        .filter_map(|d| match d {
+            Destination::Module(m) => Some(m),
+            Destination::All => None,
+        })
+        .collect();
+    assert_eq!(
+        held,
+        [module(0), module(2), module(3)],
+        "the re-armed joint holds straight again; yaw 2 stays off"
+    );
+    for k in at + 1..at + 2 * settle {
+        assert!(clears(&period(&mut b, k, 90.0)).is_empty(), "once per fall");
+    }
 }
 
 /// Answers every parameter request in `msgs` as a joint would: Ok, with the value written (1.0

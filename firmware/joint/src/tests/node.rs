@@ -310,6 +310,39 @@ fn states_follow_each_sync_and_faults_are_reported_when_they_change() {
     assert_eq!(rig.torques, [0.0, 0.0]);
 }
 
+/// Ticks after each sync on which the node sent its joint states, one list per period of `ticks`.
+fn state_ticks(rig: &mut Rig, periods: &[usize]) -> Vec<Vec<usize>> {
+    periods
+        .iter()
+        .map(|ticks| {
+            rig.send(Message::Sync(Sync { counter: 0 }));
+            (1..=*ticks)
+                .filter(|_| {
+                    rig.sent.clear();
+                    rig.tick();
+                    let states = rig.sent.iter().filter(|m| matches!(m, Message::JointState(_))).count();
+                    assert!(states == 0 || states == 2, "both joints at once");
+                    states == 2
+                })
+                .collect()
+        })
+        .collect()
+}
+
+#[test]
+fn states_go_out_the_lead_before_the_next_sync_once_the_period_is_known() {
+    let mut rig = Rig::new();
+    let lead = crate::STATE_LEAD_TICKS as usize;
+    // The first period's length is not known yet: on the sync. Then at 10 - lead.
+    let sent = state_ticks(&mut rig, &[10, 10, 10]);
+    assert_eq!(sent, [vec![1], vec![10 - lead], vec![10 - lead]]);
+    // A late sync: the states went out on time, nothing more. The next period is learnt as 14.
+    assert_eq!(state_ticks(&mut rig, &[14, 14]), [vec![10 - lead], vec![14 - lead]]);
+    // Syncs come early, before the slot: the period's states go out on the next sync, and the next
+    // period's at the slot learnt from it.
+    assert_eq!(state_ticks(&mut rig, &[5, 5, 5]), [vec![], vec![1, 5 - lead], vec![5 - lead]]);
+}
+
 #[test]
 fn the_gait_axis_can_be_swapped_at_run_time() {
     let mut rig = Rig::new();

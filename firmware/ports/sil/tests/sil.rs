@@ -180,8 +180,13 @@ fn the_shipped_policy_crawls_through_the_firmware() {
     let blob = include_bytes!("../../../../experiments/fast-n9-s1/policy.blob").to_vec();
     let mut sil = Sil::new(SilConfig::with_policy(9, blob)).unwrap();
     let report = sil.run(20.0, |_| {}).unwrap();
-    println!("shipped policy through the firmware: {:.3} m in 20 s", report.summary.distance);
-    assert!(report.summary.distance > 14.0, "{}", report.summary);
+    let s = &report.summary;
+    println!("shipped policy through the firmware: {:.3} m in 20 s, {:.1} J", s.distance, s.energy);
+    // In the environment the blob does 1.220 m/s on 265.7 J (`snake eval --policy
+    // experiments/fast-n9-s1/policy.blob --randomise 0 --episodes 1`). Through the firmware, with the
+    // joint states timed to the brain's next sync, 23.6 m and 287.8 J (docs/sil.md).
+    assert!(s.distance > 0.9 * 1.220 * 20.0, "{s}");
+    assert!((s.energy / 265.7 - 1.0).abs() < 0.2, "energy within 20 % of the environment's: {s}");
     assert_eq!(report.stats.late, 0);
     assert!(sil.brain().observed().fallbacks <= 1);
     for n in sil.nodes() {
