@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
-# The thesis's experiments (docs/EXPERIMENTS.md): `bash experiments/run.sh N` runs experiment N (1-6),
+# The thesis's experiments (docs/EXPERIMENTS.md): `bash experiments/run.sh N` runs experiment N (1-8),
 # `bash experiments/run.sh all` every one, `bash experiments/run.sh quantize` re-quantizes every shipped
 # float policy on its training task (after a change of the blob format). Training runs go to target/exp/; what ships (policies,
 # evaluation reports, plots) to experiments/. Experiments 1-5 use the thesis's settings (`--preset
-# thesis`), experiment 6 the default `fast` preset with 3 seeds per robot; an interrupted script run
+# thesis`), experiments 6-8 the default `fast` preset with 3 seeds per robot; an interrupted script run
 # again resumes each run from its last checkpoint.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -87,6 +87,26 @@ case "${1:-all}" in
         evaluate "fast-n7-s$seed" "$s" --modules 7 --surface "$s" --randomise 1 --episodes 20
       done
     done
+    ;;&
+  7|all)
+    # Issue 15, point 5: faults drawn at random for every training episode (0-3 yaw joints, each
+    # stuck within ±30 deg or unpowered), evaluated on draws it never saw (the trainer's episode
+    # seeds are 64-bit random; these are 1000-1019) and on the thesis's defective set. The
+    # fault-free policy on the same draws is the baseline.
+    evaluate fast-n9-s1 eval-random-faults --modules 9 --faults random --randomise 1 --episodes 20 --seed 1000
+    for seed in 1 2 3; do
+      train fast "fast-n9-faults-s$seed" --modules 9 --faults random --steps 600000 --seed "$seed"
+      evaluate "fast-n9-faults-s$seed" eval-random-faults --modules 9 --faults random --randomise 1 --episodes 20 --seed 1000
+      evaluate "fast-n9-faults-s$seed" eval-thesis-faults --modules 9 --faults thesis --randomise 1 --episodes 20
+    done
+    ;;&
+  8|all)
+    # Issue 15, point 4: an arc course (4 m radius, turning left), against the straight policy on it.
+    evaluate fast-n9-s1 eval-arc --modules 9 --course arc:4 --randomise 1 --episodes 20
+    for seed in 1 2 3; do
+      train fast "fast-n9-arc-s$seed" --modules 9 --course arc:4 --steps 600000 --seed "$seed"
+      evaluate "fast-n9-arc-s$seed" eval-arc --modules 9 --course arc:4 --randomise 1 --episodes 20
+    done
     ;;
   quantize)
     requantize() { # NAME TASK...: the blob again from the shipped float weights, as `snake train` exports it
@@ -99,5 +119,5 @@ case "${1:-all}" in
     for n in 5 7 9; do requantize "td3-n$n" --modules "$n" --randomise 0.5; done
     requantize td3-n11-defective --modules 11 --faults thesis --randomise 0.5
     ;;
-  *) echo "usage: $0 1|2|3|4|5|6|all|quantize" >&2; exit 2 ;;
+  *) echo "usage: $0 1|2|3|4|5|6|7|8|all|quantize" >&2; exit 2 ;;
 esac

@@ -80,6 +80,25 @@ pub enum FaultSpec {
     },
 }
 
+/// Short, for tables: `3 yaw stuck +6.8°`, `5 yaw unpowered`.
+impl std::fmt::Display for FaultSpec {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let (module, axis) = self.joint();
+        let axis = match axis {
+            Axis::Yaw => "yaw",
+            Axis::Pitch => "pitch",
+        };
+        write!(f, "{module} {axis} ")?;
+        match *self {
+            FaultSpec::Stuck { angle_deg, .. } => write!(f, "stuck {angle_deg:+.1}°"),
+            FaultSpec::Unpowered { .. } => write!(f, "unpowered"),
+            FaultSpec::Weak { scale, .. } => write!(f, "weak ×{scale:.2}"),
+            FaultSpec::EncoderNoise { .. } => write!(f, "encoder noise"),
+            FaultSpec::EncoderDropout { .. } => write!(f, "encoder dropout"),
+        }
+    }
+}
+
 impl FaultSpec {
     /// The joint the fault acts on.
     pub fn joint(&self) -> (usize, Axis) {

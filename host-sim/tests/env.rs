@@ -1,6 +1,7 @@
 //! The RL environment against what physics and the thesis say it must do.
 
-use snake_sim::env::{Course, End, EnvConfig, SnakeEnv};
+use snake_sim::FaultSpec;
+use snake_sim::env::{Course, End, EnvConfig, RandomFaults, SnakeEnv};
 use snake_sim::gait::Serpenoid;
 
 fn config(modules: usize) -> EnvConfig {
@@ -126,6 +127,37 @@ fn randomised_initial_states_stay_within_the_thesis_intervals() {
         assert!(any);
         assert!(env.episode().randomised);
     }
+}
+
+#[test]
+fn random_faults_are_drawn_per_episode_from_its_seed_and_act_on_the_plant() {
+    let mut c = config(7);
+    c.random_faults = Some(RandomFaults { max_faults: 2, stuck_share: 1.0, ..RandomFaults::default() });
+    c.randomise = 1.0;
+    let mut env = SnakeEnv::new(c.clone()).unwrap();
+    let mut sets = Vec::new();
+    for seed in 0..8 {
+        env.reset(seed).unwrap();
+        let drawn = env.episode().faults.clone();
+        // What the episode reports is what the plant has, and only for this episode.
+        assert_eq!(env.sim().spec().faults, drawn);
+        // A stuck joint starts at its stuck angle, not at a randomised one, and stays there.
+        let zero = vec![0.0; env.layout().action_len()];
+        for _ in 0..10 {
+            env.step(&zero);
+        }
+        for f in &drawn {
+            let FaultSpec::Stuck { module, angle_deg, tolerance_deg, .. } = *f else { panic!("{f:?}") };
+            let angle = env.sim().joint_state(module - 1).0[0].to_degrees();
+            assert!((angle - angle_deg).abs() <= tolerance_deg + 0.05, "{f}: at {angle} deg");
+        }
+        sets.push(drawn);
+    }
+    assert!(sets.iter().any(Vec::is_empty) && sets.iter().any(|s| s.len() == 2), "{sets:?}");
+    // The same seed, the same faults, in another environment too.
+    let mut other = SnakeEnv::new(c).unwrap();
+    other.reset(5).unwrap();
+    assert_eq!(other.episode().faults, sets[5]);
 }
 
 #[test]

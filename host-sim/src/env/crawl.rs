@@ -9,6 +9,7 @@ use snake_joint::{JointConfig, Limits};
 use snake_policy::{Layout, Signal};
 
 use super::course::Course;
+use super::faults::RandomFaults;
 use super::reward::{CrossingCounter, StepInputs, Terms, Weights};
 use crate::sim::Sim;
 use crate::spec::{FaultSpec, RobotSpec};
@@ -19,6 +20,8 @@ use crate::spec::{FaultSpec, RobotSpec};
 pub struct EnvConfig {
     /// The robot: modules, surface, faults, physics step.
     pub robot: RobotSpec,
+    /// Yaw-joint faults drawn anew for each episode, besides the robot's own.
+    pub random_faults: Option<RandomFaults>,
     /// Policy rate, Hz: one action per period. The thesis gives no sample time; 50 Hz is DESIGN
     /// section 3's choice for the policy and the robot-bus state.
     pub control_hz: f32,
@@ -54,6 +57,7 @@ impl Default for EnvConfig {
     fn default() -> Self {
         Self {
             robot: RobotSpec::default(),
+            random_faults: None,
             control_hz: 50.0,
             max_seconds: 20.0,
             randomise: 0.5,
@@ -134,6 +138,9 @@ pub struct Episode {
     pub cost_of_transport: Option<f64>,
     /// Whether the initial state was randomised.
     pub randomised: bool,
+    /// The faults drawn for this episode (`EnvConfig::random_faults`), besides the robot's own.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub faults: Vec<FaultSpec>,
     /// Why it ended.
     pub end: Option<End>,
 }
@@ -190,6 +197,9 @@ impl SnakeEnv {
         if !(config.max_seconds > 0.0 && (0.0..=1.0).contains(&config.randomise)) {
             return Err(EnvError("max_seconds must be positive and randomise a probability".into()));
         }
+        if let Some(faults) = &config.random_faults {
+            faults.validate().map_err(EnvError)?;
+        }
         let sim = Sim::new(config.robot.clone()).map_err(|e| EnvError(e.to_string()))?;
         let joints = layout.action_len();
         let mut env = Self {
@@ -236,14 +246,19 @@ impl SnakeEnv {
         &self.episode
     }
 
-    /// Starts an episode: with probability `randomise` the yaw joints start at random angles and
-    /// speeds (a stuck joint stays at its stuck angle; an unpowered one is randomised too).
+    /// Starts an episode: its random faults drawn, if the configuration has them; then with
+    /// probability `randomise` the yaw joints start at random angles and speeds (a stuck joint stays
+    /// at its stuck angle; an unpowered one is randomised too).
     pub fn reset(&mut self, seed: u64) -> Result<Vec<f32>, EnvError> {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let joints = self.layout.action_len();
+        let mut spec = self.config.robot.clone();
+        // Drawn first, and only when asked for: a robot without them keeps its episodes.
+        let drawn = self.config.random_faults.map(|f| f.draw(&mut rng, joints)).unwrap_or_default();
+        spec.faults.extend(drawn.iter().cloned());
         let randomised = rng.random::<f32>() < self.config.randomise;
         let stuck: Vec<bool> = (1..=joints)
-            .map(|m| self.config.robot.faults.iter().any(|f| matches!(f, FaultSpec::Stuck { module, axis, .. } if *module == m && axis.index() == 0)))
+            .map(|m| spec.faults.iter().any(|f| matches!(f, FaultSpec::Stuck { module, axis, .. } if *module == m && axis.index() == 0)))
             .collect();
         let mut angles = vec![[0.0f32; 2]; joints];
         let mut speeds = vec![0.0f32; joints];
@@ -258,7 +273,6 @@ impl SnakeEnv {
                 }
             }
         }
-        let mut spec = self.config.robot.clone();
         spec.seed = rng.random();
         self.sim = Sim::with_joint_angles(spec, &angles).map_err(|e| EnvError(e.to_string()))?;
         self.sim.set_yaw_speeds(&speeds);
@@ -273,7 +287,7 @@ impl SnakeEnv {
         self.crossings.update(lateral.into_iter());
         self.slow_for = 0.0;
         self.lateral2 = 0.0;
-        self.episode = Episode { randomised, ..Episode::default() };
+        self.episode = Episode { randomised, faults: drawn, ..Episode::default() };
         Ok(self.observe())
     }
 

@@ -5,8 +5,10 @@
 
 mod course;
 mod crawl;
+mod faults;
 mod reward;
 
 pub use course::Course;
 pub use crawl::{End, EnvConfig, EnvError, EnvStep, Episode, SnakeEnv};
+pub use faults::RandomFaults;
 pub use reward::{CrossingCounter, StepInputs, Terms, Weights};

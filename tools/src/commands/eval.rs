@@ -122,16 +122,26 @@ pub fn evaluate(args: &Args) -> Result<Report, String> {
 
 pub fn exec(args: &Args) -> Result<(), String> {
     let r = evaluate(args)?;
-    println!("episode  seconds  end          reward   speed m/s  lateral m  energy J");
+    let drawn = r.episodes.iter().any(|e| !e.faults.is_empty());
+    println!(
+        "episode  seconds  end          reward   speed m/s  lateral m  energy J{}",
+        if drawn { "  faults drawn" } else { "" }
+    );
     for (k, e) in r.episodes.iter().enumerate() {
+        let faults = e.faults.iter().map(ToString::to_string).collect::<Vec<_>>().join(", ");
         println!(
-            "{k:>7}  {:>7.2}  {:<11}  {:>7.0}  {:>9.3}  {:>9.3}  {:>8.1}",
+            "{k:>7}  {:>7.2}  {:<11}  {:>7.0}  {:>9.3}  {:>9.3}  {:>8.1}{}",
             e.seconds,
             e.end.map_or("-".into(), |e| format!("{e:?}")),
             e.reward,
             e.forward_speed,
             e.lateral_rms,
-            e.energy
+            e.energy,
+            if drawn {
+                format!("  {}", if faults.is_empty() { "none" } else { &faults })
+            } else {
+                String::new()
+            }
         );
     }
     let s = r.summary;

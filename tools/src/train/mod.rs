@@ -9,7 +9,7 @@ use std::path::PathBuf;
 
 use snake_brain::Path;
 use snake_protocol::Axis;
-use snake_sim::env::{Course, EnvConfig, Episode, SnakeEnv};
+use snake_sim::env::{Course, EnvConfig, Episode, RandomFaults, SnakeEnv};
 use snake_sim::{FaultSpec, RobotSpec, SurfaceChoice};
 
 use crate::quantize::actor::FloatActor;
@@ -57,8 +57,9 @@ pub struct Task {
     #[arg(long, default_value_t = 9, value_parser = clap::value_parser!(u8).range(4..=16))]
     pub modules: u8,
     /// Plant faults: `none`, `thesis` (section 5.1.5: module 3 stuck at 0 ± 0.05 deg, module 5
-    /// unpowered, module 7 stuck at 6.8 ± 0.02 deg; needs 8 or more modules) or a robot spec TOML
-    /// whose `faults` are taken.
+    /// unpowered, module 7 stuck at 6.8 ± 0.02 deg; needs 8 or more modules), `random` or
+    /// `random:K` (each episode draws 0 to K yaw joints, 3 by default, each stuck at an angle within
+    /// ±30 deg or unpowered, half and half), or a robot spec TOML whose `faults` are taken.
     #[arg(long, default_value = "none")]
     pub faults: String,
     /// Surface (training, unseen-1, unseen-2, unseen-3).
@@ -88,6 +89,19 @@ pub fn thesis_faults() -> Vec<FaultSpec> {
     ]
 }
 
+/// The draw of `--faults random` or `random:K` (K the most faulty joints in an episode); `None` for
+/// any other `--faults`.
+fn random_faults(arg: &str) -> Result<Option<RandomFaults>, String> {
+    let max_faults = match (arg, arg.strip_prefix("random:")) {
+        ("random", _) => RandomFaults::default().max_faults,
+        (_, Some(k)) => {
+            k.parse().map_err(|_| format!("--faults {arg}: K in `random:K` is a count of joints"))?
+        }
+        _ => return Ok(None),
+    };
+    Ok(Some(RandomFaults { max_faults, ..RandomFaults::default() }))
+}
+
 impl Task {
     /// The environment configuration, validated by building one environment.
     pub fn config(&self) -> Result<EnvConfig, String> {
@@ -97,9 +111,11 @@ impl Task {
             ..RobotSpec::default()
         };
         robot.surface = SurfaceChoice::Named(self.surface.clone());
+        let random_faults = random_faults(&self.faults)?;
         robot.faults = match self.faults.as_str() {
             "none" => Vec::new(),
             "thesis" => thesis_faults(),
+            _ if random_faults.is_some() => Vec::new(),
             path => {
                 RobotSpec::load(&PathBuf::from(path)).map_err(|e| format!("--faults {path}: {e}"))?.faults
             }
@@ -111,6 +127,7 @@ impl Task {
         };
         let config = EnvConfig {
             robot,
+            random_faults,
             randomise: self.randomise,
             course,
             max_seconds: self.episode_seconds,
@@ -199,4 +216,18 @@ pub fn export(policy: &snake_rl::Policy, task: &Task, out: &std::path::Path) -> 
         q.error.mean,
         q.error.max
     ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::random_faults;
+
+    #[test]
+    fn random_faults_take_a_count_or_the_default_and_leave_paths_alone() {
+        assert_eq!(random_faults("random").unwrap().map(|f| f.max_faults), Some(3));
+        assert_eq!(random_faults("random:5").unwrap().map(|f| f.max_faults), Some(5));
+        assert!(random_faults("random:many").unwrap_err().contains("random:many"));
+        assert_eq!(random_faults("random-robot.toml").unwrap(), None);
+        assert_eq!(random_faults("thesis").unwrap(), None);
+    }
 }

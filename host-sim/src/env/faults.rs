@@ -1,0 +1,134 @@
+//! Faults drawn at random for each episode: a policy trained on them has to crawl on whatever
+//! joints it finds working, not on one defective robot it learnt by heart (issue 15, point 5).
+
+use rand::Rng;
+use serde::{Deserialize, Serialize};
+use snake_protocol::Axis;
+
+use crate::spec::FaultSpec;
+
+/// How each episode's yaw-joint faults are drawn: a count uniform in `0..=max_faults` (capped at
+/// the joints), on distinct joints chosen uniformly, each stuck with probability `stuck_share`
+/// (at an angle uniform in ±`stuck_angle_deg`) and otherwise unpowered.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RandomFaults {
+    /// Most faulty joints in an episode.
+    pub max_faults: usize,
+    /// Probability that a faulty joint is stuck rather than unpowered.
+    pub stuck_share: f32,
+    /// Stuck angles are uniform in ± this, deg.
+    pub stuck_angle_deg: f32,
+}
+
+impl Default for RandomFaults {
+    /// Up to three faulty joints, half stuck, anywhere within the serpenoid's ±30 deg.
+    fn default() -> Self {
+        Self { max_faults: 3, stuck_share: 0.5, stuck_angle_deg: 30.0 }
+    }
+}
+
+/// How far a drawn stuck joint can still move either way, deg: the thesis's defective robot's
+/// (section 5.1.5, ±0.05 deg).
+const STUCK_TOLERANCE_DEG: f32 = 0.05;
+
+impl RandomFaults {
+    /// Whether the numbers describe a draw.
+    pub fn validate(&self) -> Result<(), String> {
+        if !(0.0..=1.0).contains(&self.stuck_share) {
+            return Err(format!("random faults: stuck_share {} is not a probability", self.stuck_share));
+        }
+        if !(self.stuck_angle_deg.is_finite() && (0.0..=90.0).contains(&self.stuck_angle_deg)) {
+            return Err(format!("random faults: stuck_angle_deg {} is outside 0..=90", self.stuck_angle_deg));
+        }
+        Ok(())
+    }
+
+    /// One episode's faults for a robot whose modules 1..=`joints` carry joints.
+    pub fn draw(&self, rng: &mut impl Rng, joints: usize) -> Vec<FaultSpec> {
+        let count = rng.random_range(0..=self.max_faults.min(joints));
+        let mut modules: Vec<usize> = (1..=joints).collect();
+        // A partial Fisher-Yates shuffle: the first `count` are distinct and uniform.
+        for i in 0..count {
+            let j = rng.random_range(i..joints);
+            modules.swap(i, j);
+        }
+        modules
+            .into_iter()
+            .take(count)
+            .map(|module| {
+                if rng.random::<f32>() < self.stuck_share {
+                    let angle_deg = rng.random_range(-1.0..=1.0f32) * self.stuck_angle_deg;
+                    FaultSpec::Stuck {
+                        module,
+                        axis: Axis::Yaw,
+                        angle_deg,
+                        tolerance_deg: STUCK_TOLERANCE_DEG,
+                    }
+                } else {
+                    FaultSpec::Unpowered { module, axis: Axis::Yaw }
+                }
+            })
+            .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use rand::SeedableRng;
+    use rand_chacha::ChaCha8Rng;
+
+    use super::*;
+
+    #[test]
+    fn draws_cover_every_count_module_and_kind_on_distinct_joints() {
+        let faults = RandomFaults::default();
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        let (mut counts, mut modules, mut stuck, mut unpowered) = ([0; 4], [0; 9], 0, 0);
+        let mut widest = 0.0f32;
+        for _ in 0..4000 {
+            let drawn = faults.draw(&mut rng, 8);
+            counts[drawn.len()] += 1;
+            let mut seen = Vec::new();
+            for f in &drawn {
+                let module = match *f {
+                    FaultSpec::Stuck { module, axis, angle_deg, .. } => {
+                        assert_eq!(axis, Axis::Yaw);
+                        assert!(angle_deg.abs() <= 30.0);
+                        widest = widest.max(angle_deg.abs());
+                        stuck += 1;
+                        module
+                    }
+                    FaultSpec::Unpowered { module, .. } => {
+                        unpowered += 1;
+                        module
+                    }
+                    ref other => panic!("{other:?}"),
+                };
+                assert!((1..=8).contains(&module));
+                assert!(!seen.contains(&module), "distinct joints: {drawn:?}");
+                seen.push(module);
+                modules[module] += 1;
+            }
+        }
+        // 1000 of each count and 750 faults per module expected; binomial spreads are ~30.
+        assert!(counts.iter().all(|c| (850..1150).contains(c)), "{counts:?}");
+        assert!(modules[1..].iter().all(|c| (600..900).contains(c)), "{modules:?}");
+        assert!((stuck as f32 / (stuck + unpowered) as f32 - 0.5).abs() < 0.05);
+        assert!(widest > 29.0, "the whole range is drawn: {widest}");
+    }
+
+    #[test]
+    fn a_robot_with_fewer_joints_than_the_count_gets_all_of_them_at_most() {
+        let mut rng = ChaCha8Rng::seed_from_u64(1);
+        let faults = RandomFaults { max_faults: 5, ..RandomFaults::default() };
+        assert!((0..200).all(|_| faults.draw(&mut rng, 2).len() <= 2));
+    }
+
+    #[test]
+    fn bad_numbers_are_refused() {
+        assert!(RandomFaults { stuck_share: 1.5, ..RandomFaults::default() }.validate().is_err());
+        assert!(RandomFaults { stuck_angle_deg: f32::NAN, ..RandomFaults::default() }.validate().is_err());
+        assert!(RandomFaults::default().validate().is_ok());
+    }
+}
