@@ -18,23 +18,49 @@ check() { # NAME MIN_SUCCESS MIN_SPEED TASK...
   success=$(awk -v bar="$2" -v k="$episodes" 'BEGIN { s = bar - 1 / k; print (s > 0 ? s : 0) }')
   shift 3
   for form in safetensors blob; do
-    "$snake" eval --policy "experiments/$name/policy.$form" --out "$out/$name-$form" --episodes "$episodes" \
+    "$snake" eval --policy "experiments/$name/policy.$form" --out "$out/$count-$form" --episodes "$episodes" \
       --randomise 1 --min-success "$success" --min-speed "$speed" "$@" | tail -2 | head -1 |
-      sed "s|^|$name $form: |"
+      sed "s|^|$name $form $*: |"
   done
+}
+
+# The checks run side by side, one per core; their reports print in order at the end.
+jobs=$(nproc)
+pending=0
+count=0
+failed=0
+queue() { # as check
+  count=$((count + 1))
+  check "$@" >"$out/check-$count.log" 2>&1 &
+  pending=$((pending + 1))
+  if [ "$pending" -ge "$jobs" ]; then
+    wait -n || failed=1
+    pending=$((pending - 1))
+  fi
 }
 
 # Issue 15: 5, 7 and 9 modules, at least 90 % success at 0.3 m/s or more.
 for name in fast-n5-s1 fast-n7-s1 fast-n9-s1 fast-n5-s2 fast-n7-s2 fast-n9-s2; do
   n=${name#fast-n}; n=${n%-s*}
-  check "$name" 0.9 0.3 --modules "$n"
+  queue "$name" 0.9 0.3 --modules "$n"
 done
 
 # The defective 11-module robot: at least 80 % at 0.15 m/s or more.
-check fast-n11-defective-s1 0.8 0.15 --modules 11 --faults thesis
-
-# The 7-module policy on the unseen surfaces: at least 80 % success. Not on unseen-2, the slippery one,
-# where it fails (docs/EXPERIMENTS.md, experiment 6).
-for surface in unseen-1 unseen-3; do
-  check fast-n7-s1 0.8 0 --modules 7 --surface "$surface"
+for name in fast-n11-defective-s1 fast-n11-defective-s2; do
+  queue "$name" 0.8 0.15 --modules 11 --faults thesis
 done
+
+# The 7-module policies on the unseen surfaces: at least 80 % success. Not on unseen-2, the slippery
+# one, where they fail (docs/EXPERIMENTS.md, experiment 6).
+for name in fast-n7-s1 fast-n7-s2; do
+  for surface in unseen-1 unseen-3; do
+    queue "$name" 0.8 0 --modules 7 --surface "$surface"
+  done
+done
+
+while [ "$pending" -gt 0 ]; do
+  wait -n || failed=1
+  pending=$((pending - 1))
+done
+for k in $(seq 1 "$count"); do cat "$out/check-$k.log"; done
+exit "$failed"

@@ -6,6 +6,7 @@ mod curves;
 mod decode;
 mod eval;
 mod gait_search;
+mod pareto;
 mod posture;
 mod quantize;
 mod replay;
@@ -42,6 +43,8 @@ pub enum Command {
     GaitSearch(gait_search::Args),
     /// Reward curves of several training runs in one plot.
     Curves(curves::Args),
+    /// Learned gaits against a gait search's serpenoids: speed, cost of transport, both fronts.
+    Pareto(pareto::Args),
     /// A pitch-axis posture (L-shape, arch, ...) run by the brain's planner, with its plots.
     Posture(posture::Args),
     /// A candump log sent again onto a SocketCAN interface at its recorded pace.
@@ -58,6 +61,7 @@ impl Command {
             Command::Quantize(args) => quantize::exec(&args),
             Command::Train(args) => train::exec(&args),
             Command::Eval(args) => eval::exec(&args),
+            Command::Pareto(args) => pareto::exec(&args),
             Command::GaitSearch(args) => gait_search::exec(&args),
             Command::Curves(args) => curves::exec(&args),
             Command::Posture(args) => posture::exec(&args),
