@@ -10,7 +10,8 @@ test_bin=$(cargo test --release -p snake-sil --test vcan --no-run 2>&1 | grep -o
 [[ -x $test_bin ]] || { echo "vcan test binary not found" >&2; exit 1; }
 
 run_in_vm() {
-  bash .ci/vm-test.sh -- sh -c "
+  # The tests take about 480 s under TCG; the VM's default 600 s would leave little for a slower machine.
+  VM_TEST_TIMEOUT=${VM_TEST_TIMEOUT:-900} bash .ci/vm-test.sh -- sh -c "
   candump -L vcan0 > /tmp/robot-bus.log & dump=\$!
   $test_bin --ignored --test-threads 1 --nocapture; status=\$?
   kill \$dump
