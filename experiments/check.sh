@@ -40,18 +40,19 @@ queue() { # as check
 }
 
 # Issue 15: 5, 7 and 9 modules, at least 90 % success at 0.3 m/s or more.
-for name in fast-n5-s1 fast-n7-s1 fast-n9-s1 fast-n5-s2 fast-n7-s2 fast-n9-s2; do
+for name in fast-n5-s1 fast-n7-s1 fast-n9-s1 fast-n5-s2 fast-n7-s2 fast-n9-s2 fast-n5-s3 fast-n7-s3 fast-n9-s3; do
   n=${name#fast-n}; n=${n%-s*}
   queue "$name" 0.9 0.3 --modules "$n"
 done
 
 # The defective 11-module robot: at least 80 % at 0.15 m/s or more.
-for name in fast-n11-defective-s1 fast-n11-defective-s2; do
+for name in fast-n11-defective-s1 fast-n11-defective-s2 fast-n11-defective-s3; do
   queue "$name" 0.8 0.15 --modules 11 --faults thesis
 done
 
 # The 7-module policies on the unseen surfaces: at least 80 % success. Not on unseen-2, the slippery
-# one, where they fail (docs/EXPERIMENTS.md, experiment 6).
+# one, where they fail (docs/EXPERIMENTS.md, experiment 6); not seed 3, to keep CI under 30 minutes
+# (its table rows come from `bash experiments/run.sh 6`).
 for name in fast-n7-s1 fast-n7-s2; do
   for surface in unseen-1 unseen-3; do
     queue "$name" 0.8 0 --modules 7 --surface "$surface"
