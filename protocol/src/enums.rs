@@ -106,6 +106,14 @@ impl AxisMask {
     /// Both joints.
     pub const BOTH: Self = Self(3);
 
+    /// The set of the axes flagged (yaw, pitch); `None` when neither is.
+    pub const fn of(yaw: bool, pitch: bool) -> Option<Self> {
+        match (yaw, pitch) {
+            (false, false) => None,
+            _ => Some(Self(yaw as u8 | (pitch as u8) << 1)),
+        }
+    }
+
     /// Whether `axis` is in the set.
     pub const fn contains(self, axis: Axis) -> bool {
         self.0 & (1 << axis as u8) != 0

@@ -317,3 +317,11 @@ fn malformed_frames_give_typed_errors() {
     );
     assert_eq!(Message::decode(30 << 6 | 1, &[0; 8]), Err(DecodeError::WrongBus));
 }
+
+#[test]
+fn an_axis_mask_is_built_from_the_axes_flagged() {
+    assert_eq!(AxisMask::of(true, true), Some(AxisMask::BOTH));
+    assert_eq!(AxisMask::of(true, false), Some(AxisMask::YAW));
+    assert_eq!(AxisMask::of(false, true), Some(AxisMask::PITCH));
+    assert_eq!(AxisMask::of(false, false), None);
+}

@@ -354,8 +354,7 @@ impl<const BLOB: usize> Brain<BLOB> {
     /// joint that latched anything more (stuck, unpowered) stays off.
     fn rearm_after_fall(&mut self) {
         let mut cleared = 0;
-        for j in 0..self.joints.len() {
-            let Some(m) = self.modules().nth(j) else { continue };
+        for (j, m) in self.modules().enumerate() {
             let Some(view) = self.joints.get_mut(j) else { continue };
             let mut whipped = [false; 2];
             for (f, whipped) in view.faults.iter_mut().zip(&mut whipped) {
@@ -366,13 +365,7 @@ impl<const BLOB: usize> Brain<BLOB> {
                     cleared += 1;
                 }
             }
-            let axes = match whipped {
-                [true, true] => Some(AxisMask::BOTH),
-                [true, false] => Some(AxisMask::YAW),
-                [false, true] => Some(AxisMask::PITCH),
-                [false, false] => None,
-            };
-            if let Some(axes) = axes {
+            if let Some(axes) = AxisMask::of(whipped[0], whipped[1]) {
                 self.send(Message::NodeCommand(NodeCommand {
                     dest: Destination::Module(m),
                     command: Command::ClearFaults(axes),
@@ -479,13 +472,14 @@ fn push(tx: &mut Deque<ClassicFrame, TX_QUEUE>, observed: &mut Observed, msg: Me
     }
 }
 
-/// A Position-mode setpoint with a shaper speed limit (0: the joint's own); the target is within
-/// ±3.27 rad by the gait's and the joints' limits, and a larger one saturates (the joint then
-/// refuses it as out of range, and counts it).
+/// Whether over-speed is the one fault latched: what a fall leaves on a joint it whipped.
 fn only_overspeed(f: FaultSet) -> bool {
     !f.is_empty() && f.iter().all(|f| f == Fault::OverSpeed)
 }
 
+/// A Position-mode setpoint with a shaper speed limit (0: the joint's own); the target is within
+/// ±3.27 rad by the gait's and the joints' limits, and a larger one saturates (the joint then
+/// refuses it as out of range, and counts it).
 pub(crate) fn position(module: ModuleId, axis: Axis, target: f32, speed: f32) -> Message {
     Message::Setpoint(Setpoint {
         dest: Destination::Module(module),

@@ -447,12 +447,10 @@ impl Node {
 /// sync comes before the states went out, they go out on the sync, so every period has its states.
 #[derive(Clone, Copy, Debug, Default)]
 struct StateTiming {
-    /// Ticks since the last sync.
-    since_sync: u32,
+    /// Ticks since the last sync; `None` before the first.
+    since_sync: Option<u32>,
     /// Ticks between the last two syncs; `None` before the second.
     period: Option<u32>,
-    /// Whether a sync has been seen.
-    synced: bool,
     /// Whether this period's states went out.
     sent: bool,
     /// Whether they go out on this tick.
@@ -462,17 +460,17 @@ struct StateTiming {
 impl StateTiming {
     /// A sync arrived; returns whether the last period's states are still to go out.
     fn on_sync(&mut self) -> bool {
-        let late = self.synced && !self.sent;
-        let period = if self.synced { Some(self.since_sync) } else { None };
+        let late = self.since_sync.is_some() && !self.sent;
+        let period = self.since_sync;
         // Before the period is known there is no slot: this period's states go out now.
-        *self = Self { since_sync: 0, period, synced: true, sent: false, due: period.is_none() };
+        *self = Self { since_sync: Some(0), period, sent: false, due: period.is_none() };
         late
     }
 
     fn on_tick(&mut self) {
-        self.since_sync = self.since_sync.saturating_add(1);
+        self.since_sync = self.since_sync.map(|t| t.saturating_add(1));
         let slot = self.period.and_then(|p| p.checked_sub(STATE_LEAD_TICKS)).filter(|t| *t > 0);
-        self.due |= !self.sent && slot == Some(self.since_sync);
+        self.due |= !self.sent && slot.is_some() && slot == self.since_sync;
     }
 
     /// Whether the states go out now; they count as this period's.
