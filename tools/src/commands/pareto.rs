@@ -9,6 +9,8 @@ use serde::Deserialize;
 use snake_sim::env::Episode;
 use snake_sim::gait::Serpenoid;
 
+use super::eval::Summary;
+
 #[derive(Debug, clap::Args)]
 pub struct Args {
     /// Learned gaits as LABEL=DIR, DIR holding a `snake eval` report (`eval.json`).
@@ -60,11 +62,6 @@ fn cost_at(points: &[Point], speed: f64) -> Option<f64> {
     points.iter().filter(|p| p.speed >= speed).map(|p| p.cost).min_by(f64::total_cmp)
 }
 
-fn mean(values: impl Iterator<Item = f64>) -> Option<f64> {
-    let (n, sum) = values.fold((0usize, 0.0), |(n, s), v| (n + 1, s + v));
-    (n > 0).then(|| sum / n as f64)
-}
-
 fn read_json<T: for<'de> Deserialize<'de>>(path: &Path) -> Result<T, String> {
     let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
     serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))
@@ -97,13 +94,15 @@ fn learned(arg: &str) -> Result<Point, String> {
     let path = PathBuf::from(dir).join("eval.json");
     let report: Evaluated = read_json(&path)?;
     let e = &report.episodes;
-    let cost = mean(e.iter().filter_map(|e| e.cost_of_transport))
-        .ok_or_else(|| format!("{}: no episode moved forward", path.display()))?;
+    // The means `snake eval` reports.
+    let summary = Summary::of(e);
+    let cost =
+        summary.cost_of_transport.ok_or_else(|| format!("{}: no episode moved forward", path.display()))?;
     Ok(Point {
         label: label.to_string(),
-        speed: mean(e.iter().map(|e| e.forward_speed)).unwrap_or(0.0),
+        speed: summary.forward_speed,
         cost,
-        reward: mean(e.iter().map(|e| e.reward)).unwrap_or(0.0),
+        reward: e.iter().map(|e| e.reward).sum::<f64>() / e.len() as f64,
     })
 }
 
