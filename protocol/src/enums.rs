@@ -17,6 +17,9 @@ macro_rules! wire_enum {
             /// Every variant, in code order.
             pub const ALL: &'static [$name] = &[$($name::$variant,)+];
 
+            /// Every wire code with its variant's name, in code order (the DBC's value tables).
+            pub const NAMES: &'static [(i32, &'static str)] = &[$(($code, stringify!($variant)),)+];
+
             /// The variant with wire code `code`.
             pub fn from_code(code: u8) -> Result<Self, DecodeError> {
                 match code {
@@ -118,6 +121,9 @@ impl AxisMask {
     pub const fn contains(self, axis: Axis) -> bool {
         self.0 & (1 << axis as u8) != 0
     }
+
+    /// Every wire code with the set's name, in code order.
+    pub const NAMES: &'static [(i32, &'static str)] = &[(1, "Yaw"), (2, "Pitch"), (3, "Both")];
 
     /// The bits (bit 0 yaw, bit 1 pitch).
     pub const fn bits(self) -> u8 {

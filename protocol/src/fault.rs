@@ -47,6 +47,22 @@ impl Fault {
         Fault::NonFinite,
         Fault::EmergencyStop,
     ];
+
+    /// The flag's name, as the DBC's signal and `snake decode --json` call it.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Fault::Stuck => "stuck",
+            Fault::Unpowered => "unpowered",
+            Fault::OutOfRange => "out_of_range",
+            Fault::OverSpeed => "over_speed",
+            Fault::SensorInvalid => "sensor_invalid",
+            Fault::CommandTimeout => "command_timeout",
+            Fault::BadParameter => "bad_parameter",
+            Fault::BusError => "bus_error",
+            Fault::NonFinite => "non_finite",
+            Fault::EmergencyStop => "emergency_stop",
+        }
+    }
 }
 
 /// A set of latched faults (bits 0..=11 of the flags word).
@@ -56,7 +72,7 @@ pub struct FaultSet(u16);
 impl FaultSet {
     /// No fault.
     pub const EMPTY: Self = Self(0);
-    const MASK: u16 = (1 << 12) - 1;
+    pub(crate) const MASK: u16 = (1 << 12) - 1;
 
     /// The set whose bits are `bits`; `None` if a bit outside 0..=11 or an unassigned bit is set.
     pub fn from_bits(bits: u16) -> Option<Self> {
@@ -110,6 +126,20 @@ pub enum Limit {
     Speed = 1,
     /// Torque is tapered near a range end.
     Range = 2,
+}
+
+impl Limit {
+    /// Every limiter, in bit order.
+    pub const ALL: [Limit; 3] = [Limit::Torque, Limit::Speed, Limit::Range];
+
+    /// The flag's name, as the DBC's signal and `snake decode --json` call it.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Limit::Torque => "torque_limited",
+            Limit::Speed => "speed_limited",
+            Limit::Range => "range_limited",
+        }
+    }
 }
 
 /// Active limiters (bits 12..=14 of the flags word).

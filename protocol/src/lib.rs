@@ -53,13 +53,17 @@
 #![warn(missing_docs)]
 
 pub mod busload;
+#[cfg(any(test, feature = "std"))]
+pub mod dbc;
 mod enums;
 mod error;
 pub mod fault;
 mod frame;
 mod id;
+pub mod layout;
 mod message;
 pub mod plant;
+mod signals;
 pub mod transfer;
 pub mod units;
 mod wire;
@@ -76,3 +80,4 @@ pub use message::{
     BodyState, Command, EStop, FaultReport, GROUP_SIZE, GroupIndex, GroupTorque, Heartbeat, JointState,
     Message, NodeCommand, ParamId, ParamOp, ParamRequest, ParamResponse, ParamStatus, Setpoint, Sync,
 };
+pub use signals::{SignalValue, Signals};

@@ -325,3 +325,104 @@ fn an_axis_mask_is_built_from_the_axes_flagged() {
     assert_eq!(AxisMask::of(false, true), Some(AxisMask::PITCH));
     assert_eq!(AxisMask::of(false, false), None);
 }
+
+/// The bits of `signal` in `data`, as the DBC reads them (little-endian, from bit `start`).
+fn signal_bits(data: &[u8], signal: &layout::Signal) -> u64 {
+    let mut word = [0u8; 8];
+    word[..data.len()].copy_from_slice(data);
+    (u64::from_le_bytes(word) >> signal.start) & ((1u64 << signal.bits) - 1)
+}
+
+/// The physical value of `signal` in `data`.
+fn signal_value(data: &[u8], signal: &layout::Signal) -> f64 {
+    let bits = signal_bits(data, signal);
+    match signal.kind {
+        layout::Kind::Unsigned => bits as f64 * signal.scale,
+        layout::Kind::Signed => {
+            let shift = 64 - u32::from(signal.bits);
+            ((bits << shift) as i64 >> shift) as f64 * signal.scale
+        }
+        layout::Kind::Float => f64::from(f32::from_bits(bits as u32)),
+    }
+}
+
+/// The bits a signal's physical value puts on the wire.
+fn signal_raw(value: f64, signal: &layout::Signal) -> u64 {
+    let mask = (1u64 << signal.bits) - 1;
+    match signal.kind {
+        layout::Kind::Float => u64::from((value as f32).to_bits()),
+        _ => ((value / signal.scale).round() as i64 as u64) & mask,
+    }
+}
+
+fn layout_of(msg: &Message) -> &'static layout::Layout {
+    let id = msg.encode().id();
+    layout::Layout::of(Function::from_code(id.function_code()).unwrap()).unwrap()
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(4096))]
+
+    /// The layout table reads every message's bytes as its typed fields do, and the signals it names
+    /// rebuild those bytes: the DBC written from it decodes and encodes what the codec does.
+    #[test]
+    fn the_layout_table_reads_and_writes_what_the_codec_does(msg in message()) {
+        let frame = msg.encode();
+        let data = frame.data();
+        let layout = layout_of(&msg);
+        prop_assert!((usize::from(layout.min_len)..=usize::from(layout.len)).contains(&data.len()));
+        let selector = layout.signals.iter().find(|s| s.mux == layout::Mux::Selector)
+            .map(|s| signal_bits(data, s) as u8);
+        let present: Vec<_> = layout.present(data.len(), selector).collect();
+        let typed = msg.signals();
+        prop_assert_eq!(
+            present.iter().map(|s| s.name).collect::<Vec<_>>(),
+            typed.iter().map(|v| v.name).collect::<Vec<_>>()
+        );
+        let mut rebuilt = 0u64;
+        for (s, v) in present.iter().zip(&typed) {
+            let read = signal_value(data, s);
+            // Scaled counts may differ in the last place of an f64; a millionth of a count is that.
+            let tolerance = if s.kind == layout::Kind::Float { 0.0 } else { s.scale * 1e-6 };
+            prop_assert!((read - v.value).abs() <= tolerance, "{}: bytes say {read}, the message {}", s.name, v.value);
+            rebuilt |= signal_raw(v.value, s) << s.start;
+        }
+        prop_assert_eq!(&rebuilt.to_le_bytes()[..data.len()], data);
+    }
+}
+
+#[test]
+fn every_robot_bus_function_has_one_layout_with_distinct_fitting_signals() {
+    for code in 0..32 {
+        let Ok(function) = Function::from_code(code) else { continue };
+        let found = layout::LAYOUTS.iter().filter(|l| l.function == function).count();
+        let plant = matches!(function, Function::PlantSensor | Function::PlantActuator);
+        assert_eq!(found, usize::from(!plant), "{function:?}");
+    }
+    for l in layout::LAYOUTS {
+        for (i, a) in l.signals.iter().enumerate() {
+            assert!(a.fits(l.len.into()), "{}.{} overruns the frame", l.name, a.name);
+            for b in &l.signals[i + 1..] {
+                assert_ne!(a.name, b.name, "{}", l.name);
+                let overlap = a.start < b.start + b.bits && b.start < a.start + a.bits;
+                let exclusive =
+                    matches!((a.mux, b.mux), (layout::Mux::When(x), layout::Mux::When(y)) if x != y);
+                assert!(!overlap || exclusive, "{}: {} and {} share bits", l.name, a.name, b.name);
+            }
+        }
+    }
+}
+
+#[test]
+fn frame_names_say_whose_frame_it_is() {
+    let name = |f, node| layout::Layout::of(f).unwrap().frame_name(node).to_string();
+    assert_eq!(name(Function::JointStateYaw, 3), "JointStateYaw_M3");
+    assert_eq!(name(Function::Heartbeat, 0), "Heartbeat_Brain");
+    assert_eq!(name(Function::Setpoint, 0), "Setpoint_All");
+    assert_eq!(name(Function::GroupTorque, 2), "GroupTorque_G2");
+    assert_eq!(name(Function::Sync, 0), "Sync");
+    let groups = layout::Layout::of(Function::GroupTorque).unwrap().nodes(11);
+    assert_eq!(groups, 0..=2, "11 modules need groups 0, 1 and 2");
+    assert_eq!(CanId::new(Function::Fault, 7).unwrap().frame_name().unwrap().to_string(), "Fault_M7");
+    assert!(CanId::new(Function::PlantSensor, 1).unwrap().frame_name().is_none());
+}

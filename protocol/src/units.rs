@@ -156,7 +156,7 @@ pub struct Roll(i8);
 impl Roll {
     /// Upright.
     pub const ZERO: Self = Self(0);
-    const PER_TURN: f32 = 256.0;
+    pub(crate) const PER_TURN: f32 = 256.0;
 
     /// The nearest count to `rad`, any angle (wrapped to a half turn either way); NaN reads as 0.
     pub fn from_si(rad: f32) -> Self {

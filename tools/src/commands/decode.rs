@@ -1,4 +1,5 @@
-//! `snake decode`: a candump log as protocol messages, one per line.
+//! `snake decode`: a candump log as protocol messages, one per line, or as JSON Lines with each
+//! message's signals named as the DBC (`snake dbc`) names them.
 
 use std::path::PathBuf;
 
@@ -17,6 +18,15 @@ pub struct Args {
     /// Stop after this many frames.
     #[arg(long)]
     limit: Option<usize>,
+    /// One JSON object per frame: time, interface, id, the DBC's message name and its signals in SI
+    /// units (enumerations and flags as their codes), or the decoder's error.
+    #[arg(long)]
+    json: bool,
+}
+
+enum Decoded {
+    Robot(Message),
+    Plant(PlantMessage),
 }
 
 pub fn exec(args: &Args) -> Result<(), String> {
@@ -32,15 +42,32 @@ pub fn exec(args: &Args) -> Result<(), String> {
         if args.limit.is_some_and(|l| shown >= l) {
             break;
         }
-        let text = match d.frame {
-            BusFrame::Classic(f) => Message::decode(id.raw(), f.data()).map(|m| format!("{m:?}")),
-            BusFrame::Fd(f) => PlantMessage::decode(id.raw(), f.data()).map(|m| format!("{m:?}")),
+        let decoded = match d.frame {
+            BusFrame::Classic(f) => Message::decode(id.raw(), f.data()).map(Decoded::Robot),
+            BusFrame::Fd(f) => PlantMessage::decode(id.raw(), f.data()).map(Decoded::Plant),
         };
-        let text = text.unwrap_or_else(|e| {
-            refused += 1;
-            format!("refused: {e}")
-        });
-        println!("{:>12.6} {iface} {:03X} {text}", d.at, id.raw());
+        refused += usize::from(decoded.is_err());
+        if args.json {
+            let mut line = serde_json::json!({ "t": d.at, "iface": iface, "id": id.raw() });
+            match decoded {
+                Ok(Decoded::Robot(m)) => {
+                    let signals: serde_json::Map<_, _> =
+                        m.signals().iter().map(|s| (s.name.to_string(), s.value.into())).collect();
+                    line["name"] = m.frame_name().map(|n| n.to_string()).into();
+                    line["signals"] = signals.into();
+                }
+                Ok(Decoded::Plant(m)) => line["plant"] = format!("{m:?}").into(),
+                Err(e) => line["error"] = e.to_string().into(),
+            }
+            println!("{line}");
+        } else {
+            let text = match decoded {
+                Ok(Decoded::Robot(m)) => format!("{m:?}"),
+                Ok(Decoded::Plant(m)) => format!("{m:?}"),
+                Err(e) => format!("refused: {e}"),
+            };
+            println!("{:>12.6} {iface} {:03X} {text}", d.at, id.raw());
+        }
         shown += 1;
     }
     eprintln!("{shown} frames shown, {refused} refused by the decoder, {} in the log", frames.len());

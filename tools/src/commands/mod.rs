@@ -3,6 +3,7 @@
 mod bench;
 mod budget;
 mod curves;
+mod dbc;
 mod decode;
 mod eval;
 mod gait_search;
@@ -33,6 +34,8 @@ pub enum Command {
     Budget(budget::Args),
     /// A candump log decoded into protocol messages.
     Decode(decode::Args),
+    /// The robot bus as a DBC database (cantools, SavvyCAN, Wireshark), from the protocol's layouts.
+    Dbc(dbc::Args),
     /// Float actor weights (safetensors) -> policy blob, with the quantization report.
     Quantize(quantize::Args),
     /// Train the crawling policy (TD3 or SAC) in the simulator.
@@ -58,6 +61,7 @@ impl Command {
             Command::Bench(args) => bench::exec(&args),
             Command::Budget(args) => budget::exec(&args),
             Command::Decode(args) => decode::exec(&args),
+            Command::Dbc(args) => dbc::exec(&args),
             Command::Quantize(args) => quantize::exec(&args),
             Command::Train(args) => train::exec(&args),
             Command::Eval(args) => eval::exec(&args),
