@@ -30,7 +30,7 @@ if ! grep '^joint ' "$out" | diff -u firmware/joint/golden/tick.txt -; then
   exit 1
 fi
 echo "bit-exact: $(grep -c '^joint ' "$out") joint control ticks identical on x86 and Cortex-M4"
-grep -E '^(clock|calls|load|cost|memory) ' "$out"
+grep -E '^(clock|calls|load|cost|memory|verify) ' "$out"
 
 # The joint control tick's budget on the Cortex-M4 (issue 14): at most 400 instructions on average.
 mean=$(sed -n 's/^cost joint tick instructions mean=\([0-9]*\) .*/\1/p' "$out")
@@ -39,3 +39,4 @@ if [ -z "$mean" ] || [ "$mean" -gt 400 ]; then
   exit 1
 fi
 echo "joint tick: $mean instructions on average, within the bound of 400"
+grep -q '^verify n=11 ' "$out" || { echo "FAIL: no signature check ran on the Cortex-M4" >&2; exit 1; }

@@ -7,6 +7,10 @@
 # again resumes each run from its last checkpoint.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+case "${1:-all}" in
+  [1-8]|all|quantize) ;;
+  *) echo "usage: $0 1|2|3|4|5|6|7|8|all|quantize" >&2; exit 2 ;;
+esac
 cargo build --release -q -p snake-tools
 snake=target/release/snake
 runs=target/exp
@@ -119,5 +123,4 @@ case "${1:-all}" in
     for n in 5 7 9; do requantize "td3-n$n" --modules "$n" --randomise 0.5; done
     requantize td3-n11-defective --modules 11 --faults thesis --randomise 0.5
     ;;
-  *) echo "usage: $0 1|2|3|4|5|6|7|8|all|quantize" >&2; exit 2 ;;
 esac

@@ -1,6 +1,7 @@
 //! `snake`: the command line of the snake-robot project.
 
 mod commands;
+mod keys;
 mod quantize;
 mod train;
 

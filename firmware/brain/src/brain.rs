@@ -1,7 +1,7 @@
 //! The brain's state machine.
 
 use heapless::{Deque, Vec};
-use snake_policy::{Policy, Scratch};
+use snake_policy::{Policy, PolicyKey, Scratch};
 use snake_protocol::transfer::{Reassembler, TransferKind};
 use snake_protocol::units::{Fixed16, Torque};
 use snake_protocol::{
@@ -49,6 +49,9 @@ pub struct BrainConfig {
     /// Line-of-sight steering of the serpenoid onto the commanded line (None: the offset stays the
     /// gait's own).
     pub steering: Option<Steering>,
+    /// The key whose signature a policy blob must carry (`snake_policy::signed`), from flash or
+    /// over the bus.
+    pub policy_key: PolicyKey,
 }
 
 /// What the brain has seen go wrong.
@@ -497,7 +500,13 @@ mod tests {
 
     fn brain() -> Brain {
         let gait = Serpenoid { amplitude: 0.5, omega: 2.0, phase_lag: 1.0, offset: 0.0 };
-        Brain::new(BrainConfig { modules: 5, gait, lost_after: 3, steering: None })
+        Brain::new(BrainConfig {
+            modules: 5,
+            gait,
+            lost_after: 3,
+            steering: None,
+            policy_key: PolicyKey::DEVELOPMENT,
+        })
     }
 
     fn drain(b: &mut Brain) -> std::vec::Vec<Message> {

@@ -11,7 +11,8 @@
 //! The caller owns the weight store and the [`Policy`] that borrows it, so the brain holds no
 //! borrow and outlives any policy: to replace one, the caller drops it and loads the next into the
 //! same store ([`Brain::load_policy`] for a blob in flash, [`Brain::load_received`] for one that
-//! arrived over the bus as a `TransferKind::PolicyBlob` transfer). A blob that fails any check is
+//! arrived over the bus as a `TransferKind::PolicyBlob` transfer). Either must be signed by the key
+//! in the brain's configuration (`snake_policy::signed`). A blob that fails any check is
 //! refused, counted and reported in the brain's heartbeat (`rejected`), and the caller has no policy
 //! to pass: the brain stays on the serpenoid.
 
@@ -121,10 +122,12 @@ impl<const BLOB: usize> Brain<BLOB> {
         self.torque_mode = true;
     }
 
-    /// Checks `blob` (in flash, or anywhere the caller has it) for this brain's module count and
-    /// unpacks it into `store` (`snake_policy::MAX_WEIGHTS` entries always do); a refusal is counted.
+    /// Checks `blob` (in flash, or anywhere the caller has it): its signature by the brain's
+    /// `policy_key` first, then its format and module count; then unpacks it into `store`
+    /// (`snake_policy::MAX_WEIGHTS` entries always do). A refusal is counted, and leaves `store`
+    /// untouched when the signature is what fails.
     pub fn load_policy<'w>(&mut self, blob: &[u8], store: &'w mut [i16]) -> Result<Policy<'w>, BlobError> {
-        let loaded = Policy::load(blob, self.config.modules, store);
+        let loaded = Policy::load_signed(blob, &self.config.policy_key, self.config.modules, store);
         self.count_refusal(loaded)
     }
 
@@ -140,7 +143,7 @@ impl<const BLOB: usize> Brain<BLOB> {
             return None;
         }
         let Some((TransferKind::PolicyBlob, blob)) = self.inbox.completed() else { return None };
-        let loaded = Policy::load(blob, self.config.modules, store);
+        let loaded = Policy::load_signed(blob, &self.config.policy_key, self.config.modules, store);
         Some(self.count_refusal(loaded))
     }
 

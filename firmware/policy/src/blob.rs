@@ -48,6 +48,12 @@ pub enum BlobError {
     BadBias = 10,
     /// The caller's weight store is smaller than the policy's weights.
     NoRoom = 11,
+    /// No signature trailer ([`signed`](crate::signed)): the brain takes signed blobs only.
+    Unsigned = 12,
+    /// Signed, but with another key than the one the brain trusts.
+    WrongKey = 13,
+    /// The signature does not match the blob: forged, or changed after signing.
+    BadSignature = 14,
 }
 
 /// The buffer cannot hold the blob.

@@ -27,6 +27,7 @@ mod layer;
 pub mod obs;
 mod policy;
 pub mod requant;
+pub mod signed;
 pub mod tanh;
 
 #[cfg(test)]
@@ -38,3 +39,4 @@ pub use layer::{BIAS_LIMIT, Layer, MAX_HIDDEN};
 pub use obs::{Layout, MAX_ACTIONS, MAX_MODULES, MAX_OBSERVATION, MIN_MODULES, Observation, Signal};
 pub use policy::{Actions, LAYERS, MAX_WEIGHTS, ObservationLength, Policy, Scratch};
 pub use requant::Requant;
+pub use signed::PolicyKey;

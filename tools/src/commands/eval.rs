@@ -6,6 +6,8 @@ use std::path::PathBuf;
 
 use serde::Serialize;
 use snake_sim::env::{Episode, SnakeEnv};
+
+use crate::keys::TrustArgs;
 use snake_sim::{report, run};
 
 use crate::train::actor::Actor;
@@ -33,6 +35,9 @@ pub struct Args {
     /// Fail when the mean forward speed is below this, m/s.
     #[arg(long)]
     min_speed: Option<f64>,
+    /// The key a blob must be signed with, as the brain checks it.
+    #[command(flatten)]
+    trust: TrustArgs,
 }
 
 fn fraction(s: &str) -> Result<f64, String> {
@@ -89,7 +94,7 @@ fn mean(values: impl Iterator<Item = f64>) -> f64 {
 pub fn evaluate(args: &Args) -> Result<Report, String> {
     std::fs::create_dir_all(&args.out).map_err(|e| format!("{}: {e}", args.out.display()))?;
     let mut env = SnakeEnv::new(args.task.config()?).map_err(|e| e.to_string())?;
-    let actor = Actor::load(&args.policy)?;
+    let actor = Actor::load(&args.policy, &args.trust.key()?.0)?;
     let mut samples = Vec::new();
     let episodes = actor.with(env.layout(), |act| {
         (0..args.episodes)

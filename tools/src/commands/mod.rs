@@ -12,6 +12,7 @@ mod posture;
 mod quantize;
 mod replay;
 mod run;
+mod sign;
 mod train;
 
 use clap::{Parser, Subcommand};
@@ -52,6 +53,10 @@ pub enum Command {
     Posture(posture::Args),
     /// A candump log sent again onto a SocketCAN interface at its recorded pace.
     Replay(replay::Args),
+    /// A new key pair for signing policy blobs (`policy.key`, `policy.pub`).
+    Keygen(sign::KeygenArgs),
+    /// Sign policy blobs in place (the brain runs signed blobs only).
+    Sign(sign::SignCommand),
 }
 
 impl Command {
@@ -70,6 +75,8 @@ impl Command {
             Command::Curves(args) => curves::exec(&args),
             Command::Posture(args) => posture::exec(&args),
             Command::Replay(args) => replay::exec(&args),
+            Command::Keygen(args) => sign::keygen(&args),
+            Command::Sign(args) => sign::sign(&args),
         }
     }
 }

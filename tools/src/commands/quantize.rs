@@ -2,6 +2,7 @@
 
 use std::path::PathBuf;
 
+use crate::keys::SignArgs;
 use crate::quantize::actor::FloatActor;
 use crate::quantize::quantizer::{MAX_ACTION_ERROR, QuantLayer, quantize_checked};
 use crate::quantize::random_observations;
@@ -47,9 +48,12 @@ pub struct Args {
     /// Refuse the result (exit 1, no blob) if the largest action error reaches this.
     #[arg(long, default_value_t = MAX_ACTION_ERROR)]
     max_error: f64,
+    #[command(flatten)]
+    key: SignArgs,
 }
 
 pub fn exec(args: &Args) -> Result<(), String> {
+    let signer = args.key.signer()?;
     let layout = args.task.layout()?;
     let actor = match (&args.weights, args.random_init) {
         (Some(path), _) => {
@@ -96,8 +100,8 @@ pub fn exec(args: &Args) -> Result<(), String> {
         q.error.max
     );
     println!("blob: {} bytes, {} multiply-accumulates per inference", q.blob.len(), q.macs);
-    std::fs::write(&args.out, &q.blob).map_err(|e| format!("{}: {e}", args.out.display()))?;
-    println!("wrote {}", args.out.display());
+    std::fs::write(&args.out, signer.sign(&q.blob)).map_err(|e| format!("{}: {e}", args.out.display()))?;
+    println!("wrote {}, signed with {}", args.out.display(), signer.name);
     Ok(())
 }
 

@@ -4,6 +4,8 @@ use std::fs::File;
 use std::io::BufWriter;
 use std::path::PathBuf;
 
+use crate::keys::TrustArgs;
+
 use indicatif::{ProgressBar, ProgressStyle};
 use snake_brain::Path;
 use snake_sil::faulty::FaultArgs;
@@ -88,6 +90,9 @@ pub struct Args {
     /// Where the summary's CSV, plots and bus logs go.
     #[arg(long, default_value = "target/snake-run")]
     out: PathBuf,
+    /// The key the brain trusts to sign its policy.
+    #[command(flatten)]
+    trust: TrustArgs,
 }
 
 /// The widest the centre of mass strays from `path` (which starts where it starts) over `samples`, m.
@@ -187,7 +192,9 @@ pub fn exec(args: &Args) -> Result<(), String> {
                 ));
             }
         };
-        SilConfig::with_policy(modules, blob)
+        let (key, name) = args.trust.key()?;
+        println!("policy key: {name}");
+        SilConfig { policy_key: key, ..SilConfig::with_policy(modules, blob) }
     } else {
         SilConfig::new(modules)
     };

@@ -7,6 +7,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use snake_rl::{Config, Control, EpisodeEnd, Observer, Trainer, UpdateReport};
 use snake_sim::env::Episode;
 
+use crate::keys::SignArgs;
 use crate::train::log::{EpisodeLog, Record, read, write_reward_curves};
 use crate::train::preset::{Learning, Preset};
 use crate::train::{Crawl, export};
@@ -43,6 +44,8 @@ pub struct Args {
     /// Where the log, plots, checkpoint and exported policy go.
     #[arg(long, default_value = "target/train")]
     out: PathBuf,
+    #[command(flatten)]
+    key: SignArgs,
 }
 
 struct Progress {
@@ -154,7 +157,7 @@ fn finish(args: &Args, trainer: &Trainer<Crawl>) -> Result<(), String> {
     let title =
         format!("{} on {} modules", args.learning.algorithm.to_uppercase(), args.learning.task.modules);
     write_reward_curves(&args.out.join("reward.svg"), &title, &[(&args.learning.algorithm, returns)])?;
-    let report = export(&trainer.policy(), &args.learning.task, &args.out)?;
+    let report = export(&trainer.policy(), &args.learning.task, &args.out, &args.key.signer()?)?;
     let last: Vec<&Record> = records.iter().rev().take(20).collect();
     let mean = |f: fn(&Record) -> f64| last.iter().map(|r| f(r)).sum::<f64>() / last.len().max(1) as f64;
     println!(

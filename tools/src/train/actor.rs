@@ -4,7 +4,7 @@
 
 use std::path::Path;
 
-use snake_policy::{Layout, MAX_WEIGHTS, Policy, Scratch};
+use snake_policy::{Layout, MAX_WEIGHTS, Policy, PolicyKey, Scratch};
 
 use crate::quantize::quantizer::to_q15;
 
@@ -18,11 +18,14 @@ pub enum Actor {
 }
 
 impl Actor {
-    /// Reads `path`: a `.blob` is the quantized policy, anything else float safetensors.
-    pub fn load(path: &Path) -> Result<Self, String> {
+    /// Reads `path`: a `.blob` is the quantized policy, which must be signed by `key` as the brain
+    /// requires; anything else float safetensors.
+    pub fn load(path: &Path, key: &PolicyKey) -> Result<Self, String> {
         let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
         if path.extension().is_some_and(|e| e == "blob") {
-            Ok(Actor::Quantized(bytes))
+            let blob = snake_policy::signed::open(&bytes, key)
+                .map_err(|e| format!("{}: refused as the brain would refuse it: {e:?}", path.display()))?;
+            Ok(Actor::Quantized(blob.to_vec()))
         } else {
             snake_rl::Policy::from_safetensors(&bytes)
                 .map(Actor::Float)

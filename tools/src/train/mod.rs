@@ -198,8 +198,13 @@ pub const EXPORT_ROLLOUTS: u64 = 4;
 /// calibrated on the actor's own episodes ([`rollout_observations`] of [`EXPORT_ROLLOUTS`] seeds) and
 /// measured on as many others.
 /// A blob whose largest action error reaches [`MAX_ACTION_ERROR`] is not written (an error, after
-/// the float weights are). Returns the quantizer's report.
-pub fn export(policy: &snake_rl::Policy, task: &Task, out: &std::path::Path) -> Result<String, String> {
+/// the float weights are); the one written is signed by `signer`. Returns the quantizer's report.
+pub fn export(
+    policy: &snake_rl::Policy,
+    task: &Task,
+    out: &std::path::Path,
+    signer: &crate::keys::Signer,
+) -> Result<String, String> {
     let float = policy.to_safetensors().map_err(|e| e.to_string())?;
     std::fs::write(out.join("policy.safetensors"), &float).map_err(|e| e.to_string())?;
     let actor = FloatActor::from_safetensors(&float, task.layout()?)?;
@@ -207,14 +212,16 @@ pub fn export(policy: &snake_rl::Policy, task: &Task, out: &std::path::Path) -> 
     let evaluation = rollout_observations(&actor, task, EXPORT_ROLLOUTS..2 * EXPORT_ROLLOUTS)?;
     let q = quantize_checked(&actor, &calibration, &evaluation, MAX_ACTION_ERROR)
         .map_err(|e| format!("{}: {e}", out.join("policy.blob").display()))?;
-    std::fs::write(out.join("policy.blob"), &q.blob).map_err(|e| e.to_string())?;
+    std::fs::write(out.join("policy.blob"), signer.sign(&q.blob)).map_err(|e| e.to_string())?;
     Ok(format!(
-        "quantized: {} bytes; on {} observations of {} other episodes the action error is {:.5} mean, {:.5} max",
+        "quantized: {} bytes; on {} observations of {} other episodes the action error is {:.5} mean, {:.5} max; \
+         signed with {}",
         q.blob.len(),
         evaluation.len(),
         2 * EXPORT_ROLLOUTS,
         q.error.mean,
-        q.error.max
+        q.error.max,
+        signer.name
     ))
 }
 

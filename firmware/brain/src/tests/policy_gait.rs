@@ -12,15 +12,27 @@ use snake_protocol::{
 };
 
 use crate::{Brain, BrainConfig, Fallback, Lie, POLICY_BLOB_BYTES, Serpenoid};
+use snake_policy::PolicyKey;
 
 const N5: &[u8] = include_bytes!("../../../policy/golden/n5_h16.blob");
 const N9: &[u8] = include_bytes!("../../../policy/golden/n9_h32.blob");
 const MODULES: u8 = 5;
 const JOINTS: usize = MODULES as usize - 1;
 
+/// `blob` signed with the development key, the brain's in these tests.
+fn signed(blob: &[u8]) -> Vec<u8> {
+    [blob, &snake_policy::signed::trailer(blob, &PolicyKey::development_signer())[..]].concat()
+}
+
 fn brain() -> Brain {
     let gait = Serpenoid { amplitude: 0.5, omega: 2.0, phase_lag: 1.0, offset: 0.0 };
-    Brain::new(BrainConfig { modules: MODULES, gait, lost_after: 3, steering: None })
+    Brain::new(BrainConfig {
+        modules: MODULES,
+        gait,
+        lost_after: 3,
+        steering: None,
+        policy_key: PolicyKey::DEVELOPMENT,
+    })
 }
 
 fn module(i: usize) -> ModuleId {
@@ -142,7 +154,7 @@ fn group_torques(msgs: &[Message]) -> Vec<GroupTorque> {
 fn the_observation_from_frames_is_the_trainers_within_one_unit() {
     let mut b = brain();
     let mut store = vec![0; MAX_WEIGHTS];
-    let policy = b.load_policy(N5, &mut store).unwrap();
+    let policy = b.load_policy(&signed(N5), &mut store).unwrap();
     let layout = Layout::new(MODULES).unwrap();
     for k in 0..50 {
         let x = Inputs::nth(k);
@@ -179,7 +191,7 @@ fn the_observation_from_frames_is_the_trainers_within_one_unit() {
 fn a_loaded_blob_drives_torque_commands_with_the_policys_actions() {
     let mut b = brain();
     let mut store = vec![0; MAX_WEIGHTS];
-    let policy = b.load_policy(N5, &mut store).unwrap();
+    let policy = b.load_policy(&signed(N5), &mut store).unwrap();
     for k in 0..3 {
         let x = Inputs::nth(k);
         feed(&mut b, &x, None, None);
@@ -230,29 +242,39 @@ fn send_blob(b: &mut Brain, blob: &[u8], corrupt_segment: bool) -> Vec<AckStatus
 }
 
 #[test]
-fn a_corrupted_blob_over_the_bus_is_refused_and_the_brain_stays_on_the_serpenoid() {
+fn a_corrupted_forged_or_unsigned_blob_over_the_bus_is_refused_and_the_brain_stays_on_the_serpenoid() {
     let mut b = brain();
     let mut store = vec![0; MAX_WEIGHTS];
+    let n5 = signed(N5);
 
     // Damaged on the wire: the transfer's CRC catches it, nothing is offered for loading.
-    assert_eq!(send_blob(&mut b, N5, true), [AckStatus::Ready, AckStatus::CrcMismatch]);
+    assert_eq!(send_blob(&mut b, &n5, true), [AckStatus::Ready, AckStatus::CrcMismatch]);
     assert!(!b.policy_received());
     assert!(b.load_received(&mut store).is_none());
     assert_eq!(b.observed().transfers_failed, 1);
 
-    // Damaged before it was sent: the transfer completes, the blob's own checks refuse it.
-    let mut damaged = N5.to_vec();
+    // Changed after it was signed: the transfer completes, the signature refuses it.
+    let mut damaged = n5.clone();
     damaged[N5.len() / 2] ^= 0x01;
     assert_eq!(send_blob(&mut b, &damaged, false), [AckStatus::Ready, AckStatus::Complete]);
     assert!(b.policy_received());
-    assert_eq!(b.load_received(&mut store).map(|r| r.err()), Some(Some(BlobError::BadCrc)));
+    assert_eq!(b.load_received(&mut store).map(|r| r.err()), Some(Some(BlobError::BadSignature)));
     assert!(b.load_received(&mut store).is_none(), "an arrival is loaded once");
+    assert!(store.iter().all(|&w| w == 0), "a refused signature leaves the store alone");
 
-    // A blob for nine modules is refused by a five-module brain.
-    send_blob(&mut b, N9, false);
+    // A valid blob without a signature, and one signed by another key.
+    send_blob(&mut b, N5, false);
+    assert_eq!(b.load_received(&mut store).map(|r| r.err()), Some(Some(BlobError::Unsigned)));
+    let other = snake_policy::signed::SigningKey::from_bytes(&[9; 32]);
+    let mis_keyed = [N5, &snake_policy::signed::trailer(N5, &other)[..]].concat();
+    send_blob(&mut b, &mis_keyed, false);
+    assert_eq!(b.load_received(&mut store).map(|r| r.err()), Some(Some(BlobError::WrongKey)));
+
+    // A signed blob for nine modules is refused by a five-module brain.
+    send_blob(&mut b, &signed(N9), false);
     assert_eq!(b.load_received(&mut store).map(|r| r.err()), Some(Some(BlobError::WrongModules)));
     let observed = b.observed();
-    assert_eq!((observed.policy_refused, observed.last_refusal), (2, Some(BlobError::WrongModules)));
+    assert_eq!((observed.policy_refused, observed.last_refusal), (4, Some(BlobError::WrongModules)));
 
     // With no policy to pass, the period is the serpenoid's; the heartbeat reports the refusals.
     feed(&mut b, &Inputs::nth(0), None, None);
@@ -264,10 +286,10 @@ fn a_corrupted_blob_over_the_bus_is_refused_and_the_brain_stays_on_the_serpenoid
         Message::Heartbeat(h) => Some(*h),
         _ => None,
     });
-    assert_eq!(hb.unwrap().rejected, 3);
+    assert_eq!(hb.unwrap().rejected, 5);
 
-    // The intact blob over the bus loads and computes what the one from flash computes.
-    assert_eq!(send_blob(&mut b, N5, false), [AckStatus::Ready, AckStatus::Complete]);
+    // The intact signed blob over the bus loads and computes what the one from flash computes.
+    assert_eq!(send_blob(&mut b, &n5, false), [AckStatus::Ready, AckStatus::Complete]);
     let policy = b.load_received(&mut store).unwrap().unwrap();
     let mut flash_store = vec![0; MAX_WEIGHTS];
     assert_eq!(policy, Policy::load(N5, MODULES, &mut flash_store).unwrap());
@@ -276,7 +298,13 @@ fn a_corrupted_blob_over_the_bus_is_refused_and_the_brain_stays_on_the_serpenoid
 #[test]
 fn a_brain_without_an_inbox_refuses_every_transfer() {
     let gait = Serpenoid { amplitude: 0.5, omega: 2.0, phase_lag: 1.0, offset: 0.0 };
-    let mut b = Brain::<0>::with_inbox(BrainConfig { modules: MODULES, gait, lost_after: 3, steering: None });
+    let mut b = Brain::<0>::with_inbox(BrainConfig {
+        modules: MODULES,
+        gait,
+        lost_after: 3,
+        steering: None,
+        policy_key: PolicyKey::DEVELOPMENT,
+    });
     for m in segments(Destination::All, 1, TransferKind::PolicyBlob, N5) {
         b.on_frame(&m.encode());
     }
@@ -288,7 +316,7 @@ fn a_brain_without_an_inbox_refuses_every_transfer() {
 fn stale_inputs_fall_back_to_the_serpenoid_and_are_counted() {
     let mut b = brain();
     let mut store = vec![0; MAX_WEIGHTS];
-    let policy = b.load_policy(N5, &mut store).unwrap();
+    let policy = b.load_policy(&signed(N5), &mut store).unwrap();
     let period = |b: &mut Brain, k: u32, skip_joint, skip_body| {
         feed(b, &Inputs::nth(k), skip_joint, skip_body);
         heartbeats(b, [Mode::Torque, Mode::Position]);
@@ -351,8 +379,9 @@ fn the_inbox_holds_the_largest_blob() {
         [layer(inputs, MAX_HIDDEN, w1), layer(MAX_HIDDEN, MAX_HIDDEN, w2), layer(MAX_HIDDEN, actions, w3)];
     let mut buf = vec![0; 2 * POLICY_BLOB_BYTES];
     let len = snake_policy::blob::encode(MAX_MODULES, &layers, &mut buf).unwrap();
-    assert!(len <= POLICY_BLOB_BYTES, "{len} bytes");
-    println!("largest blob: {len} bytes");
+    let signed_len = len + snake_policy::signed::TRAILER_BYTES;
+    assert!(signed_len <= POLICY_BLOB_BYTES, "{signed_len} bytes signed");
+    println!("largest blob: {len} bytes, {signed_len} signed");
     assert!(Policy::load(&buf[..len], MAX_MODULES, &mut vec![0; MAX_WEIGHTS]).is_ok());
 }
 
@@ -362,7 +391,7 @@ fn on_its_left_side_the_policy_drives_the_pitch_joints_in_their_sense() {
     // negated angles on them, and the policy's torques go out negated, on the pitch axis.
     let mut store = vec![0; MAX_WEIGHTS];
     let (mut upright, mut lying) = (brain(), brain());
-    let policy = upright.load_policy(N5, &mut store).unwrap();
+    let policy = upright.load_policy(&signed(N5), &mut store).unwrap();
     for k in 0..5 {
         let x = Inputs::nth(k);
         feed(&mut upright, &x, None, None);
@@ -398,7 +427,7 @@ fn on_its_left_side_the_policy_drives_the_pitch_joints_in_their_sense() {
 fn a_policy_rolled_over_mid_crawl_moves_to_the_pitch_joints_without_a_stray_group_frame() {
     let mut b = brain();
     let mut store = vec![0; MAX_WEIGHTS];
-    let policy = b.load_policy(N5, &mut store).unwrap();
+    let policy = b.load_policy(&signed(N5), &mut store).unwrap();
     for k in 0..3 {
         feed(&mut b, &Inputs::nth(k), None, None);
         b.on_period_with(k as f32 * 0.01, Some(&policy));

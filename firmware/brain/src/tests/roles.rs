@@ -9,6 +9,7 @@ use snake_protocol::{
 use crate::{
     Abort, Brain, BrainConfig, FALL_SETTLE_S, Lie, Move, Posture, PostureError, RAMP_S, Serpenoid, Status,
 };
+use snake_policy::PolicyKey;
 
 const MODULES: u8 = 5;
 const JOINTS: usize = MODULES as usize - 1;
@@ -16,7 +17,13 @@ const DT: f32 = 0.01;
 
 fn brain() -> Brain {
     let gait = Serpenoid { amplitude: 0.5, omega: 2.0, phase_lag: 1.0, offset: 0.0 };
-    Brain::new(BrainConfig { modules: MODULES, gait, lost_after: 3, steering: None })
+    Brain::new(BrainConfig {
+        modules: MODULES,
+        gait,
+        lost_after: 3,
+        steering: None,
+        policy_key: PolicyKey::DEVELOPMENT,
+    })
 }
 
 fn module(j: usize) -> ModuleId {

@@ -3,4 +3,5 @@
 
 mod golden;
 mod refusal;
+mod signed;
 mod transfer;

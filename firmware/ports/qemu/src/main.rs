@@ -2,7 +2,8 @@
 //! bits in the format of `firmware/policy/golden/expected.txt` (`.ci/qemu-test.sh` compares them with
 //! the x86 build's), then the instruction count of one inference for N = 9 and N = 11 with 64x64
 //! hidden layers, and the memory the N = 11 policy needs; then the joint firmware's golden scenario
-//! (`snake_joint::golden`), its torque bits and the instructions of one full control tick. Exits 0
+//! (`snake_joint::golden`), its torque bits and the instructions of one full control tick; then the
+//! instructions of the brain's signature check of a policy blob (`snake_policy::signed`). Exits 0
 //! through semihosting; a panic
 //! exits 1 (panic-semihosting's `exit` feature), so CI sees any failure.
 #![no_std]
@@ -120,6 +121,26 @@ fn cost(clock: &Clock, modules: u8, store: &mut [i16]) {
     }
 }
 
+/// The brain's signature check of its N = 11 policy (the STM32 brain image's blob, signed with the
+/// development key): the instructions of one verification, and a changed byte refused.
+fn signature(clock: &Clock) {
+    let signed: &[u8] = include_bytes!("../../stm32g474/policy/n11_h64.blob");
+    let key = snake_policy::PolicyKey::DEVELOPMENT;
+    let (opened, instructions) = clock.instructions(|| verify(core::hint::black_box(signed), &key));
+    assert!(opened.is_ok(), "the shipped N = 11 blob is signed with the development key");
+    hprintln!("verify n=11 signed blob bytes={} instructions={}", signed.len(), instructions);
+    let mut forged = [0u8; 24 * 1024];
+    let forged = &mut forged[..signed.len()];
+    forged.copy_from_slice(signed);
+    forged[signed.len() / 2] ^= 1;
+    assert_eq!(verify(forged, &key), Err(snake_policy::BlobError::BadSignature));
+}
+
+#[inline(never)]
+fn verify<'a>(signed: &'a [u8], key: &snake_policy::PolicyKey) -> Result<&'a [u8], snake_policy::BlobError> {
+    snake_policy::signed::open(signed, key)
+}
+
 /// The joint's golden scenario: torque bits like `firmware/joint/golden/tick.txt`, and the cost of
 /// `Joint::tick` (shaper, both loops, schedules, notch, limiter, fault checks) alone.
 fn joint_tick(clock: &Clock) {
@@ -162,6 +183,7 @@ fn main() -> ! {
     cost(&clock, 9, &mut store.0);
     cost(&clock, 11, &mut store.0);
     joint_tick(&clock);
+    signature(&clock);
     debug::exit(debug::EXIT_SUCCESS);
     loop {
         cortex_m::asm::wfi();

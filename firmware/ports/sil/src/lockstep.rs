@@ -9,6 +9,7 @@ use std::time::Duration;
 
 use snake_brain::{Brain, BrainConfig, Steering};
 use snake_joint::{JointConfig, Node, NodeConfig};
+use snake_policy::{BlobError, PolicyKey};
 use snake_protocol::plant::{JointSensor, PlantMessage, SensorFrame};
 use snake_protocol::units::{Fixed16, Fixed32, Roll};
 use snake_protocol::{BodyState, Function, ID_MAX, Message, ModuleId, NODE_MAX};
@@ -80,8 +81,11 @@ pub struct SilConfig {
     pub record: bool,
     /// Keep every plant-link frame for logs.
     pub record_plant: bool,
-    /// A policy blob the brain runs instead of the serpenoid (`None`: the serpenoid).
+    /// A policy blob the brain runs instead of the serpenoid (`None`: the serpenoid), signed by
+    /// `policy_key`.
     pub policy: Option<Vec<u8>>,
+    /// The key the brain trusts to sign policies (the development key by default).
+    pub policy_key: PolicyKey,
     /// How the brain steers the serpenoid onto the line (`None`: it does not).
     pub steering: Option<Steering>,
 }
@@ -104,6 +108,7 @@ impl SilConfig {
             record: false,
             record_plant: false,
             policy: None,
+            policy_key: PolicyKey::DEVELOPMENT,
             steering: Some(Steering::default()),
         }
     }
@@ -201,7 +206,7 @@ pub enum SilError {
     /// A bus failed.
     Bus(BusError),
     /// The brain refused the policy blob.
-    Policy(snake_policy::BlobError),
+    Policy(BlobError),
     /// A posture could not be run.
     Posture(crate::posture::PostureFileError),
 }
@@ -211,6 +216,13 @@ impl std::fmt::Display for SilError {
         match self {
             SilError::Spec(e) => e.fmt(f),
             SilError::Bus(e) => e.fmt(f),
+            SilError::Policy(e @ (BlobError::Unsigned | BlobError::WrongKey | BlobError::BadSignature)) => {
+                write!(
+                    f,
+                    "the brain refused the policy blob: {e:?} (it runs blobs signed with the key it trusts: \
+                 `snake sign`, docs/security.md)"
+                )
+            }
             SilError::Policy(e) => write!(f, "the brain refused the policy blob: {e:?}"),
             SilError::Posture(e) => e.fmt(f),
         }
@@ -271,6 +283,7 @@ impl Sil {
             gait: brain_gait(&cfg.gait),
             lost_after: 5,
             steering: cfg.steering,
+            policy_key: cfg.policy_key,
         });
         let mut brain = BrainRunner::new(brain, HubPort::attach(&robot, &clock));
         if let Some(blob) = &cfg.policy {

@@ -1,5 +1,7 @@
 //! The firmware in the loop against the simulated robot, on the in-process buses.
 
+use snake_policy::PolicyKey;
+use snake_policy::signed::trailer;
 use snake_protocol::{Axis, Fault, Mode};
 use snake_sil::hub::LinkFaults;
 use snake_sil::record::write_candump;
@@ -155,8 +157,9 @@ fn a_crashed_node_gets_zero_torque_and_a_restarted_one_follows_again() {
 
 #[test]
 fn a_policy_blob_drives_the_yaw_joints_with_torques() {
-    let blob = include_bytes!("../../../policy/golden/n9_h32.blob").to_vec();
-    let mut sil = Sil::new(SilConfig::with_policy(9, blob)).unwrap();
+    let golden = include_bytes!("../../../policy/golden/n9_h32.blob");
+    let blob = [&golden[..], &trailer(golden, &PolicyKey::development_signer())].concat();
+    let mut sil = Sil::new(SilConfig::with_policy(9, blob.clone())).unwrap();
     sil.run(2.0, |_| {}).unwrap();
     assert!(
         sil.brain().observed().fallbacks <= 1,
@@ -169,7 +172,7 @@ fn a_policy_blob_drives_the_yaw_joints_with_torques() {
         assert!(!n.joint(Axis::Yaw).faults().contains(Fault::CommandTimeout));
     }
     assert_safe(&sil);
-    let refused = SilConfig::with_policy(5, include_bytes!("../../../policy/golden/n9_h32.blob").to_vec());
+    let refused = SilConfig::with_policy(5, blob);
     assert!(matches!(Sil::new(refused), Err(snake_sil::SilError::Policy(_))), "a 9-module blob on 5 modules");
 }
 

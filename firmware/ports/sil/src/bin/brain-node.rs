@@ -98,6 +98,7 @@ fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
             .steering
             .filter(|_| !args.no_steering)
             .map(|s| snake_brain::Steering { path: args.course, ..s }),
+        policy_key: snake_policy::PolicyKey::DEVELOPMENT,
     });
     let robot =
         FaultySender::new(SocketCanBus::open(&args.bus)?, args.faults.faults()?, args.faults.fault_seed);

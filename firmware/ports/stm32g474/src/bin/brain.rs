@@ -1,6 +1,6 @@
 //! The brain image: the `snake_brain::Brain` state machine at 100 Hz with the N = 11 policy from
 //! flash (`policy/n11_h64.blob`, checked by `Brain::load_policy` at boot exactly as the SIL and the
-//! tests check it). A blob that fails a check leaves the brain on the serpenoid.
+//! tests check it, its signature first). A blob that fails a check leaves the brain on the serpenoid.
 //!
 //! One loop, two events: the control period (a ticker) runs `Brain::on_period_with`, feeds the
 //! independent watchdog and sends what the brain queued; a received CAN frame goes to
@@ -16,6 +16,7 @@ use embassy_stm32::wdg::IndependentWatchdog;
 use embassy_time::{Duration, Ticker};
 use panic_probe as _;
 use snake_brain::{Brain, BrainConfig, Serpenoid, Steering};
+use snake_policy::PolicyKey;
 use snake_stm32g474::bus::Event;
 use snake_stm32g474::{board, bus};
 
@@ -23,8 +24,11 @@ use snake_stm32g474::{board, bus};
 const MODULES: u8 = 11;
 /// Control periods per second: the policy and robot-bus state rate (docs/ARCHITECTURE.md).
 const CONTROL_HZ: u64 = 100;
-/// The policy, made by `snake quantize` (see docs/mcu.md).
+/// The policy, made by `snake quantize` and signed (see docs/mcu.md).
 static POLICY: &[u8] = include_bytes!("../../policy/n11_h64.blob");
+/// The key a policy must be signed with. This image trusts the development key; a robot's own is
+/// `snake keygen`'s `policy.pub` (docs/security.md).
+const POLICY_KEY: PolicyKey = PolicyKey::DEVELOPMENT;
 /// Weight-store entries of an N = 11 actor with 64x64 hidden layers: rows padded to 8 values,
 /// 64 x 64 + 64 x 64 + 10 x 64 (a larger policy is refused with `NoRoom`).
 const STORE: usize =
@@ -48,7 +52,13 @@ async fn main(_spawner: Spawner) {
     let p = embassy_stm32::init(board::config());
     let (mut tx, mut rx) = bus::start(p.FDCAN1, p.PA11, p.PA12, TX_WAIT);
     let mut brain =
-        Brain::<0>::with_inbox(BrainConfig { modules: MODULES, gait: GAIT, lost_after: LOST_AFTER, steering: Some(Steering::default()) });
+        Brain::<0>::with_inbox(BrainConfig {
+        modules: MODULES,
+        gait: GAIT,
+        lost_after: LOST_AFTER,
+        steering: Some(Steering::default()),
+        policy_key: POLICY_KEY,
+    });
     let mut store = [0i16; STORE];
     let policy = match brain.load_policy(POLICY, &mut store) {
         Ok(policy) => {
