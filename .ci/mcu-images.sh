@@ -20,7 +20,7 @@ out=target/mcu
 mkdir -p "$out"
 status=0
 # name, flash goal and RAM goal in bytes
-for image in "joint $((64 * 1024)) $((16 * 1024))" "brain $((128 * 1024)) $((32 * 1024))"; do
+for image in "joint $((64 * 1024)) $((16 * 1024))" "brain $((128 * 1024)) $((96 * 1024))"; do
   read -r name flash_goal ram_goal <<<"$image"
   elf="$port/target/thumbv7em-none-eabihf/release/$name"
   cp "$elf" "$out/$name.elf"

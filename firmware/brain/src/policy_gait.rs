@@ -17,7 +17,7 @@
 //! to pass: the brain stays on the serpenoid.
 
 use heapless::Vec;
-use snake_policy::{BlobError, Layout, MAX_ACTIONS, Observation, Policy, Signal, action};
+use snake_policy::{BlobError, Layout, MAX_ACTIONS, Observation, Policy, Signal, action, signed};
 use snake_protocol::transfer::{AckStatus, TransferAck, TransferControl, TransferData, TransferKind};
 use snake_protocol::units::{Angle, Speed, Torque};
 use snake_protocol::{Destination, GROUP_SIZE, GroupIndex, GroupTorque, Message, Mode, ModuleId, Setpoint};
@@ -147,12 +147,33 @@ impl<const BLOB: usize> Brain<BLOB> {
         Some(self.count_refusal(loaded))
     }
 
+    /// Checks the signature of the blob that arrived over the bus, without loading it, so that a
+    /// caller with a single weight store gives up its running policy only for a blob its key
+    /// signed (then [`Brain::load_received`]); `None` when none waits. A refused blob is counted,
+    /// as [`Brain::load_received`] counts one, and dropped.
+    pub fn check_received(&mut self) -> Option<Result<(), BlobError>> {
+        if !self.received {
+            return None;
+        }
+        let Some((TransferKind::PolicyBlob, blob)) = self.inbox.completed() else { return None };
+        let checked = signed::open(blob, &self.config.policy_key).map(|_| ());
+        if let Err(e) = checked {
+            self.received = false;
+            self.refuse(e);
+        }
+        Some(checked)
+    }
+
     fn count_refusal<'w>(&mut self, loaded: Result<Policy<'w>, BlobError>) -> Result<Policy<'w>, BlobError> {
         if let Err(e) = loaded {
-            self.observed.policy_refused = self.observed.policy_refused.saturating_add(1);
-            self.observed.last_refusal = Some(e);
+            self.refuse(e);
         }
         loaded
+    }
+
+    fn refuse(&mut self, e: BlobError) {
+        self.observed.policy_refused = self.observed.policy_refused.saturating_add(1);
+        self.observed.last_refusal = Some(e);
     }
 
     pub(crate) fn on_transfer_control(&mut self, c: &TransferControl) {

@@ -296,6 +296,22 @@ fn a_corrupted_forged_or_unsigned_blob_over_the_bus_is_refused_and_the_brain_sta
 }
 
 #[test]
+fn a_received_blob_is_checked_before_the_caller_gives_up_its_policy() {
+    let mut b = brain();
+    let mut forged = signed(N5);
+    forged[10] ^= 0x04;
+    send_blob(&mut b, &forged, false);
+    assert_eq!(b.check_received(), Some(Err(BlobError::BadSignature)));
+    assert!(!b.policy_received() && b.check_received().is_none(), "a refused arrival is dropped");
+    assert_eq!(b.observed().policy_refused, 1);
+    send_blob(&mut b, &signed(N5), false);
+    assert_eq!(b.check_received(), Some(Ok(())));
+    let mut store = vec![0; MAX_WEIGHTS];
+    assert!(b.load_received(&mut store).is_some_and(|p| p.is_ok()));
+    assert_eq!(b.observed().policy_refused, 1);
+}
+
+#[test]
 fn a_brain_without_an_inbox_refuses_every_transfer() {
     let gait = Serpenoid { amplitude: 0.5, omega: 2.0, phase_lag: 1.0, offset: 0.0 };
     let mut b = Brain::<0>::with_inbox(BrainConfig {

@@ -4,9 +4,8 @@
 //!
 //! One loop, two events: the control period (a ticker) runs `Brain::on_period_with`, feeds the
 //! independent watchdog and sends what the brain queued; a received CAN frame goes to
-//! `Brain::on_frame`. This brain has no bus inbox (`Brain<0>`): a policy transfer is answered
-//! `TooLarge` (the 24 KiB reassembly buffer would take the RAM past the 32 KiB goal); a new policy
-//! is flashed.
+//! `Brain::on_frame`. A policy uploaded over the bus (a `PolicyBlob` transfer into the brain's
+//! 24 KiB inbox) replaces the running one once its signature checks out (docs/security.md).
 #![no_std]
 #![no_main]
 
@@ -51,8 +50,7 @@ const WATCHDOG_US: u32 = 50_000;
 async fn main(_spawner: Spawner) {
     let p = embassy_stm32::init(board::config());
     let (mut tx, mut rx) = bus::start(p.FDCAN1, p.PA11, p.PA12, TX_WAIT);
-    let mut brain =
-        Brain::<0>::with_inbox(BrainConfig {
+    let mut brain = Brain::new(BrainConfig {
         modules: MODULES,
         gait: GAIT,
         lost_after: LOST_AFTER,
@@ -60,30 +58,43 @@ async fn main(_spawner: Spawner) {
         policy_key: POLICY_KEY,
     });
     let mut store = [0i16; STORE];
-    let policy = match brain.load_policy(POLICY, &mut store) {
-        Ok(policy) => {
-            defmt::info!("policy loaded: {} multiply-accumulates per period", policy.macs());
-            Some(policy)
-        }
-        Err(e) => {
-            defmt::error!("policy refused (error {}): serpenoid only", e as u8);
-            None
-        }
-    };
-
     let mut watchdog = IndependentWatchdog::new(p.IWDG, WATCHDOG_US);
     watchdog.unleash();
     let mut ticker = Ticker::every(Duration::from_hz(CONTROL_HZ));
     let mut period: u32 = 0;
+    let mut from_bus = false;
+    // One pass per policy: the one in flash at boot, then each signed upload. A pass ends when an
+    // upload's signature checks out; its policy (borrowing the store) is dropped with the pass, and
+    // the next loads into the same store. A refused upload never ends it: the robot keeps its policy.
     loop {
-        match bus::next(&mut ticker, &mut rx).await {
-            Event::Tick => {
-                brain.on_period_with(period as f32 / CONTROL_HZ as f32, policy.as_ref());
-                period = period.wrapping_add(1);
-                watchdog.pet();
-                tx.flush(|| brain.poll_transmit()).await;
+        let loaded = if from_bus { brain.load_received(&mut store) } else { Some(brain.load_policy(POLICY, &mut store)) };
+        let policy = match loaded {
+            Some(Ok(policy)) => {
+                defmt::info!("policy loaded: {} multiply-accumulates per period", policy.macs());
+                Some(policy)
             }
-            Event::Frame(frame) => brain.on_frame(&frame),
+            Some(Err(e)) => {
+                defmt::error!("policy refused (error {}): serpenoid only", e as u8);
+                None
+            }
+            None => None,
+        };
+        loop {
+            match bus::next(&mut ticker, &mut rx).await {
+                Event::Tick => {
+                    brain.on_period_with(period as f32 / CONTROL_HZ as f32, policy.as_ref());
+                    period = period.wrapping_add(1);
+                    watchdog.pet();
+                    tx.flush(|| brain.poll_transmit()).await;
+                }
+                Event::Frame(frame) => brain.on_frame(&frame),
+            }
+            match brain.check_received() {
+                Some(Ok(())) => break,
+                Some(Err(e)) => defmt::warn!("uploaded policy refused (error {}): keeping the running one", e as u8),
+                None => {}
+            }
         }
+        from_bus = true;
     }
 }
