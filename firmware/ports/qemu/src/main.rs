@@ -152,7 +152,8 @@ fn joint_tick(clock: &Clock) {
             let _ = run.joint.command(c);
         }
         let sensor = run.sensor();
-        let (out, instructions) = clock.instructions(|| tick(&mut run.joint, core::hint::black_box(Some(sensor))));
+        let (out, instructions) =
+            clock.instructions(|| tick(&mut run.joint, core::hint::black_box(Some(sensor))));
         total += instructions;
         max = max.max(instructions);
         if i % EVERY == 0 {

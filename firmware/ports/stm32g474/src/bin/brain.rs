@@ -67,7 +67,11 @@ async fn main(_spawner: Spawner) {
     // upload's signature checks out; its policy (borrowing the store) is dropped with the pass, and
     // the next loads into the same store. A refused upload never ends it: the robot keeps its policy.
     loop {
-        let loaded = if from_bus { brain.load_received(&mut store) } else { Some(brain.load_policy(POLICY, &mut store)) };
+        let loaded = if from_bus {
+            brain.load_received(&mut store)
+        } else {
+            Some(brain.load_policy(POLICY, &mut store))
+        };
         let policy = match loaded {
             Some(Ok(policy)) => {
                 defmt::info!("policy loaded: {} multiply-accumulates per period", policy.macs());
@@ -91,7 +95,9 @@ async fn main(_spawner: Spawner) {
             }
             match brain.check_received() {
                 Some(Ok(())) => break,
-                Some(Err(e)) => defmt::warn!("uploaded policy refused (error {}): keeping the running one", e as u8),
+                Some(Err(e)) => {
+                    defmt::warn!("uploaded policy refused (error {}): keeping the running one", e as u8)
+                }
                 None => {}
             }
         }
