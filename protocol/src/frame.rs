@@ -40,6 +40,23 @@ impl<const CAP: usize> Frame<CAP> {
     pub fn data(&self) -> &[u8] {
         self.data.get(..usize::from(self.len)).unwrap_or(&[])
     }
+
+    /// The protocol's frame for any CAN driver's (`embedded_can::Frame`: socketcan's on Linux,
+    /// embassy's on the MCU); `None` for an extended identifier or a remote frame, which the
+    /// protocol never uses, or data beyond `CAP` bytes.
+    pub fn from_can(frame: &impl embedded_can::Frame) -> Option<Self> {
+        let embedded_can::Id::Standard(id) = frame.id() else { return None };
+        if frame.is_remote_frame() {
+            return None;
+        }
+        Self::new(CanId::from_raw(id.as_raw()).ok()?, frame.data()).ok()
+    }
+
+    /// This frame as a CAN driver's; `None` if the driver's type cannot carry its data (more than 8
+    /// bytes in a classic frame).
+    pub fn to_can<F: embedded_can::Frame>(&self) -> Option<F> {
+        F::new(embedded_can::StandardId::new(self.id.raw())?, self.data())
+    }
 }
 
 impl<const CAP: usize> core::fmt::Debug for Frame<CAP> {

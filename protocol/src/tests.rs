@@ -426,3 +426,55 @@ fn frame_names_say_whose_frame_it_is() {
     assert_eq!(CanId::new(Function::Fault, 7).unwrap().frame_name().unwrap().to_string(), "Fault_M7");
     assert!(CanId::new(Function::PlantSensor, 1).unwrap().frame_name().is_none());
 }
+
+/// A minimal `embedded_can::Frame`, as a driver's would be.
+#[derive(Debug, PartialEq)]
+struct DriverFrame {
+    id: embedded_can::Id,
+    data: Vec<u8>,
+    remote: bool,
+}
+
+impl embedded_can::Frame for DriverFrame {
+    fn new(id: impl Into<embedded_can::Id>, data: &[u8]) -> Option<Self> {
+        (data.len() <= 8).then(|| Self { id: id.into(), data: data.to_vec(), remote: false })
+    }
+    fn new_remote(id: impl Into<embedded_can::Id>, _dlc: usize) -> Option<Self> {
+        Some(Self { id: id.into(), data: Vec::new(), remote: true })
+    }
+    fn is_extended(&self) -> bool {
+        matches!(self.id, embedded_can::Id::Extended(_))
+    }
+    fn is_remote_frame(&self) -> bool {
+        self.remote
+    }
+    fn id(&self) -> embedded_can::Id {
+        self.id
+    }
+    fn dlc(&self) -> usize {
+        self.data.len()
+    }
+    fn data(&self) -> &[u8] {
+        &self.data
+    }
+}
+
+proptest! {
+    #[test]
+    fn frames_cross_any_can_driver_unchanged(msg in message()) {
+        let frame = msg.encode();
+        let driver: DriverFrame = frame.to_can().unwrap();
+        prop_assert_eq!(ClassicFrame::from_can(&driver), Some(frame));
+    }
+}
+
+#[test]
+fn extended_remote_and_oversized_driver_frames_are_not_the_protocols() {
+    use embedded_can::{ExtendedId, Frame as _, StandardId};
+    let extended = DriverFrame::new(ExtendedId::new(0x123).unwrap(), &[1]).unwrap();
+    let remote = DriverFrame::new_remote(StandardId::new(0x123).unwrap(), 0).unwrap();
+    assert_eq!(ClassicFrame::from_can(&extended), None);
+    assert_eq!(ClassicFrame::from_can(&remote), None);
+    let fd = FdFrame::new(CanId::from_raw(0x7C1).unwrap(), &[0; 12]).unwrap();
+    assert_eq!(fd.to_can::<DriverFrame>(), None, "12 bytes do not fit a classic driver frame");
+}

@@ -4,11 +4,8 @@
 use std::io;
 use std::time::Duration;
 
-use snake_protocol::{CanId, ClassicFrame, FdFrame};
-use socketcan::{
-    CanAnyFrame, CanDataFrame, CanFdFrame, CanFdSocket, EmbeddedFrame, Frame, Socket, SocketOptions,
-    StandardId,
-};
+use snake_protocol::{ClassicFrame, FdFrame};
+use socketcan::{CanAnyFrame, CanFdSocket, Socket, SocketOptions};
 
 use crate::bus::{BusError, CanBus};
 use crate::frame::BusFrame;
@@ -39,13 +36,11 @@ impl SocketCanBus {
 
 impl CanBus for SocketCanBus {
     fn send(&mut self, frame: &BusFrame) -> Result<(), BusError> {
-        let id = StandardId::new(frame.id().raw()).ok_or(BusError::BadFrame)?;
         let any = match frame {
-            BusFrame::Classic(f) => {
-                CanAnyFrame::Normal(CanDataFrame::new(id, f.data()).ok_or(BusError::BadFrame)?)
-            }
-            BusFrame::Fd(f) => CanAnyFrame::Fd(CanFdFrame::new(id, f.data()).ok_or(BusError::BadFrame)?),
-        };
+            BusFrame::Classic(f) => f.to_can().map(CanAnyFrame::Normal),
+            BusFrame::Fd(f) => f.to_can().map(CanAnyFrame::Fd),
+        }
+        .ok_or(BusError::BadFrame)?;
         self.socket.write_frame(&any).map_err(BusError::Io)
     }
 
@@ -57,18 +52,10 @@ impl CanBus for SocketCanBus {
             }
             Err(e) => return Err(BusError::Io(e)),
         };
-        let convert = |raw: u32, data: &[u8], fd: bool| -> Option<BusFrame> {
-            let id = CanId::from_raw(u16::try_from(raw).ok()?).ok()?;
-            Some(if fd {
-                BusFrame::Fd(FdFrame::new(id, data).ok()?)
-            } else {
-                BusFrame::Classic(ClassicFrame::new(id, data).ok()?)
-            })
-        };
         match frame {
             // Extended (29-bit) identifiers are not this protocol's: they are ignored.
-            CanAnyFrame::Normal(f) if !f.is_extended() => Ok(convert(f.raw_id(), f.data(), false)),
-            CanAnyFrame::Fd(f) if !f.is_extended() => Ok(convert(f.raw_id(), f.data(), true)),
+            CanAnyFrame::Normal(f) => Ok(ClassicFrame::from_can(&f).map(BusFrame::Classic)),
+            CanAnyFrame::Fd(f) => Ok(FdFrame::from_can(&f).map(BusFrame::Fd)),
             CanAnyFrame::Error(e) if e.error_bits() & CAN_ERR_BUSOFF != 0 => Err(BusError::BusOff),
             CanAnyFrame::Error(_) => Err(BusError::ErrorFrame),
             _ => Ok(None),

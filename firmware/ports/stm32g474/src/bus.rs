@@ -6,8 +6,7 @@ use embassy_stm32::can::{self, CanConfigurator, CanRx, CanTx, Frame, OperatingMo
 use embassy_stm32::peripherals::{FDCAN1, PA11, PA12};
 use embassy_stm32::{Peri, bind_interrupts};
 use embassy_time::{Duration, Ticker, with_timeout};
-use embedded_can::Id;
-use snake_protocol::{CanId, ClassicFrame};
+use snake_protocol::ClassicFrame;
 
 /// Robot-bus bit rate (DESIGN section 4).
 pub const BITRATE: u32 = 1_000_000;
@@ -88,17 +87,13 @@ pub async fn next(ticker: &mut Ticker, rx: &mut CanRx<'_>) -> Event {
     }
 }
 
-/// The protocol's frame for a received one; `None` for an extended id or a remote frame, which
-/// the protocol never uses.
+/// The protocol's frame for a received one (`ClassicFrame::from_can`, the conversion the SocketCAN
+/// port uses too); `None` for an extended id or a remote frame, which the protocol never uses.
 pub fn from_wire(frame: &Frame) -> Option<ClassicFrame> {
-    let Id::Standard(id) = frame.id() else { return None };
-    if frame.header().rtr() {
-        return None;
-    }
-    ClassicFrame::new(CanId::from_raw(id.as_raw()).ok()?, frame.data()).ok()
+    ClassicFrame::from_can(frame)
 }
 
 /// The wire frame of a protocol frame; its id is standard and its data at most 8 bytes by type.
 pub fn to_wire(frame: &ClassicFrame) -> Option<Frame> {
-    Frame::new_standard(frame.id().raw(), frame.data()).ok()
+    frame.to_can()
 }

@@ -20,13 +20,14 @@ use embassy_stm32::timer::simple_pwm::{PwmPin, SimplePwm};
 use embassy_stm32::wdg::IndependentWatchdog;
 use embassy_time::{Duration, Ticker};
 use panic_probe as _;
+use snake_drivers::{Encoder, MotorDriver, MotorModel};
 use snake_joint::{JointConfig, Node, NodeConfig};
 use snake_protocol::Axis;
 use snake_protocol::plant::{JointSensor, SensorFrame};
 use snake_protocol::units::Fixed32;
 use snake_stm32g474::bus::Event;
-use snake_stm32g474::encoder::{Encoder, Quadrature};
-use snake_stm32g474::motor::{HBridge, MotorDriver, MotorModel};
+use snake_stm32g474::encoder::quadrature;
+use snake_stm32g474::motor::bridge;
 use snake_stm32g474::{board, bus, node_id};
 
 /// Control ticks per second.
@@ -54,8 +55,8 @@ async fn main(_spawner: Spawner) {
     let motor =
         MotorModel { torque_constant: joint.torque_constant, resistance_ohm: RESISTANCE_OHM, bus_v: BUS_V };
     let qei = qei::Config::default();
-    let mut yaw_encoder = Quadrature::new(Qei::new(p.TIM3, p.PA6, p.PA7, qei));
-    let mut pitch_encoder = Quadrature::new(Qei::new(p.TIM4, p.PB6, p.PB7, qei));
+    let mut yaw_encoder = quadrature(Qei::new(p.TIM3, p.PA6, p.PA7, qei));
+    let mut pitch_encoder = quadrature(Qei::new(p.TIM4, p.PB6, p.PB7, qei));
 
     let pwm = SimplePwm::new(
         p.TIM1,
@@ -68,7 +69,7 @@ async fn main(_spawner: Spawner) {
     );
     let pwm = pwm.split();
     let out = |pin: Peri<'static, AnyPin>| Output::new(pin, Level::Low, Speed::Low);
-    let mut yaw_motor = HBridge::new(
+    let mut yaw_motor = bridge(
         motor,
         pwm.ch1,
         out(p.PB0.into()),
@@ -76,7 +77,7 @@ async fn main(_spawner: Spawner) {
         Adc::new(p.ADC1, AdcConfig::default()),
         p.PA0.degrade_adc(),
     );
-    let mut pitch_motor = HBridge::new(
+    let mut pitch_motor = bridge(
         motor,
         pwm.ch2,
         out(p.PC0.into()),
