@@ -39,7 +39,7 @@ cat > "$out/hand-made.log" <<'FRAMES'
 (0.001100) vcan0 300#0205
 (0.001200) vcan0 380#0501D2040000
 (0.001300) vcan0 240#01310A0000000000
-(0.001400) vcan0 3C1#00
+(0.001400) vcan0 401#00
 (0.001500) vcan0 181#0102030405
 FRAMES
 args=()
@@ -50,5 +50,5 @@ done
 "$venv/bin/python" .ci/dbc_check.py protocol/snake.dbc "${args[@]}" --malformed 2
 # cantools's own command line reads the same log to the end, naming what it cannot decode.
 "$venv/bin/cantools" decode --single-line protocol/snake.dbc < "$out/hand-made.log" > "$out/cantools.txt"
-grep -q "Unknown frame id 961" "$out/cantools.txt"
+grep -q "Unknown frame id 1025" "$out/cantools.txt"
 echo "dbc check: cantools decode read all $(wc -l < "$out/cantools.txt") hand-made frames, the unknown id named"

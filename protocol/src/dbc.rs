@@ -35,6 +35,7 @@ impl Dbc<'_> {
             Sender::Brain => "Brain".into(),
             Sender::Estimator => "Estimator".into(),
             Sender::Tool => "Tool".into(),
+            Sender::BrainOrNode => "Brain".into(),
         }
     }
 
@@ -47,6 +48,9 @@ impl Dbc<'_> {
             // Everyone stops on anyone's emergency stop.
             (NodeField::Source, n) if layout.function == Function::EStop => {
                 (0..=self.modules).filter(|&m| m != n).map(node_name).collect::<std::vec::Vec<_>>().join(",")
+            }
+            (NodeField::Module, n) if layout.sender == Sender::BrainOrNode => {
+                std::format!("Brain,{}", node_name(n))
             }
             // A module's reports, and the estimator's, are for the brain; the brain's for everyone.
             (NodeField::Source | NodeField::Module, n) if n != 0 => "Brain".into(),
@@ -89,7 +93,7 @@ impl Display for Dbc<'_> {
             })
         };
         writeln!(f, "VERSION \"snake-protocol {}\"\n", env!("CARGO_PKG_VERSION"))?;
-        writeln!(f, "NS_ :\n\tCM_\n\tBA_DEF_\n\tBA_\n\tBA_DEF_DEF_\n\tVAL_\n\tSIG_VALTYPE_\n")?;
+        writeln!(f, "NS_ :\n\tCM_\n\tBA_DEF_\n\tBA_\n\tBA_DEF_DEF_\n\tVAL_\n\tSIG_VALTYPE_\n\tBO_TX_BU_\n")?;
         writeln!(f, "BS_:\n")?;
         let nodes: std::vec::Vec<_> = (0..=self.modules).map(node_name).collect();
         writeln!(f, "BU_: {} Estimator Tool\n", nodes.join(" "))?;
@@ -147,6 +151,9 @@ impl Display for Dbc<'_> {
                     writeln!(f, "{line} ;")?;
                 }
             }
+        }
+        for (_, n, id) in frames().filter(|(l, ..)| l.sender == Sender::BrainOrNode) {
+            writeln!(f, "BO_TX_BU_ {id} : Brain,{};", node_name(n))?;
         }
         for (l, _, id) in frames() {
             for s in l.signals.iter().filter(|s| s.kind == Kind::Float) {

@@ -49,6 +49,8 @@ pub enum Function {
     TransferData = 13,
     /// Receiver's answer to a transfer; node field = source.
     TransferAck = 14,
+    /// A configuration session's handshake (`auth`); node field = the module, either direction.
+    Auth = 15,
     /// Plant link: sensor frame from the simulator to a module; node field = module.
     PlantSensor = 30,
     /// Plant link: actuator frame from a module to the simulator; node field = module.
@@ -75,6 +77,7 @@ impl Function {
             12 => TransferControl,
             13 => TransferData,
             14 => TransferAck,
+            15 => Auth,
             30 => PlantSensor,
             31 => PlantActuator,
             other => return Err(DecodeError::UnknownFunction(other)),

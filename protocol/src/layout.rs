@@ -9,6 +9,7 @@
 //! All fields are little-endian (DBC byte order `@1`, Intel): `start` is the bit number of a signal's
 //! least significant bit, counting from bit 0 of byte 0.
 
+use crate::auth::AuthStatus;
 use crate::enums::{Axis, AxisMask, Mode, NodeState, StopCause};
 use crate::fault::{Fault, Limit};
 use crate::id::Function;
@@ -42,6 +43,8 @@ pub enum Sender {
     Estimator,
     /// A tool on the bus: the laptop that uploads a policy or a parameter set.
     Tool,
+    /// The brain or the module the node field names, by the frame's selector.
+    BrainOrNode,
 }
 
 /// How a signal's bits read.
@@ -516,5 +519,25 @@ pub const LAYOUTS: &[Layout] = &[
             Signal::new("received", 16, 32, Kind::Unsigned, "payload bytes received so far").unit("B"),
         ],
         comment: "The receiver's answer to a transfer's start and end.",
+    },
+    Layout {
+        function: Function::Auth,
+        name: "Auth",
+        node: NodeField::Module,
+        sender: Sender::BrainOrNode,
+        min_len: 1,
+        len: 8,
+        signals: &[
+            Signal::u8("op", 0, "the step: request, challenge (module), open, status (module), close")
+                .named(&[(0, "Request"), (1, "Challenge"), (2, "Open"), (3, "Status"), (4, "Close")])
+                .selector(),
+            Signal::new("nonce", 8, 48, Kind::Unsigned, "never issued before by this module").when(1),
+            Signal::u8("open_seconds", 1, "session length asked for").unit("s").when(2),
+            Signal::new("tag", 16, 48, Kind::Unsigned, "truncated HMAC-SHA256 of the challenge").when(2),
+            Signal::u8("status", 1, "outcome").named(AuthStatus::NAMES).when(3),
+            Signal::u8("status_seconds", 2, "seconds the session stays open").unit("s").when(3),
+        ],
+        comment: "A configuration session's handshake (docs/security.md): parameter writes, parameter sets \
+                  and LoadDefaults are taken only inside a session the brain opened by challenge-response.",
     },
 ];

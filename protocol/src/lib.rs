@@ -42,6 +42,7 @@
 //! | 12   | TransferControl   | destination | 7/6/2 | see [`transfer`]                                    |
 //! | 13   | TransferData      | destination | 2..=8 | seq, 1..=7 payload bytes                            |
 //! | 14   | TransferAck       | source      | 6     | session, status, received: u32                      |
+//! | 15   | Auth              | module      | 1..=8 | op, then per op: see [`auth`]                       |
 //! | 30   | PlantSensor (FD)  | module      | 32    | see [`plant`]                                       |
 //! | 31   | PlantActuator (FD)| module      | 12    | see [`plant`]                                       |
 //!
@@ -52,6 +53,7 @@
 #![cfg_attr(test, allow(clippy::unwrap_used, clippy::expect_used, clippy::panic, clippy::indexing_slicing))]
 #![warn(missing_docs)]
 
+pub mod auth;
 pub mod busload;
 #[cfg(any(test, feature = "std"))]
 pub mod dbc;

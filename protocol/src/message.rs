@@ -5,6 +5,7 @@
 //! code and floats must be finite, so every accepted frame re-encodes to exactly the same bytes.
 
 use crate::DecodeError;
+use crate::auth::Auth;
 use crate::enums::{Axis, AxisMask, Mode, NodeState, StopCause};
 use crate::fault::{FaultSet, LimitSet, pack_flags, unpack_flags};
 use crate::frame::ClassicFrame;
@@ -229,6 +230,8 @@ crate::enums::wire_enum!(
         ReadOnly = 3,
         /// The value is in range but inconsistent with another parameter; the old value is kept.
         Inconsistent = 4,
+        /// A write with no configuration session open (`auth`); the old value is kept.
+        Unauthorized = 5,
     }
 );
 
@@ -267,6 +270,7 @@ pub enum Message {
     TransferControl(TransferControl),
     TransferData(TransferData),
     TransferAck(TransferAck),
+    Auth(Auth),
 }
 
 impl Message {
@@ -419,6 +423,7 @@ impl Message {
             Function::TransferAck => {
                 Message::TransferAck(TransferAck::parse(Source::from_node_field(node), data)?)
             }
+            Function::Auth => Message::Auth(Auth::parse(module()?, data)?),
             Function::PlantSensor | Function::PlantActuator => return Err(DecodeError::WrongBus),
         })
     }
@@ -503,6 +508,10 @@ impl Message {
             Message::TransferAck(m) => {
                 m.emit(&mut w);
                 (Function::TransferAck, m.source.node_field())
+            }
+            Message::Auth(m) => {
+                m.emit(&mut w);
+                (Function::Auth, m.module.get())
             }
         };
         frame(function, node, w)

@@ -1,6 +1,7 @@
 //! A decoded message's values by signal name, as the [`layout`](crate::layout) table (and so the DBC
 //! database) names them: what `snake decode --json` prints.
 
+use crate::auth::AuthOp;
 use crate::fault::{Fault, FaultSet, Limit, LimitSet};
 use crate::id::{CanId, Function};
 use crate::layout::{FrameName, Layout};
@@ -134,6 +135,23 @@ impl Message {
             }
             Message::TransferAck(m) => {
                 o.put("session", m.session).put("status", m.status as u8).put("received", m.received);
+            }
+            Message::Auth(m) => {
+                let six = |b: [u8; 6]| {
+                    let [a, b, c, d, e, f] = b;
+                    u64::from_le_bytes([a, b, c, d, e, f, 0, 0]) as f64
+                };
+                match m.op {
+                    AuthOp::Request => o.put("op", 0),
+                    AuthOp::Challenge { nonce } => o.put("op", 1).put("nonce", six(nonce)),
+                    AuthOp::Open { seconds, tag } => {
+                        o.put("op", 2).put("open_seconds", seconds).put("tag", six(tag))
+                    }
+                    AuthOp::Status { status, seconds } => {
+                        o.put("op", 3).put("status", status as u8).put("status_seconds", seconds)
+                    }
+                    AuthOp::Close => o.put("op", 4),
+                };
             }
         }
         o.0

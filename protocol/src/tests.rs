@@ -2,6 +2,7 @@
 
 use proptest::prelude::*;
 
+use crate::auth::{Auth, AuthOp, AuthStatus, RobotSecret, tags_match};
 use crate::busload::{Schedule, frame_bits, stuff_bits, unstuffed_bits, worst_case_bits};
 use crate::plant::{ActuatorFrame, JointSensor, PlantMessage, SensorFrame};
 use crate::transfer::{AckStatus, TransferAck, TransferControl, TransferData, TransferKind};
@@ -135,7 +136,15 @@ fn message() -> impl Strategy<Value = Message> {
             }
         ),
     ];
-    prop_oneof![realtime, service]
+    let op = prop_oneof![
+        Just(AuthOp::Request),
+        any::<[u8; 6]>().prop_map(|nonce| AuthOp::Challenge { nonce }),
+        (any::<u8>(), any::<[u8; 6]>()).prop_map(|(seconds, tag)| AuthOp::Open { seconds, tag }),
+        (pick(AuthStatus::ALL), any::<u8>()).prop_map(|(status, seconds)| AuthOp::Status { status, seconds }),
+        Just(AuthOp::Close),
+    ];
+    let auth = (module(), op).prop_map(|(module, op)| Message::Auth(Auth { module, op }));
+    prop_oneof![realtime, service, auth]
 }
 
 fn plant_message() -> impl Strategy<Value = PlantMessage> {
@@ -300,7 +309,7 @@ fn layouts_match_the_documented_bytes() {
 #[test]
 fn malformed_frames_give_typed_errors() {
     assert_eq!(Message::decode(0x800, &[]), Err(DecodeError::IdOutOfRange(0x800)));
-    assert_eq!(Message::decode(15 << 6, &[]), Err(DecodeError::UnknownFunction(15)));
+    assert_eq!(Message::decode(16 << 6, &[]), Err(DecodeError::UnknownFunction(16)));
     assert_eq!(Message::decode(2 << 6 | 1, &[0]), Err(DecodeError::BadNode(1)));
     assert_eq!(Message::decode(2 << 6, &[]), Err(DecodeError::BadLength { min: 1, max: 1, got: 0 }));
     assert_eq!(Message::decode(3 << 6 | 16, &[0; 8]), Err(DecodeError::BadNode(16)));
@@ -477,4 +486,31 @@ fn extended_remote_and_oversized_driver_frames_are_not_the_protocols() {
     assert_eq!(ClassicFrame::from_can(&remote), None);
     let fd = FdFrame::new(CanId::from_raw(0x7C1).unwrap(), &[0; 12]).unwrap();
     assert_eq!(fd.to_can::<DriverFrame>(), None, "12 bytes do not fit a classic driver frame");
+}
+
+#[test]
+fn the_session_hmac_is_rfc_4231s() {
+    // RFC 4231 test case 2: key "Jefe" (HMAC pads a short key with zeros, as a 32-byte secret
+    // holding it is), data "what do ya want for nothing?" in two parts.
+    let mut key = [0u8; 32];
+    key[..4].copy_from_slice(b"Jefe");
+    let mac = crate::auth::hmac(&key, &[b"what do ya want ", b"for nothing?"]);
+    let want = "5bdcc146bf60754e6a042426089575c75a003f089d2739839dec58b964ec3843";
+    assert_eq!(mac.iter().map(|b| format!("{b:02x}")).collect::<String>(), want);
+}
+
+#[test]
+fn a_tag_answers_one_module_one_nonce_and_one_length() {
+    let robot = RobotSecret::DEVELOPMENT;
+    let (m3, m4) = (ModuleId::new(3).unwrap(), ModuleId::new(4).unwrap());
+    let secret = robot.module(m3);
+    assert_ne!(secret, robot.module(m4), "each module has its own secret");
+    let nonce = secret.nonce(7, 0);
+    assert_ne!(nonce, secret.nonce(7, 1), "a new request, a new nonce");
+    assert_ne!(nonce, secret.nonce(8, 0), "a new boot salt, a new nonce");
+    let tag = secret.tag(m3, &nonce, 5);
+    assert!(tags_match(&tag, &secret.tag(m3, &nonce, 5)));
+    assert!(!tags_match(&tag, &secret.tag(m3, &nonce, 6)), "the length is signed");
+    assert!(!tags_match(&tag, &secret.tag(m3, &secret.nonce(7, 1), 5)), "the nonce is signed");
+    assert!(!tags_match(&tag, &robot.module(m4).tag(m3, &nonce, 5)), "another module's secret");
 }

@@ -30,6 +30,11 @@ impl<'a> Reader<'a> {
         self.take::<1>().map(|[b]| b)
     }
 
+    /// `N` bytes as they are.
+    pub fn array<const N: usize>(&mut self) -> Result<[u8; N], DecodeError> {
+        self.take()
+    }
+
     pub fn u16(&mut self) -> Result<u16, DecodeError> {
         self.take().map(u16::from_le_bytes)
     }

@@ -2,6 +2,7 @@
 
 use heapless::{Deque, Vec};
 use snake_policy::{Policy, PolicyKey, Scratch};
+use snake_protocol::auth::RobotSecret;
 use snake_protocol::transfer::{Reassembler, TransferKind};
 use snake_protocol::units::{Fixed16, Torque};
 use snake_protocol::{
@@ -14,6 +15,7 @@ use crate::policy_gait::{Fallback, POLICY_BLOB_BYTES};
 use crate::posture::{Posture, PostureError};
 use crate::roles::{Lie, mean_roll};
 use crate::serpenoid::Serpenoid;
+use crate::sessions::{SessionCounts, Sessions, gated};
 use crate::steering::{Steerer, Steering};
 use crate::view::{BodyView, Heard, JointView};
 
@@ -52,6 +54,9 @@ pub struct BrainConfig {
     /// The key whose signature a policy blob must carry (`snake_policy::signed`), from flash or
     /// over the bus.
     pub policy_key: PolicyKey,
+    /// The robot's configuration secret: the brain opens the joint nodes' configuration sessions
+    /// with it (`snake_protocol::auth`).
+    pub robot_secret: RobotSecret,
 }
 
 /// What the brain has seen go wrong.
@@ -79,6 +84,8 @@ pub struct Observed {
     pub swaps: u32,
     /// Joints whose over-speed, latched in a fall, the brain cleared once the body lay still.
     pub fall_clears: u32,
+    /// The configuration sessions the brain opened (and had refused).
+    pub sessions: SessionCounts,
 }
 
 /// The brain node. `BLOB` is the largest policy blob it takes over the bus (0 on a brain that only
@@ -111,6 +118,10 @@ pub struct Brain<const BLOB: usize = POLICY_BLOB_BYTES> {
     steerer: Steerer,
     /// When the joints a fall whipped are re-armed, s ([`FALL_SETTLE_S`] after a swap).
     rearm_at: Option<f32>,
+    /// The joint nodes' configuration sessions, and the frames that wait for them.
+    sessions: Sessions,
+    /// The last period's time, s: the clock of the sessions between periods.
+    now_s: f32,
 }
 
 impl Brain {
@@ -145,6 +156,8 @@ impl<const BLOB: usize> Brain<BLOB> {
             ramp: None,
             steerer: Steerer::default(),
             rearm_at: None,
+            sessions: Sessions::new(config.robot_secret, n),
+            now_s: 0.0,
         }
     }
 
@@ -198,6 +211,11 @@ impl<const BLOB: usize> Brain<BLOB> {
                 }
             }
             Message::ParamResponse(r) => self.planner.on_param_response(&r),
+            Message::Auth(a) => {
+                let Self { sessions, tx, observed, now_s, .. } = self;
+                sessions.on_auth(&a, *now_s, &mut |msg| push(tx, observed, msg));
+                observed.sessions = sessions.counts;
+            }
             Message::TransferControl(c) if c.dest() == Destination::All => self.on_transfer_control(&c),
             Message::TransferData(d) if d.dest == Destination::All => self.on_transfer_data(&d),
             _ => {}
@@ -220,6 +238,7 @@ impl<const BLOB: usize> Brain<BLOB> {
     /// the period runs the serpenoid, the safe gait source, and a given policy's period is counted
     /// as a fallback.
     pub fn on_period_with(&mut self, t: f32, policy: Option<&Policy<'_>>) {
+        self.now_s = t;
         let rolled = self.update_lie(t);
         if self.period == 0 {
             self.send(Message::NodeCommand(NodeCommand {
@@ -259,8 +278,10 @@ impl<const BLOB: usize> Brain<BLOB> {
             }
         }
         self.observed.lost = self.observed.lost.saturating_add(lost);
-        let Self { planner, joints, tx, observed, .. } = self;
-        planner.on_period(t, joints, &mut |msg| push(tx, observed, msg));
+        let Self { planner, joints, tx, observed, sessions, .. } = self;
+        planner.on_period(t, joints, &mut |msg| route(sessions, tx, observed, t, msg));
+        sessions.on_period(t, &mut |msg| push(tx, observed, msg));
+        observed.sessions = sessions.counts;
         self.period = self.period.wrapping_add(1);
     }
 
@@ -444,7 +465,8 @@ impl<const BLOB: usize> Brain<BLOB> {
     }
 
     pub(crate) fn send(&mut self, msg: Message) {
-        push(&mut self.tx, &mut self.observed, msg);
+        let now_s = self.now_s;
+        route(&mut self.sessions, &mut self.tx, &mut self.observed, now_s, msg);
     }
 
     /// Runs `posture` on the posture axis (pitch, upright) from the next period on (the planner's
@@ -466,6 +488,22 @@ impl<const BLOB: usize> Brain<BLOB> {
     /// The posture axis's planner.
     pub fn planner(&self) -> &Planner {
         &self.planner
+    }
+}
+
+/// Queues `msg`, through its modules' configuration sessions if a node takes it only inside one.
+fn route(
+    sessions: &mut Sessions,
+    tx: &mut Deque<ClassicFrame, TX_QUEUE>,
+    observed: &mut Observed,
+    now_s: f32,
+    msg: Message,
+) {
+    if gated(&msg) {
+        sessions.submit(msg, now_s, &mut |m| push(tx, observed, m));
+        observed.sessions = sessions.counts;
+    } else {
+        push(tx, observed, msg);
     }
 }
 
@@ -506,6 +544,7 @@ mod tests {
             lost_after: 3,
             steering: None,
             policy_key: PolicyKey::DEVELOPMENT,
+            robot_secret: snake_protocol::auth::RobotSecret::DEVELOPMENT,
         })
     }
 

@@ -23,6 +23,7 @@ mod policy_gait;
 mod posture;
 mod roles;
 mod serpenoid;
+mod sessions;
 mod steering;
 mod view;
 
@@ -35,5 +36,6 @@ pub use policy_gait::{Fallback, POLICY_BLOB_BYTES};
 pub use posture::{MAX_MOVES, MAX_PARAMS, Move, Posture, PostureError};
 pub use roles::{CAPTURE, Lie};
 pub use serpenoid::Serpenoid;
+pub use sessions::SessionCounts;
 pub use steering::{Path, PathError, Steerer, Steering};
 pub use view::{BodyView, Heard, JointView, MAX_AGE};

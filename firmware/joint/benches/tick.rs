@@ -60,7 +60,8 @@ fn main() {
 
     let node_ns = median_ns_per_tick(|| {
         let id = ModuleId::new(3).unwrap();
-        let mut node = Node::new(NodeConfig { id, dt: DT, heartbeat_s: 0.1 }, config);
+        let secret = snake_protocol::auth::RobotSecret::DEVELOPMENT.module(id);
+        let mut node = Node::new(NodeConfig { id, dt: DT, heartbeat_s: 0.1, secret, boot_salt: 0 }, config);
         let mut sum = 0.0;
         for i in 0..TICKS {
             let s = sensors[i % sensors.len()];

@@ -17,6 +17,8 @@ pub enum ParamError {
     OutOfRange,
     /// In range, but inconsistent with the other parameters.
     Inconsistent,
+    /// A write with no configuration session open (docs/security.md).
+    Unauthorized,
 }
 
 macro_rules! params {

@@ -41,6 +41,7 @@ mod math;
 mod node;
 mod pid;
 mod schedule;
+mod session;
 pub mod shaper;
 
 #[cfg(test)]
@@ -52,4 +53,5 @@ pub use limiter::{Limited, Limits};
 pub use node::{Counters, Node, NodeConfig, PARAM_SET_BYTES, STATE_LEAD_TICKS, TX_QUEUE};
 pub use pid::{Gains, Pid, PidOutput};
 pub use schedule::{GainSchedule, weight};
+pub use session::Session;
 pub use shaper::{Reference, Shaper, ShaperLimits};

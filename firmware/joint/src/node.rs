@@ -8,6 +8,7 @@
 //! latched faults change.
 
 use heapless::Deque;
+use snake_protocol::auth::{Auth, ModuleSecret};
 use snake_protocol::plant::{ActuatorFrame, JointSensor, SensorFrame};
 use snake_protocol::transfer::{self, ParamSet, Reassembler, TransferKind};
 use snake_protocol::units::{Fixed16, Fixed32, NewtonMeter};
@@ -19,6 +20,7 @@ use snake_protocol::{
 
 use crate::config::{JointConfig, ParamError};
 use crate::joint::{Command, Joint, Sensor};
+use crate::session::Session;
 
 /// Frames the node can hold for sending.
 pub const TX_QUEUE: usize = 32;
@@ -41,6 +43,11 @@ pub struct NodeConfig {
     pub dt: f32,
     /// Heartbeat period, s.
     pub heartbeat_s: f32,
+    /// The module's configuration secret (`snake_protocol::auth`, provisioned like the id).
+    pub secret: ModuleSecret,
+    /// Different on every boot (a hardware random number, or a boot counter): it keeps the
+    /// session challenges of one boot from ever coming back in another.
+    pub boot_salt: u64,
 }
 
 /// What the node has refused or lost.
@@ -81,6 +88,7 @@ pub struct Node {
     counters: Counters,
     tx: Deque<ClassicFrame, TX_QUEUE>,
     transfer: Reassembler<PARAM_SET_BYTES>,
+    session: Session,
 }
 
 impl Node {
@@ -103,6 +111,7 @@ impl Node {
             counters: Counters::default(),
             tx: Deque::new(),
             transfer: Reassembler::new(Source::Module(config.id), &[TransferKind::ParamSet]),
+            session: Session::new(config.id, config.secret, config.boot_salt),
         }
     }
 
@@ -176,6 +185,7 @@ impl Node {
                 | Function::TransferControl
                 | Function::TransferData,
             ) => node == 0 || node == self.config.id.get(),
+            Ok(Function::Auth) => node == self.config.id.get(),
             _ => false,
         }
     }
@@ -220,6 +230,11 @@ impl Node {
                     self.send(Message::TransferAck(ack));
                 }
             }
+            Message::Auth(a) if a.module == self.config.id => {
+                if let Some(op) = self.session.on_auth(a.op, self.ticks, self.config.dt) {
+                    self.send(Message::Auth(Auth { module: self.config.id, op }));
+                }
+            }
             // Other nodes' traffic, and frames for other modules.
             _ => {}
         }
@@ -249,6 +264,7 @@ impl Node {
                 }
             }
             BusCommand::SetGaitAxis(axis) => self.gait = axis,
+            BusCommand::LoadDefaults(_) if !self.authorised() => self.reject(),
             BusCommand::LoadDefaults(axes) => {
                 let defaults = self.defaults;
                 for axis in Axis::ALL.iter().filter(|a| axes.contains(**a)) {
@@ -283,7 +299,15 @@ impl Node {
         }
     }
 
+    /// Whether a configuration change is authorised now: a session is open.
+    fn authorised(&self) -> bool {
+        self.session.authorised(self.ticks)
+    }
+
     fn on_param(&mut self, r: &ParamRequest) {
+        if matches!(r.op, ParamOp::Write(_)) && !self.authorised() {
+            return self.answer(r, true, Err(ParamError::Unauthorized));
+        }
         let joint = self.joint_mut(r.axis);
         let mut config = *joint.config();
         let (write, result) = match r.op {
@@ -305,6 +329,7 @@ impl Node {
             Err(ParamError::Unknown) => ParamStatus::UnknownParam,
             Err(ParamError::OutOfRange) => ParamStatus::OutOfRange,
             Err(ParamError::Inconsistent) => ParamStatus::Inconsistent,
+            Err(ParamError::Unauthorized) => ParamStatus::Unauthorized,
         };
         if status != ParamStatus::Ok {
             self.reject();
@@ -324,6 +349,9 @@ impl Node {
     /// Applies a completed parameter-set transfer all at once, or not at all.
     fn apply_transfer(&mut self) {
         let Some((TransferKind::ParamSet, bytes)) = self.transfer.completed() else { return };
+        if !self.authorised() {
+            return self.reject();
+        }
         let Ok(set) = transfer::decode_payload::<ParamSet>(bytes) else {
             return self.reject();
         };

@@ -31,6 +31,7 @@ fn a_faulted_joint_is_no_longer_commanded() {
         lost_after: 3,
         steering: None,
         policy_key: PolicyKey::DEVELOPMENT,
+        robot_secret: snake_protocol::auth::RobotSecret::DEVELOPMENT,
     });
     assert_eq!(commanded(&mut b, 0.0, Axis::Pitch), [1, 2, 3, 4], "held straight at boot");
     assert_eq!(commanded(&mut b, 0.01, Axis::Yaw), [1, 2, 3, 4]);

@@ -5,7 +5,11 @@ mod faults;
 mod policy_gait;
 mod roles;
 
-use snake_protocol::{Destination, ParamOp, ParamRequest, ParamResponse, ParamStatus};
+use snake_joint::Session;
+use snake_protocol::auth::{Auth, RobotSecret};
+use snake_protocol::{Destination, Message, ModuleId, ParamOp, ParamRequest, ParamResponse, ParamStatus};
+
+use crate::Brain;
 
 /// A joint's Ok answer to `r`: the value written, or `read` for a read; `None` for a request to
 /// all.
@@ -16,4 +20,52 @@ pub(crate) fn ok_answer(r: &ParamRequest, read: f32) -> Option<ParamResponse> {
         ParamOp::Read => (false, read),
     };
     Some(ParamResponse { source, axis: r.axis, param: r.param, write, status: ParamStatus::Ok, value })
+}
+
+/// The joint nodes' configuration sessions, with the development secret, as the nodes keep them.
+pub(crate) struct Nodes {
+    sessions: Vec<Session>,
+    tick: u32,
+}
+
+impl Nodes {
+    pub(crate) fn new(joints: usize) -> Self {
+        let sessions = (1..=joints as u8)
+            .map(|m| {
+                let id = ModuleId::new(m).unwrap();
+                Session::new(id, RobotSecret::DEVELOPMENT.module(id), 1)
+            })
+            .collect();
+        Self { sessions, tick: 0 }
+    }
+
+    /// Answers `msgs` as the nodes would, within the period (a node answers in a tick): parameter
+    /// requests (Ok, `read` for reads) and session handshakes, until the brain has nothing more to
+    /// say. Returns what the brain sent meanwhile.
+    pub(crate) fn answer(&mut self, b: &mut Brain, msgs: &[Message], read: f32) -> Vec<Message> {
+        let mut more = Vec::new();
+        let mut pending: Vec<Message> = msgs.to_vec();
+        while !pending.is_empty() {
+            self.tick += 1;
+            for m in &pending {
+                let reply = match m {
+                    Message::ParamRequest(r) => ok_answer(r, read).map(Message::ParamResponse),
+                    Message::Auth(a) => self
+                        .sessions
+                        .get_mut(usize::from(a.module.get()) - 1)
+                        .and_then(|s| s.on_auth(a.op, self.tick, 0.01))
+                        .map(|op| Message::Auth(Auth { module: a.module, op })),
+                    _ => None,
+                };
+                if let Some(reply) = reply {
+                    b.on_frame(&reply.encode());
+                }
+            }
+            pending = std::iter::from_fn(|| b.poll_transmit())
+                .map(|f| Message::decode(f.id().raw(), f.data()).unwrap())
+                .collect();
+            more.extend(pending.iter().copied());
+        }
+        more
+    }
 }

@@ -32,6 +32,7 @@ fn brain() -> Brain {
         lost_after: 3,
         steering: None,
         policy_key: PolicyKey::DEVELOPMENT,
+        robot_secret: snake_protocol::auth::RobotSecret::DEVELOPMENT,
     })
 }
 
@@ -320,6 +321,7 @@ fn a_brain_without_an_inbox_refuses_every_transfer() {
         lost_after: 3,
         steering: None,
         policy_key: PolicyKey::DEVELOPMENT,
+        robot_secret: snake_protocol::auth::RobotSecret::DEVELOPMENT,
     });
     for m in segments(Destination::All, 1, TransferKind::PolicyBlob, N5) {
         b.on_frame(&m.encode());

@@ -23,6 +23,7 @@ fn brain() -> Brain {
         lost_after: 3,
         steering: None,
         policy_key: PolicyKey::DEVELOPMENT,
+        robot_secret: snake_protocol::auth::RobotSecret::DEVELOPMENT,
     })
 }
 
@@ -224,18 +225,6 @@ fn after_a_fall_the_brain_rearms_joints_that_only_overspeed_latched() {
     }
 }
 
-/// Answers every parameter request in `msgs` as a joint would: Ok, with the value written (1.0
-/// for a read).
-fn answer(b: &mut Brain, msgs: &[Message]) {
-    for m in msgs {
-        if let Message::ParamRequest(r) = m
-            && let Some(a) = crate::tests::ok_answer(r, 1.0)
-        {
-            b.on_frame(&Message::ParamResponse(a).encode());
-        }
-    }
-}
-
 /// The moves a brain lying at `roll_deg` sends for a posture raising joint 1 by 0.3 rad: (axis,
 /// target) of each.
 fn posture_moves(roll_deg: f32) -> (Brain, Vec<(Axis, f32)>) {
@@ -244,13 +233,15 @@ fn posture_moves(roll_deg: f32) -> (Brain, Vec<(Axis, f32)>) {
     posture.set_param(Axis::Pitch, snake_joint::PARAMS[0].id, 5.0).unwrap();
     let angles = [[0.0f32; 2]; JOINTS];
     let mut b = brain();
+    let mut nodes = crate::tests::Nodes::new(JOINTS);
     b.start_posture(posture).unwrap();
     let mut moves = Vec::new();
     for k in 0..5 {
         feed(&mut b, roll_deg, &angles);
         b.on_period(k as f32 * DT);
-        let msgs = drain(&mut b);
-        answer(&mut b, &msgs);
+        let mut msgs = drain(&mut b);
+        let more = nodes.answer(&mut b, &msgs, 1.0);
+        msgs.extend(more);
         moves.extend(msgs.iter().filter_map(|m| match m {
             Message::Setpoint(s) if s.dest == Destination::Module(module(0)) && s.speed.raw() != 0 => {
                 Some((s.axis, s.position.to_si()))

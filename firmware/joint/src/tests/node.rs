@@ -9,6 +9,8 @@ use snake_protocol::{
     StopCause, Sync,
 };
 
+use snake_protocol::auth::{Auth, AuthOp, AuthStatus, RobotSecret};
+
 use super::plant::Plant;
 use crate::{JointConfig, Node, NodeConfig};
 
@@ -29,7 +31,11 @@ struct Rig {
 impl Rig {
     fn new() -> Self {
         let id = ModuleId::new(ME).unwrap();
-        let node = Node::new(NodeConfig { id, dt: DT, heartbeat_s: 0.1 }, JointConfig::default());
+        let secret = RobotSecret::DEVELOPMENT.module(id);
+        let node = Node::new(
+            NodeConfig { id, dt: DT, heartbeat_s: 0.1, secret, boot_salt: 1 },
+            JointConfig::default(),
+        );
         Self {
             node,
             plants: [Plant::new(0.05), Plant::new(0.05)],
@@ -42,6 +48,24 @@ impl Rig {
 
     fn send(&mut self, msg: Message) {
         self.node.on_frame(&msg.encode());
+    }
+
+    /// The node's next frame, decoded.
+    fn answer(&mut self) -> Option<Message> {
+        self.node.poll_transmit().map(|f| Message::decode(f.id().raw(), f.data()).unwrap())
+    }
+
+    /// Opens a configuration session for `seconds` as the brain does, by challenge-response.
+    fn open_session(&mut self, seconds: u8) {
+        let module = self.node.id();
+        self.send(Message::Auth(Auth { module, op: AuthOp::Request }));
+        let Some(Message::Auth(Auth { op: AuthOp::Challenge { nonce }, .. })) = self.answer() else {
+            panic!("no challenge")
+        };
+        let tag = RobotSecret::DEVELOPMENT.module(module).tag(module, &nonce, seconds);
+        self.send(Message::Auth(Auth { module, op: AuthOp::Open { seconds, tag } }));
+        let opened = AuthOp::Status { status: AuthStatus::Opened, seconds };
+        assert_eq!(self.answer(), Some(Message::Auth(Auth { module, op: opened })));
     }
 
     fn tick(&mut self) {
@@ -211,6 +235,7 @@ fn only_frames_for_this_node_are_handled_and_bad_ones_are_counted() {
 #[test]
 fn parameters_are_range_checked_and_refusals_keep_the_old_value() {
     let mut rig = Rig::new();
+    rig.open_session(5);
     assert_eq!(rig.param(Axis::Yaw, 0, ParamOp::Read), (ParamStatus::Ok, 6.5));
     assert_eq!(rig.param(Axis::Yaw, 0, ParamOp::Write(11.0)), (ParamStatus::OutOfRange, 6.5));
     assert_eq!(rig.param(Axis::Yaw, 0, ParamOp::Write(3.0)), (ParamStatus::Ok, 3.0));
@@ -230,6 +255,7 @@ fn parameters_are_range_checked_and_refusals_keep_the_old_value() {
 #[test]
 fn load_defaults_puts_back_the_boot_parameters_of_the_axes_named() {
     let mut rig = Rig::new();
+    rig.open_session(5);
     for axis in Axis::ALL {
         assert_eq!(rig.param(*axis, 0, ParamOp::Write(3.0)), (ParamStatus::Ok, 3.0));
     }
@@ -246,6 +272,7 @@ fn load_defaults_puts_back_the_boot_parameters_of_the_axes_named() {
 #[test]
 fn a_parameter_set_applies_all_or_nothing() {
     let mut rig = Rig::new();
+    rig.open_session(5);
     let mut buf = [0u8; 256];
     let send_set = |rig: &mut Rig, entries: &[ParamEntry], buf: &mut [u8]| {
         let set = ParamSet { entries: entries.iter().copied().collect() };
@@ -356,4 +383,40 @@ fn the_gait_axis_can_be_swapped_at_run_time() {
     rig.period(|r| r.group_torque(1.5));
     assert_eq!(rig.torques[0], 0.0);
     assert!(rig.torques[1] > 1.0, "{:?}", rig.torques);
+}
+
+#[test]
+fn configuration_without_a_session_is_refused_and_counted_while_reads_and_stops_stay_open() {
+    let mut rig = Rig::new();
+    let refused = (ParamStatus::Unauthorized, 6.5);
+    assert_eq!(rig.param(Axis::Yaw, 0, ParamOp::Write(3.0)), refused, "the old value stands");
+    assert_eq!(rig.param(Axis::Yaw, 0, ParamOp::Read), (ParamStatus::Ok, 6.5), "reads need no session");
+    let set = ParamSet { entries: [ParamEntry::new(Axis::Yaw, ParamId(0), 4.0)].into_iter().collect() };
+    let mut buf = [0u8; 64];
+    let bytes = transfer::encode_payload(&set, &mut buf).unwrap().to_vec();
+    for m in transfer::segments(Destination::Module(rig.node.id()), 1, TransferKind::ParamSet, &bytes) {
+        rig.send(m);
+    }
+    rig.send(Message::NodeCommand(NodeCommand {
+        dest: Destination::All,
+        command: BusCommand::LoadDefaults(AxisMask::BOTH),
+    }));
+    assert_eq!(rig.node.joint(Axis::Yaw).config().torque_limit, 6.5);
+    assert_eq!(rig.node.counters().rejected, 3, "the write, the parameter set and LoadDefaults");
+
+    // Stopping needs no session: anyone can stop the robot.
+    rig.period(|r| r.setpoint(Axis::Yaw, Mode::Torque, 0.0, 1.0));
+    rig.send(Message::EStop(EStop {
+        source: Source::Module(ModuleId::new(9).unwrap()),
+        cause: StopCause::Commanded,
+    }));
+    assert!(rig.node.joint(Axis::Yaw).faults().contains(Fault::EmergencyStop));
+
+    // A session opens the writes, and its end closes them again.
+    rig.open_session(1);
+    assert_eq!(rig.param(Axis::Yaw, 0, ParamOp::Write(3.0)), (ParamStatus::Ok, 3.0));
+    for _ in 0..(1.0 / DT) as usize {
+        rig.tick();
+    }
+    assert_eq!(rig.param(Axis::Yaw, 0, ParamOp::Write(4.0)), (ParamStatus::Unauthorized, 3.0));
 }

@@ -10,6 +10,7 @@ use std::time::Duration;
 use snake_brain::{Brain, BrainConfig, Steering};
 use snake_joint::{JointConfig, Node, NodeConfig};
 use snake_policy::{BlobError, PolicyKey};
+use snake_protocol::auth::RobotSecret;
 use snake_protocol::plant::{JointSensor, PlantMessage, SensorFrame};
 use snake_protocol::units::{Fixed16, Fixed32, Roll};
 use snake_protocol::{BodyState, Function, ID_MAX, Message, ModuleId, NODE_MAX};
@@ -86,6 +87,9 @@ pub struct SilConfig {
     pub policy: Option<Vec<u8>>,
     /// The key the brain trusts to sign policies (the development key by default).
     pub policy_key: PolicyKey,
+    /// The robot's configuration secret: the brain holds it, each node its module's share
+    /// (`snake_protocol::auth`; the development secret by default).
+    pub robot_secret: RobotSecret,
     /// How the brain steers the serpenoid onto the line (`None`: it does not).
     pub steering: Option<Steering>,
 }
@@ -109,6 +113,7 @@ impl SilConfig {
             record_plant: false,
             policy: None,
             policy_key: PolicyKey::DEVELOPMENT,
+            robot_secret: RobotSecret::DEVELOPMENT,
             steering: Some(Steering::default()),
         }
     }
@@ -237,9 +242,13 @@ impl From<BusError> for SilError {
     }
 }
 
-fn node(module: u8, cfg: &SilConfig) -> Option<Node> {
+/// Module `module`'s node, booted for the `boot`th time in the run (its session challenges are
+/// then unlike any earlier boot's).
+fn node(module: u8, cfg: &SilConfig, boot: u64) -> Option<Node> {
     let id = ModuleId::new(module)?;
-    Some(Node::new(NodeConfig { id, dt: cfg.spec.dt, heartbeat_s: 0.1 }, cfg.joint))
+    let secret = cfg.robot_secret.module(id);
+    let boot_salt = cfg.spec.seed ^ u64::from(module) << 48 ^ boot;
+    Some(Node::new(NodeConfig { id, dt: cfg.spec.dt, heartbeat_s: 0.1, secret, boot_salt }, cfg.joint))
 }
 
 impl Sil {
@@ -274,7 +283,7 @@ impl Sil {
         let joints = (1..cfg.spec.modules as u8)
             .filter_map(|m| {
                 let plant = plant_port(sensor | u16::from(m), ID_MAX);
-                let runner = JointRunner::new(node(m, &cfg)?, HubPort::attach(&robot, &clock), plant);
+                let runner = JointRunner::new(node(m, &cfg, 0)?, HubPort::attach(&robot, &clock), plant);
                 Some(Slot { runner, alive: true })
             })
             .collect();
@@ -284,6 +293,7 @@ impl Sil {
             lost_after: 5,
             steering: cfg.steering,
             policy_key: cfg.policy_key,
+            robot_secret: cfg.robot_secret,
         });
         let mut brain = BrainRunner::new(brain, HubPort::attach(&robot, &clock));
         if let Some(blob) = &cfg.policy {
@@ -407,7 +417,7 @@ impl Sil {
             if let Some(r) = c.restart_s
                 && !slot.alive
                 && (t - r).abs() < dt / 2.0
-                && let Some(fresh) = node(c.module, &self.cfg)
+                && let Some(fresh) = node(c.module, &self.cfg, (r * 1e6) as u64)
             {
                 let (robot, plant) = slot.runner.ports_mut();
                 robot.flush();
@@ -416,6 +426,15 @@ impl Sil {
                 slot.alive = true;
             }
         }
+    }
+
+    /// Puts `frame` on the robot bus now, as another device on it would (a laptop, an attacker):
+    /// the nodes and the brain receive it in the next steps.
+    pub fn inject(&mut self, frame: &snake_protocol::ClassicFrame) -> Result<(), SilError> {
+        self.babbler.send(&BusFrame::Classic(*frame))?;
+        // The injecting device reads nothing.
+        self.babbler.flush_inbox();
+        Ok(())
     }
 
     fn publish_body_states(&mut self) -> Result<(), SilError> {

@@ -139,6 +139,107 @@ fn an_emergency_stop_sent_with_cansend_is_obeyed() {
 
 #[test]
 #[ignore = "needs vcan0 and vcan1: run inside the VM (.ci/vm-test.sh)"]
+fn configuration_sent_with_cansend_without_a_session_is_refused() {
+    use snake_protocol::transfer::{self, ParamEntry, ParamSet, TransferKind};
+    use snake_protocol::{
+        Axis, ClassicFrame, Destination, ModuleId, ParamId, ParamOp, ParamRequest, ParamStatus,
+    };
+    let _nodes = start_nodes(5);
+    let mut sil = SocketSil::new(SilConfig::new(5), "vcan0", "vcan1", Duration::from_millis(200)).unwrap();
+    sil.wait_for_nodes(Duration::from_secs(30)).unwrap();
+    sil.run(0.5, |_| {}).unwrap();
+    let mut listen = SocketCanBus::open("vcan0").unwrap();
+    let cansend = |frame: &ClassicFrame| {
+        let status = Command::new("cansend").args(["vcan0", &format!("{frame:?}")]).status().unwrap();
+        assert!(status.success(), "cansend {frame:?}");
+    };
+    let m2 = ModuleId::new(2).unwrap();
+    let torque_limit = |op| {
+        Message::ParamRequest(ParamRequest {
+            dest: Destination::Module(m2),
+            axis: Axis::Yaw,
+            param: ParamId(0),
+            op,
+        })
+    };
+    // A write of module 2's yaw torque limit, then a parameter set of the same, then a read.
+    cansend(&torque_limit(ParamOp::Write(1.0)).encode());
+    let set = ParamSet { entries: [ParamEntry::new(Axis::Yaw, ParamId(0), 1.0)].into_iter().collect() };
+    let mut buf = [0u8; 64];
+    let bytes = transfer::encode_payload(&set, &mut buf).unwrap().to_vec();
+    for m in transfer::segments(Destination::Module(m2), 9, TransferKind::ParamSet, &bytes) {
+        cansend(&m.encode());
+    }
+    cansend(&torque_limit(ParamOp::Read).encode());
+    let answers: Vec<_> = std::iter::from_fn(|| {
+        sil.run(0.01, |_| {}).unwrap();
+        listen.recv(Duration::from_millis(10)).unwrap()
+    })
+    .take(2000)
+    .filter_map(|f| match Message::decode(f.id().raw(), f.data()) {
+        Ok(Message::ParamResponse(r)) if r.source == m2 => Some(r),
+        _ => None,
+    })
+    .take(2)
+    .collect();
+    println!("module 2 answered {answers:?}");
+    assert_eq!(answers.len(), 2);
+    assert_eq!((answers[0].write, answers[0].status), (true, ParamStatus::Unauthorized));
+    assert_eq!((answers[1].write, answers[1].status), (false, ParamStatus::Ok));
+    assert_eq!(answers[1].value, answers[0].value, "neither the write nor the set changed the limit");
+    assert_ne!(answers[1].value, 1.0);
+}
+
+#[test]
+#[ignore = "needs vcan0 and vcan1: run inside the VM (.ci/vm-test.sh)"]
+fn a_signed_policy_uploaded_on_vcan_runs_and_a_forged_one_is_refused() {
+    use snake_protocol::transfer::{TransferKind, segments};
+    use snake_protocol::{Destination, NodeState};
+    let shipped = include_bytes!("../../../../experiments/fast-n9-s1/policy.blob");
+    let _nodes = start_nodes(9);
+    let mut sil = SocketSil::new(SilConfig::new(9), "vcan0", "vcan1", Duration::from_millis(200)).unwrap();
+    sil.wait_for_nodes(Duration::from_secs(30)).unwrap();
+    sil.run(0.5, |_| {}).unwrap();
+    let mut tool = SocketCanBus::open("vcan0").unwrap();
+    let mut listen = SocketCanBus::open("vcan0").unwrap();
+    // Uploads `blob` as a laptop on the bus would, 10 frames per millisecond, then runs 1 s; returns
+    // the group torque frames and the brain's last heartbeat meanwhile.
+    let mut upload = |session: u8, blob: &[u8]| {
+        let frames: Vec<_> = segments(Destination::All, session, TransferKind::PolicyBlob, blob).collect();
+        for chunk in frames.chunks(10) {
+            for m in chunk {
+                tool.send(&snake_sil::BusFrame::Classic(m.encode())).unwrap();
+            }
+            sil.run(0.001, |_| {}).unwrap();
+        }
+        while listen.recv(Duration::ZERO).unwrap().is_some() {}
+        let (mut torques, mut heartbeat) = (0, None);
+        for _ in 0..100 {
+            sil.run(0.01, |_| {}).unwrap();
+            while let Some(f) = listen.recv(Duration::from_millis(1)).unwrap() {
+                match Message::decode(f.id().raw(), f.data()) {
+                    Ok(Message::GroupTorque(_)) => torques += 1,
+                    Ok(Message::Heartbeat(h)) if h.source == Source::Brain => heartbeat = Some(h),
+                    _ => {}
+                }
+            }
+        }
+        (torques, heartbeat.expect("the brain's heartbeat"))
+    };
+    let mut forged = shipped.to_vec();
+    forged[shipped.len() / 2] ^= 0x01;
+    let (torques, heartbeat) = upload(1, &forged);
+    println!("forged upload: {torques} group torque frames, brain heartbeat {heartbeat:?}");
+    assert_eq!(torques, 0, "the brain stays on the serpenoid");
+    assert!(heartbeat.rejected >= 1 && heartbeat.state == NodeState::Operational);
+    let (torques, after) = upload(2, shipped);
+    println!("signed upload: {torques} group torque frames, brain heartbeat {after:?}");
+    assert!(torques > 100, "the brain runs the uploaded policy: {torques} group torque frames in 1 s");
+    assert_eq!(after.rejected, heartbeat.rejected, "the signed blob was not refused");
+}
+
+#[test]
+#[ignore = "needs vcan0 and vcan1: run inside the VM (.ci/vm-test.sh)"]
 fn faults_injected_by_every_sender_leave_the_robot_safe() {
     // Every process drops, duplicates, delays and corrupts 2 % of what it sends on the robot bus.
     let faults = FaultArgs { drop: 0.02, duplicate: 0.02, delay: 0.02, corrupt: 0.02, fault_seed: 5 };

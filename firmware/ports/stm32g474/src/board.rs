@@ -1,5 +1,5 @@
 //! Clocks: the 16 MHz HSI through the PLL to 170 MHz (the G474's top speed, boost mode on), the
-//! FDCAN and ADC kernel clocks from it.
+//! FDCAN and ADC kernel clocks from it; the HSI48 for the RNG.
 
 use embassy_stm32::Config;
 use embassy_stm32::rcc::{self, mux};
@@ -25,5 +25,8 @@ pub fn config() -> Config {
     // timing takes at that rate.
     config.rcc.mux.fdcansel = mux::Fdcansel::PCLK1;
     config.rcc.mux.adc12sel = mux::Adcsel::SYS;
+    // The RNG's 48 MHz clock: a joint's session salt is a random number drawn at boot.
+    config.rcc.hsi48 = Some(rcc::Hsi48Config { sync_from_usb: false });
+    config.rcc.mux.clk48sel = mux::Clk48sel::HSI48;
     config
 }

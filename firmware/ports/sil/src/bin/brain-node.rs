@@ -99,6 +99,7 @@ fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
             .filter(|_| !args.no_steering)
             .map(|s| snake_brain::Steering { path: args.course, ..s }),
         policy_key: snake_policy::PolicyKey::DEVELOPMENT,
+        robot_secret: snake_protocol::auth::RobotSecret::DEVELOPMENT,
     });
     let robot =
         FaultySender::new(SocketCanBus::open(&args.bus)?, args.faults.faults()?, args.faults.fault_seed);

@@ -50,7 +50,11 @@ fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
         return Err(format!("--dt {}: between 0 and 0.01 s", args.dt).into());
     }
     let id = ModuleId::new(args.id).ok_or("--id: 1..=63")?;
-    let node = Node::new(NodeConfig { id, dt: args.dt, heartbeat_s: 0.1 }, JointConfig::robot());
+    // Every process start is a boot: the clock's nanoseconds make its salt.
+    let boot_salt = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH)?.as_nanos() as u64;
+    let secret = snake_protocol::auth::RobotSecret::DEVELOPMENT.module(id);
+    let node =
+        Node::new(NodeConfig { id, dt: args.dt, heartbeat_s: 0.1, secret, boot_salt }, JointConfig::robot());
     let faults = args.faults.faults()?;
     let robot = FaultySender::new(
         SocketCanBus::open(&args.bus)?,

@@ -56,6 +56,8 @@ async fn main(_spawner: Spawner) {
         lost_after: LOST_AFTER,
         steering: Some(Steering::default()),
         policy_key: POLICY_KEY,
+        // The development secret, which is public; a robot's own is provisioned (docs/security.md).
+        robot_secret: snake_protocol::auth::RobotSecret::DEVELOPMENT,
     });
     let mut store = [0i16; STORE];
     let mut watchdog = IndependentWatchdog::new(p.IWDG, WATCHDOG_US);

@@ -13,16 +13,19 @@ use embassy_executor::Spawner;
 use embassy_stm32::Peri;
 use embassy_stm32::adc::{Adc, AdcChannel, AdcConfig};
 use embassy_stm32::gpio::{AnyPin, Level, Output, OutputType, Speed};
+use embassy_stm32::rng::{self, Rng};
 use embassy_stm32::time::khz;
 use embassy_stm32::timer::low_level::CountingMode;
 use embassy_stm32::timer::qei::{self, Qei};
 use embassy_stm32::timer::simple_pwm::{PwmPin, SimplePwm};
 use embassy_stm32::wdg::IndependentWatchdog;
+use embassy_stm32::{bind_interrupts, peripherals};
 use embassy_time::{Duration, Ticker};
 use panic_probe as _;
 use snake_drivers::{Encoder, MotorDriver, MotorModel};
 use snake_joint::{JointConfig, Node, NodeConfig};
 use snake_protocol::Axis;
+use snake_protocol::auth::RobotSecret;
 use snake_protocol::plant::{JointSensor, SensorFrame};
 use snake_protocol::units::Fixed32;
 use snake_stm32g474::bus::Event;
@@ -44,6 +47,17 @@ const RESISTANCE_OHM: f32 = 1.0;
 const BUS_V: f32 = 24.0;
 /// PWM frequency, above hearing.
 const PWM_KHZ: u32 = 20;
+
+/// The robot's configuration secret, whose module share this image holds: the development one,
+/// which is public; a robot's own is provisioned like the node id (docs/security.md).
+const ROBOT_SECRET: RobotSecret = RobotSecret::DEVELOPMENT;
+
+bind_interrupts!(
+    /// The RNG's interrupt, serviced by embassy's driver.
+    struct RngIrqs {
+        RNG => rng::InterruptHandler<peripherals::RNG>;
+    }
+);
 
 #[embassy_executor::main]
 async fn main(_spawner: Spawner) {
@@ -88,7 +102,10 @@ async fn main(_spawner: Spawner) {
     let mut fault_led = Output::new(p.PA5, Level::Low, Speed::Low);
 
     let (mut tx, mut rx) = bus::start(p.FDCAN1, p.PA11, p.PA12, TX_WAIT);
-    let mut node = Node::new(NodeConfig { id, dt: DT, heartbeat_s: 0.1 }, joint);
+    // A fresh random salt each boot keeps one boot's session challenges from coming back.
+    let boot_salt = Rng::new(p.RNG, RngIrqs).next_u64();
+    let secret = ROBOT_SECRET.module(id);
+    let mut node = Node::new(NodeConfig { id, dt: DT, heartbeat_s: 0.1, secret, boot_salt }, joint);
 
     let mut watchdog = IndependentWatchdog::new(p.IWDG, WATCHDOG_US);
     watchdog.unleash();
