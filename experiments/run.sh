@@ -1,15 +1,15 @@
 #!/usr/bin/env bash
-# The thesis's experiments (docs/EXPERIMENTS.md): `bash experiments/run.sh N` runs experiment N (1-8),
+# The thesis's experiments (docs/EXPERIMENTS.md): `bash experiments/run.sh N` runs experiment N (1-9),
 # `bash experiments/run.sh all` every one, `bash experiments/run.sh quantize` re-quantizes every shipped
 # float policy on its training task (after a change of the blob format). Training runs go to target/exp/; what ships (policies,
 # evaluation reports, plots) to experiments/. Experiments 1-5 use the thesis's settings (`--preset
-# thesis`), experiments 6-8 the default `fast` preset with 3 seeds per robot; an interrupted script run
+# thesis`), experiments 6-9 the default `fast` preset with 3 seeds per robot; an interrupted script run
 # again resumes each run from its last checkpoint.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 case "${1:-all}" in
-  [1-8]|all|quantize) ;;
-  *) echo "usage: $0 1|2|3|4|5|6|7|8|all|quantize" >&2; exit 2 ;;
+  [1-9]|all|quantize) ;;
+  *) echo "usage: $0 1|2|3|4|5|6|7|8|9|all|quantize" >&2; exit 2 ;;
 esac
 cargo build --release -q -p snake-tools
 snake=target/release/snake
@@ -110,6 +110,15 @@ case "${1:-all}" in
     for seed in 1 2 3; do
       train fast "fast-n9-arc-s$seed" --modules 9 --course arc:4 --steps 600000 --seed "$seed"
       evaluate "fast-n9-arc-s$seed" eval-arc --modules 9 --course arc:4 --randomise 1 --episodes 20
+    done
+    ;;&
+  9|all)
+    # Issue 15, point 4: SAC against TD3 at equal wall-clock time. `snake bench train` measured the
+    # fast preset at 1,254 transitions/s with SAC and 1,647 with TD3 on this 2-core machine, so SAC's
+    # share of TD3's 600,000 transitions (experiment 6's fast-n9-s1..s3) is 457,000.
+    for seed in 1 2 3; do
+      train fast "sac-fast-n9-s$seed" --algorithm sac --modules 9 --steps 457000 --seed "$seed"
+      evaluate "sac-fast-n9-s$seed" eval-random --modules 9 --randomise 1 --episodes 20
     done
     ;;
   quantize)
