@@ -3,8 +3,7 @@
 use snake_protocol::units::{Angle, Speed, Torque};
 use snake_protocol::{Axis, Fault, FaultSet, JointState, LimitSet, Message, ModuleId};
 
-use crate::{Brain, BrainConfig, Serpenoid};
-use snake_policy::PolicyKey;
+use crate::Brain;
 
 const MODULES: u8 = 5;
 
@@ -24,15 +23,7 @@ fn commanded(b: &mut Brain, t: f32, axis: Axis) -> Vec<u8> {
 
 #[test]
 fn a_faulted_joint_is_no_longer_commanded() {
-    let gait = Serpenoid { amplitude: 0.5, omega: 2.0, phase_lag: 1.0, offset: 0.0 };
-    let mut b = Brain::new(BrainConfig {
-        modules: MODULES,
-        gait,
-        lost_after: 3,
-        steering: None,
-        policy_key: PolicyKey::DEVELOPMENT,
-        robot_secret: snake_protocol::auth::RobotSecret::DEVELOPMENT,
-    });
+    let mut b = Brain::new(crate::tests::config(MODULES));
     assert_eq!(commanded(&mut b, 0.0, Axis::Pitch), [1, 2, 3, 4], "held straight at boot");
     assert_eq!(commanded(&mut b, 0.01, Axis::Yaw), [1, 2, 3, 4]);
     let mut stuck = FaultSet::EMPTY;

@@ -9,7 +9,20 @@ use snake_joint::Session;
 use snake_protocol::auth::{Auth, RobotSecret};
 use snake_protocol::{Destination, Message, ModuleId, ParamOp, ParamRequest, ParamResponse, ParamStatus};
 
-use crate::Brain;
+use crate::{Brain, BrainConfig, Serpenoid};
+
+/// The tests' brain configuration for `modules` modules: a quick serpenoid, no steering, the
+/// development key and secret.
+pub(crate) fn config(modules: u8) -> BrainConfig {
+    BrainConfig {
+        modules,
+        gait: Serpenoid { amplitude: 0.5, omega: 2.0, phase_lag: 1.0, offset: 0.0 },
+        lost_after: 3,
+        steering: None,
+        policy_key: snake_policy::PolicyKey::DEVELOPMENT,
+        robot_secret: RobotSecret::DEVELOPMENT,
+    }
+}
 
 /// A joint's Ok answer to `r`: the value written, or `read` for a read; `None` for a request to
 /// all.

@@ -11,7 +11,7 @@ use snake_protocol::{
     Mode, ModuleId, NodeCommand, NodeState, Setpoint, Source,
 };
 
-use crate::{Brain, BrainConfig, Fallback, Lie, POLICY_BLOB_BYTES, Serpenoid};
+use crate::{Brain, Fallback, Lie, POLICY_BLOB_BYTES};
 use snake_policy::PolicyKey;
 
 const N5: &[u8] = include_bytes!("../../../policy/golden/n5_h16.blob");
@@ -25,15 +25,7 @@ fn signed(blob: &[u8]) -> Vec<u8> {
 }
 
 fn brain() -> Brain {
-    let gait = Serpenoid { amplitude: 0.5, omega: 2.0, phase_lag: 1.0, offset: 0.0 };
-    Brain::new(BrainConfig {
-        modules: MODULES,
-        gait,
-        lost_after: 3,
-        steering: None,
-        policy_key: PolicyKey::DEVELOPMENT,
-        robot_secret: snake_protocol::auth::RobotSecret::DEVELOPMENT,
-    })
+    Brain::new(crate::tests::config(MODULES))
 }
 
 fn module(i: usize) -> ModuleId {
@@ -314,15 +306,7 @@ fn a_received_blob_is_checked_before_the_caller_gives_up_its_policy() {
 
 #[test]
 fn a_brain_without_an_inbox_refuses_every_transfer() {
-    let gait = Serpenoid { amplitude: 0.5, omega: 2.0, phase_lag: 1.0, offset: 0.0 };
-    let mut b = Brain::<0>::with_inbox(BrainConfig {
-        modules: MODULES,
-        gait,
-        lost_after: 3,
-        steering: None,
-        policy_key: PolicyKey::DEVELOPMENT,
-        robot_secret: snake_protocol::auth::RobotSecret::DEVELOPMENT,
-    });
+    let mut b = Brain::<0>::with_inbox(crate::tests::config(MODULES));
     for m in segments(Destination::All, 1, TransferKind::PolicyBlob, N5) {
         b.on_frame(&m.encode());
     }

@@ -6,25 +6,14 @@ use snake_protocol::{
     Message, Mode, ModuleId, NodeCommand,
 };
 
-use crate::{
-    Abort, Brain, BrainConfig, FALL_SETTLE_S, Lie, Move, Posture, PostureError, RAMP_S, Serpenoid, Status,
-};
-use snake_policy::PolicyKey;
+use crate::{Abort, Brain, FALL_SETTLE_S, Lie, Move, Posture, PostureError, RAMP_S, Status};
 
 const MODULES: u8 = 5;
 const JOINTS: usize = MODULES as usize - 1;
 const DT: f32 = 0.01;
 
 fn brain() -> Brain {
-    let gait = Serpenoid { amplitude: 0.5, omega: 2.0, phase_lag: 1.0, offset: 0.0 };
-    Brain::new(BrainConfig {
-        modules: MODULES,
-        gait,
-        lost_after: 3,
-        steering: None,
-        policy_key: PolicyKey::DEVELOPMENT,
-        robot_secret: snake_protocol::auth::RobotSecret::DEVELOPMENT,
-    })
+    Brain::new(crate::tests::config(MODULES))
 }
 
 fn module(j: usize) -> ModuleId {
