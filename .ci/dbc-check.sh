@@ -22,7 +22,8 @@ trap 'rm -rf "$out"' EXIT
 "$snake" run --seconds 3 --out "$out/policy" >/dev/null
 "$snake" run --spec host-sim/scenarios/defective-11.toml --gait serpenoid --seconds 3 --out "$out/defective" >/dev/null
 "$snake" run --ground wheels --knock-over 1 --seconds 3 --out "$out/knocked" >/dev/null
-# What no run sends (stops from a module, parameters, a transfer), then two malformed frames: an
+# What no run sends (stops from a module, parameters, a transfer, a configuration session's
+# handshake), then two malformed frames: an
 # unknown function code and a joint state 5 bytes long.
 cat > "$out/hand-made.log" <<'FRAMES'
 (0.000000) vcan0 000#01
@@ -39,6 +40,11 @@ cat > "$out/hand-made.log" <<'FRAMES'
 (0.001100) vcan0 300#0205
 (0.001200) vcan0 380#0501D2040000
 (0.001300) vcan0 240#01310A0000000000
+(0.001310) vcan0 3C3#00
+(0.001320) vcan0 3C3#01A1B2C3D4E5F6
+(0.001330) vcan0 3C3#0205112233445566
+(0.001340) vcan0 3C3#030005
+(0.001350) vcan0 3C3#04
 (0.001400) vcan0 401#00
 (0.001500) vcan0 181#0102030405
 FRAMES
