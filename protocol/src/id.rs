@@ -146,6 +146,16 @@ impl ModuleId {
         self.0
     }
 
+    /// Its index in a list of modules, module 1 first (the head's is 0).
+    pub const fn index(self) -> usize {
+        self.0 as usize - 1
+    }
+
+    /// The module at `index` of a list of modules, module 1 first; `None` past module 63.
+    pub const fn at_index(index: usize) -> Option<Self> {
+        if index < NODE_MAX as usize { Some(Self(index as u8 + 1)) } else { None }
+    }
+
     pub(crate) fn from_node_field(node: u8) -> Result<Self, DecodeError> {
         Self::new(node).ok_or(DecodeError::BadNode(node))
     }

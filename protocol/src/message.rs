@@ -34,7 +34,7 @@ impl GroupIndex {
 
     /// The group holding `module`.
     pub const fn of(module: ModuleId) -> Self {
-        Self((module.get() - 1) / GROUP_SIZE as u8)
+        Self(module.index() as u8 / GROUP_SIZE as u8)
     }
 
     /// The index.

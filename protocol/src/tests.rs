@@ -514,3 +514,14 @@ fn a_tag_answers_one_module_one_nonce_and_one_length() {
     assert!(!tags_match(&tag, &secret.tag(m3, &secret.nonce(7, 1), 5)), "the nonce is signed");
     assert!(!tags_match(&tag, &robot.module(m4).tag(m3, &nonce, 5)), "another module's secret");
 }
+
+#[test]
+fn a_module_is_at_its_index_in_a_list_head_first() {
+    assert_eq!(ModuleId::HEAD.index(), 0);
+    assert_eq!(ModuleId::at_index(0), Some(ModuleId::HEAD));
+    for m in 1..=NODE_MAX {
+        let id = ModuleId::new(m).unwrap();
+        assert_eq!(ModuleId::at_index(id.index()), Some(id));
+    }
+    assert_eq!(ModuleId::at_index(usize::from(NODE_MAX)), None, "module 64 does not exist");
+}

@@ -206,7 +206,7 @@ impl<const BLOB: usize> Brain<BLOB> {
             }
             Message::BodyState(b) => {
                 let period = self.period;
-                if let Some(v) = self.bodies.get_mut(usize::from(b.module.get()).saturating_sub(1)) {
+                if let Some(v) = self.bodies.get_mut(b.module.index()) {
                     v.update(&b, period);
                 }
             }
@@ -223,7 +223,7 @@ impl<const BLOB: usize> Brain<BLOB> {
     }
 
     fn view(&mut self, module: ModuleId) -> Option<&mut JointView> {
-        self.joints.get_mut(usize::from(module.get()).checked_sub(1)?)
+        self.joints.get_mut(module.index())
     }
 
     /// Starts a control period at `t` seconds: queues the Sync and the serpenoid's setpoints. The

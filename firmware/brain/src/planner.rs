@@ -219,7 +219,7 @@ impl Planner {
             .moves()
             .iter()
             .map(|m| {
-                let from = held.get(slot(m.module)).copied().unwrap_or(0.0);
+                let from = held.get(m.module.index()).copied().unwrap_or(0.0);
                 Track { accel: None, speed_limit: None, mirror: Shaper::at_rest(from) }
             })
             .collect();
@@ -316,7 +316,7 @@ impl Planner {
             .params()
             .iter()
             .position(|(a, id, _)| (physical(axis, *a), *id) == (r.axis, r.param));
-        let Some(pending) = self.pending.get_mut(slot(r.source)) else { return };
+        let Some(pending) = self.pending.get_mut(r.source.index()) else { return };
         if r.status != ParamStatus::Ok {
             self.status = Status::Aborted(Abort::Refused { module: r.source, status: r.status });
             return;
@@ -435,7 +435,7 @@ impl Planner {
         mirror.retarget(target, config.shaper(Some(m.speed)));
         let settle_at = now + mirror.settle_time(SETTLE_BAND);
         send(position(m.module, self.lie.gait_axis().other(), target, m.speed));
-        if let Some(h) = self.held.get_mut(slot(m.module)) {
+        if let Some(h) = self.held.get_mut(m.module.index()) {
             *h = target;
         }
         if let Some(log) = self.log.get_mut(next) {
@@ -455,7 +455,7 @@ impl Planner {
         let mut outside = None;
         let (axis, sign) = (self.axis(), self.lie.lift_sign());
         for (m, log) in self.posture.moves().iter().zip(&mut self.log) {
-            let Some(view) = joints.get(slot(m.module)) else { continue };
+            let Some(view) = joints.get(m.module.index()) else { continue };
             let inside =
                 log.sent_at.is_some() && F32Ext::abs(view.angle_of(axis) - sign * m.target) <= SETTLE_BAND;
             log.settled_at = if inside { log.settled_at.or(Some(now)) } else { None };
@@ -497,16 +497,11 @@ fn request(posture: &Posture, axis: Axis, module: ModuleId, bit: u8) -> Option<M
     Some(Message::ParamRequest(ParamRequest { dest: Destination::Module(module), axis, param, op }))
 }
 
-/// The index of `module`'s joint in the brain's views (module 1's first).
-fn slot(module: ModuleId) -> usize {
-    usize::from(module.get()).saturating_sub(1)
-}
-
 /// The first joint of `axis` that reports a fault.
 fn faulted(joints: &[JointView], axis: Axis) -> Option<Abort> {
     joints.iter().enumerate().find_map(|(i, v)| {
         let faults = v.faults.get(axis.index()).copied().unwrap_or(FaultSet::EMPTY);
-        let module = ModuleId::new(u8::try_from(i + 1).ok()?)?;
+        let module = ModuleId::at_index(i)?;
         (!faults.is_empty()).then_some(Abort::Fault { module, faults })
     })
 }
@@ -610,7 +605,7 @@ mod tests {
             for m in rest {
                 if let Message::Setpoint(s) = &m {
                     let Destination::Module(d) = s.dest else { panic!() };
-                    joints[slot(d)].angle[1] = s.position;
+                    joints[d.index()].angle[1] = s.position;
                     moves.push((d.get(), s.position.to_si()));
                 } else {
                     other.push(m);

@@ -48,10 +48,10 @@ impl<const BLOB: usize> Brain<BLOB> {
         let stale = |heard: crate::Heard| !heard.fresh(self.period);
         let gait = self.lie().gait_axis().index();
         let gait_stale = |v: &crate::JointView| v.heard.get(gait).is_none_or(|h| stale(*h));
-        if let Some(m) = self.joints.iter().position(gait_stale).and_then(module) {
+        if let Some(m) = self.joints.iter().position(gait_stale).and_then(ModuleId::at_index) {
             return Err(Fallback::StaleJoint(m));
         }
-        if let Some(m) = self.bodies.iter().position(|v| stale(v.heard)).and_then(module) {
+        if let Some(m) = self.bodies.iter().position(|v| stale(v.heard)).and_then(ModuleId::at_index) {
             return Err(Fallback::StaleBody(m));
         }
         Ok(layout.observe(|signal, i| self.counts(signal, i).unwrap_or(0)))
@@ -204,9 +204,4 @@ impl<const BLOB: usize> Brain<BLOB> {
 /// A gait-axis count between the upright robot's sense and the joint's (`Lie::sign`).
 fn in_sense(lie: Lie, raw: i16) -> i16 {
     if lie.mirrors_gait() { raw.saturating_neg() } else { raw }
-}
-
-/// The module of joint or module index `index`.
-fn module(index: usize) -> Option<ModuleId> {
-    ModuleId::new(u8::try_from(index + 1).ok()?)
 }

@@ -72,7 +72,7 @@ impl Sessions {
     /// The joint modules `msg` addresses: one, or all for node field 0.
     fn targets(&self, msg: &Message) -> impl Iterator<Item = usize> + '_ {
         let one = match dest(msg) {
-            Destination::Module(m) => Some(usize::from(m.get()) - 1),
+            Destination::Module(m) => Some(m.index()),
             Destination::All => None,
         };
         (0..self.states.len()).filter(move |i| one.is_none_or(|o| o == *i))
@@ -108,7 +108,7 @@ impl Sessions {
                 State::Requested { at_s } => now_s - at_s >= RETRY_S,
                 State::Open { until_s } => now_s >= until_s,
             };
-            let Some(module) = ModuleId::new(i as u8 + 1) else { continue };
+            let Some(module) = ModuleId::at_index(i) else { continue };
             if due && wanted.get(i) == Some(&true) {
                 *state = State::Requested { at_s: now_s };
                 send(Message::Auth(Auth { module, op: AuthOp::Request }));
@@ -118,8 +118,7 @@ impl Sessions {
 
     /// Handles a module's handshake frame.
     pub(crate) fn on_auth(&mut self, a: &Auth, now_s: f32, send: &mut impl FnMut(Message)) {
-        let i = usize::from(a.module.get()) - 1;
-        let Some(state) = self.states.get_mut(i) else { return };
+        let Some(state) = self.states.get_mut(a.module.index()) else { return };
         match a.op {
             AuthOp::Challenge { nonce } if matches!(state, State::Requested { .. }) => {
                 let tag = self.secret.module(a.module).tag(a.module, &nonce, SESSION_S);
@@ -209,7 +208,7 @@ mod tests {
         let mut out = std::vec::Vec::new();
         for m in msgs {
             let Message::Auth(a) = m else { continue };
-            let node = &mut nodes[usize::from(a.module.get()) - 1];
+            let node = &mut nodes[a.module.index()];
             if let Some(op) = node.on_auth(a.op, (now_s * 1000.0) as u32, 0.001) {
                 s.on_auth(&Auth { module: a.module, op }, now_s, &mut |m| out.push(m));
             }

@@ -65,7 +65,7 @@ impl Nodes {
                     Message::ParamRequest(r) => ok_answer(r, read).map(Message::ParamResponse),
                     Message::Auth(a) => self
                         .sessions
-                        .get_mut(usize::from(a.module.get()) - 1)
+                        .get_mut(a.module.index())
                         .and_then(|s| s.on_auth(a.op, self.tick, 0.01))
                         .map(|op| Message::Auth(Auth { module: a.module, op })),
                     _ => None,

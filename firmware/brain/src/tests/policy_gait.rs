@@ -29,7 +29,7 @@ fn brain() -> Brain {
 }
 
 fn module(i: usize) -> ModuleId {
-    ModuleId::new(i as u8 + 1).unwrap()
+    ModuleId::at_index(i).unwrap()
 }
 
 /// One period of robot-bus inputs, in counts: body (lateral, vx, vy) per module, yaw (angle,

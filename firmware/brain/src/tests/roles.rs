@@ -17,7 +17,7 @@ fn brain() -> Brain {
 }
 
 fn module(j: usize) -> ModuleId {
-    ModuleId::new(j as u8 + 1).unwrap()
+    ModuleId::at_index(j).unwrap()
 }
 
 /// One period's frames from the robot: every module at `roll`, the joints at `angles` (yaw,

@@ -526,7 +526,7 @@ pub fn brain_gait(g: &Serpenoid) -> snake_brain::Serpenoid {
 /// Sends the estimator's body state of every module (the robot's motion-capture feed) on `bus`.
 pub fn publish_body_states(sim: &Sim, bus: &mut impl CanBus) -> Result<(), BusError> {
     for (i, m) in sim.modules().iter().enumerate() {
-        let Some(module) = ModuleId::new(i as u8 + 1) else { continue };
+        let Some(module) = ModuleId::at_index(i) else { continue };
         let msg = Message::BodyState(BodyState {
             module,
             lateral: Fixed16::saturating_from_si(m.position.y).value,
@@ -543,7 +543,7 @@ pub fn publish_body_states(sim: &Sim, bus: &mut impl CanBus) -> Result<(), BusEr
 /// Sends every joint module its sensor frame for step `k` on the plant link `bus`.
 pub fn send_sensors(sim: &mut Sim, k: u64, bus: &mut impl CanBus) -> Result<(), BusError> {
     for j in 0..sim.spec().joints() {
-        let Some(module) = ModuleId::new(j as u8 + 1) else { continue };
+        let Some(module) = ModuleId::at_index(j) else { continue };
         let joints = sim.read_joint(j).map(|r| r.map(encode_reading));
         let msg = PlantMessage::Sensor(SensorFrame { module, seq: k as u32, joints });
         bus.send(&BusFrame::Fd(msg.encode()))?;
@@ -566,7 +566,7 @@ pub fn collect_actuators(
         let Some(frame) = bus.recv(remaining())? else { break };
         if let Ok(PlantMessage::Actuator(a)) = PlantMessage::decode(frame.id().raw(), frame.data())
             && a.seq == k as u32
-            && let Some(slot) = torques.get_mut(usize::from(a.module.get()) - 1)
+            && let Some(slot) = torques.get_mut(a.module.index())
             && slot.is_none()
         {
             *slot = Some(a.torques.map(|t| t.to_si()));

@@ -159,7 +159,7 @@ impl<R: CanBus> BrainRunner<R> {
     /// last module (the estimator sends them head to tail, so that one completes a control
     /// period's inputs on a robot paced by its state feed); returns whether that frame came.
     pub fn pump_until_period(&mut self, timeout: Duration) -> Result<bool, BusError> {
-        let tail = ModuleId::new(self.brain.joints().len() as u8 + 1);
+        let tail = ModuleId::at_index(self.brain.joints().len());
         loop {
             match self.robot.recv(timeout) {
                 Ok(Some(BusFrame::Classic(f))) => {
