@@ -24,7 +24,7 @@ use sha2::Sha256;
 use crate::DecodeError;
 use crate::enums::wire_enum;
 use crate::id::ModuleId;
-use crate::wire::{Reader, Writer};
+use crate::wire::{Reader, Writer, exact_len};
 
 /// Bytes of a challenge's nonce.
 pub const NONCE_BYTES: usize = 6;
@@ -87,28 +87,21 @@ pub struct Auth {
 impl Auth {
     pub(crate) fn parse(module: ModuleId, data: &[u8]) -> Result<Self, DecodeError> {
         let mut r = Reader::new(data, 1, 8)?;
-        let exact = |n: u8| {
-            if data.len() == usize::from(n) {
-                Ok(())
-            } else {
-                Err(DecodeError::BadLength { min: n, max: n, got: data.len() })
-            }
-        };
         let op = match r.u8()? {
-            0 => exact(1).map(|()| AuthOp::Request)?,
+            0 => exact_len(data, 1).map(|()| AuthOp::Request)?,
             1 => {
-                exact(7)?;
+                exact_len(data, 7)?;
                 AuthOp::Challenge { nonce: r.array()? }
             }
             2 => {
-                exact(8)?;
+                exact_len(data, 8)?;
                 AuthOp::Open { seconds: r.u8()?, tag: r.array()? }
             }
             3 => {
-                exact(3)?;
+                exact_len(data, 3)?;
                 AuthOp::Status { status: AuthStatus::from_code(r.u8()?)?, seconds: r.u8()? }
             }
-            4 => exact(1).map(|()| AuthOp::Close)?,
+            4 => exact_len(data, 1).map(|()| AuthOp::Close)?,
             other => return Err(DecodeError::BadValue { field: "op", value: other.into() }),
         };
         Ok(Self { module, op })

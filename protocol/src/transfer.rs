@@ -13,7 +13,7 @@ use crate::DecodeError;
 use crate::enums::{Axis, wire_enum};
 use crate::id::{Destination, Source};
 use crate::message::ParamId;
-use crate::wire::{Reader, Writer};
+use crate::wire::{Reader, Writer, exact_len};
 
 /// Payload bytes carried by one data frame.
 pub const SEGMENT_BYTES: usize = 7;
@@ -105,25 +105,18 @@ impl TransferControl {
         let mut r = Reader::new(data, 2, 7)?;
         let op = r.u8()?;
         let session = r.u8()?;
-        let exact = |n: u8| {
-            if data.len() == usize::from(n) {
-                Ok(())
-            } else {
-                Err(DecodeError::BadLength { min: n, max: n, got: data.len() })
-            }
-        };
         match op {
             0 => {
-                exact(7)?;
+                exact_len(data, 7)?;
                 let kind = TransferKind::from_code(r.u8()?)?;
                 Ok(TransferControl::Start { dest, session, kind, len: r.u32()? })
             }
             1 => {
-                exact(6)?;
+                exact_len(data, 6)?;
                 Ok(TransferControl::End { dest, session, crc: r.u32()? })
             }
             2 => {
-                exact(2)?;
+                exact_len(data, 2)?;
                 Ok(TransferControl::Abort { dest, session })
             }
             other => Err(DecodeError::BadValue { field: "op", value: other.into() }),

@@ -2,6 +2,15 @@
 
 use crate::DecodeError;
 
+/// Checks that `data` is exactly `len` bytes: the length of a layout its first byte selected.
+pub(crate) fn exact_len(data: &[u8], len: u8) -> Result<(), DecodeError> {
+    if data.len() == usize::from(len) {
+        Ok(())
+    } else {
+        Err(DecodeError::BadLength { min: len, max: len, got: data.len() })
+    }
+}
+
 /// Reads fields in order from a payload whose length was already checked.
 pub(crate) struct Reader<'a> {
     data: &'a [u8],

@@ -168,7 +168,7 @@ impl<const BLOB: usize> Brain<BLOB> {
 
     /// What went wrong so far.
     pub fn observed(&self) -> Observed {
-        self.observed
+        Observed { sessions: self.sessions.counts, ..self.observed }
     }
 
     /// Handles one robot-bus frame.
@@ -214,7 +214,6 @@ impl<const BLOB: usize> Brain<BLOB> {
             Message::Auth(a) => {
                 let Self { sessions, tx, observed, now_s, .. } = self;
                 sessions.on_auth(&a, *now_s, &mut |msg| push(tx, observed, msg));
-                observed.sessions = sessions.counts;
             }
             Message::TransferControl(c) if c.dest() == Destination::All => self.on_transfer_control(&c),
             Message::TransferData(d) if d.dest == Destination::All => self.on_transfer_data(&d),
@@ -281,7 +280,6 @@ impl<const BLOB: usize> Brain<BLOB> {
         let Self { planner, joints, tx, observed, sessions, .. } = self;
         planner.on_period(t, joints, &mut |msg| route(sessions, tx, observed, t, msg));
         sessions.on_period(t, &mut |msg| push(tx, observed, msg));
-        observed.sessions = sessions.counts;
         self.period = self.period.wrapping_add(1);
     }
 
@@ -501,7 +499,6 @@ fn route(
 ) {
     if gated(&msg) {
         sessions.submit(msg, now_s, &mut |m| push(tx, observed, m));
-        observed.sessions = sessions.counts;
     } else {
         push(tx, observed, msg);
     }
