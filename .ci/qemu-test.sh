@@ -12,8 +12,7 @@ fi
 
 # The x86 side: the host builds reproduce firmware/policy/golden/expected.txt and
 # firmware/joint/golden/tick.txt.
-cargo test --quiet -p snake-policy --lib goldens_give_the_expected_bits
-cargo test --quiet -p snake-joint --lib the_tick_gives_the_golden_bits
+cargo test --quiet -p snake-tests --test goldens golden_bits
 
 out=$(mktemp)
 trap 'rm -f "$out"' EXIT

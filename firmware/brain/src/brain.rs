@@ -10,6 +10,7 @@ use snake_protocol::{
     NodeCommand, NodeState, Setpoint, Source, Sync,
 };
 
+use crate::body::BodyGeometry;
 use crate::planner::Planner;
 use crate::policy_gait::{Fallback, POLICY_BLOB_BYTES};
 use crate::posture::{Posture, PostureError};
@@ -57,6 +58,8 @@ pub struct BrainConfig {
     /// The robot's configuration secret: the brain opens the joint nodes' configuration sessions
     /// with it (`snake_protocol::auth`).
     pub robot_secret: RobotSecret,
+    /// The body's geometry and masses: the planner refuses a posture it would fall from.
+    pub body: BodyGeometry,
 }
 
 /// What the brain has seen go wrong.
@@ -473,6 +476,10 @@ impl<const BLOB: usize> Brain<BLOB> {
         if !posture.fits(self.config.modules) {
             return Err(PostureError::NoSuchJoint);
         }
+        let body = &self.config.body;
+        if !body.stability(self.config.modules, posture.moves()).holds(body) {
+            return Err(PostureError::Unstable);
+        }
         self.planner.start(posture, self.joints.len(), self.lie);
         Ok(())
     }
@@ -534,15 +541,7 @@ mod tests {
     use super::*;
 
     fn brain() -> Brain {
-        let gait = Serpenoid { amplitude: 0.5, omega: 2.0, phase_lag: 1.0, offset: 0.0 };
-        Brain::new(BrainConfig {
-            modules: 5,
-            gait,
-            lost_after: 3,
-            steering: None,
-            policy_key: PolicyKey::DEVELOPMENT,
-            robot_secret: snake_protocol::auth::RobotSecret::DEVELOPMENT,
-        })
+        Brain::new(crate::tests::config(5))
     }
 
     fn drain(b: &mut Brain) -> std::vec::Vec<Message> {

@@ -17,6 +17,7 @@
 #![cfg_attr(test, allow(clippy::unwrap_used, clippy::expect_used, clippy::panic, clippy::indexing_slicing))]
 #![warn(missing_docs)]
 
+mod body;
 mod brain;
 mod planner;
 mod policy_gait;
@@ -30,6 +31,7 @@ mod view;
 #[cfg(test)]
 mod tests;
 
+pub use body::{BodyGeometry, Stability};
 pub use brain::{Brain, BrainConfig, FALL_SETTLE_S, MAX_JOINTS, Observed, RAMP_S, START_RAMP_S};
 pub use planner::{Abort, LAG_GRACE_S, MoveLog, Planner, SETTLE_BAND, Status};
 pub use policy_gait::{Fallback, POLICY_BLOB_BYTES};

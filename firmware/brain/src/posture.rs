@@ -38,6 +38,10 @@ pub enum PostureError {
     AccelIsPerMove = 7,
     /// No posture ran, so none can be released.
     NothingToRelease = 8,
+    /// At some step of the sequence the robot would fall over the end of its wheels on the ground,
+    /// or rest with its centre of mass less than the body's margin inside them
+    /// ([`BodyGeometry::stability`](crate::BodyGeometry::stability) tells where).
+    Unstable = 9,
 }
 
 /// Most joint parameters a posture sets.

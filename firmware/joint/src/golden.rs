@@ -86,19 +86,10 @@ impl GoldenRun {
 mod tests {
     use super::*;
 
-    const EXPECTED: &str = include_str!("../golden/tick.txt");
-
+    /// The bits themselves are checked against `golden/tick.txt` in `tests/goldens.rs`; this checks
+    /// that the scenario exercises the controller: it reaches the target and comes back.
     #[test]
-    fn the_tick_gives_the_golden_bits() {
-        let mut lines = Vec::new();
-        GoldenRun::default().run(|i, bits| lines.push(format!("joint {i} {bits:08x}")));
-        if std::env::var_os("SNAKE_BLESS").is_some() {
-            std::fs::write(concat!(env!("CARGO_MANIFEST_DIR"), "/golden/tick.txt"), lines.join("\n") + "\n")
-                .unwrap();
-            return;
-        }
-        assert_eq!(lines, EXPECTED.lines().collect::<Vec<_>>());
-        // The scenario exercises the controller: it reaches the target and comes back.
+    fn the_scenario_reaches_the_target() {
         let mut run = GoldenRun::default();
         let mut peak = 0.0f32;
         for _ in 0..TICKS / 2 {

@@ -4,6 +4,7 @@
 use std::path::{Path, PathBuf};
 
 use plotters::prelude::*;
+use snake_sil::lockstep::body_geometry;
 use snake_sil::posture::{PostureFigures, PostureFile, PostureSample, postures_dir, report, run_posture};
 use snake_sil::{Sil, SilConfig};
 
@@ -29,13 +30,28 @@ pub fn exec(args: &Args) -> Result<(), String> {
     if args.yaw == "serpenoid" {
         cfg.gait = SilConfig::new(file.modules).gait;
     }
+    let body = body_geometry(&cfg.spec);
+    let moves = file.posture().map_err(|e| e.to_string())?;
+    let s = body.stability(file.modules as u8, moves.moves());
+    println!(
+        "static stability: the centre of mass at least {:.3} m inside the wheels on the ground (step {}), falls {:.1} deg at most (limits {:.3} m, {:.1} deg)",
+        s.margin,
+        s.step,
+        s.fall.to_degrees(),
+        body.margin,
+        body.max_fall.to_degrees()
+    );
     let mut sil = Sil::new(cfg).map_err(|e| e.to_string())?;
     let samples = run_posture(&mut sil, &file, args.seconds, 1).map_err(|e| e.to_string())?;
     let planner = sil.brain().planner();
     println!("{}: {} ({} modules) -> {:?}", file.name, file.description, file.modules, planner.status());
-    let after: Vec<_> = samples.iter().filter(|s| s.time >= file.start_s).cloned().collect();
+    let after = file.after_start(&samples);
     let f = PostureFigures::measure(&file, &after);
     println!("{}", report(planner, &f));
+    match f.violations(&file, sil.sim().spec()).as_slice() {
+        [] => println!("  every angle reached within 1 deg, within the joint limits, the ground kept"),
+        missed => println!("  missed: {}", missed.join("; ")),
+    }
     println!("  (lifted {:?}, in transit {:?})", file.lifted, file.transit);
     if let (Some(first), Some(last)) = (after.first(), after.last()) {
         let tail = |s: &PostureSample| s.modules.last().map_or(0.0, |m| m.position.x);

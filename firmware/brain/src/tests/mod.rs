@@ -21,6 +21,7 @@ pub(crate) fn config(modules: u8) -> BrainConfig {
         steering: None,
         policy_key: snake_policy::PolicyKey::DEVELOPMENT,
         robot_secret: RobotSecret::DEVELOPMENT,
+        body: crate::BodyGeometry::default(),
     }
 }
 

@@ -1,29 +1,12 @@
-//! The x86 side of the bit-exact check: these outputs are the ones the Cortex-M4 image must print.
+//! The golden blobs and observations: what they hold and how the kernels read them. The bits they give
+//! are checked against `golden/expected.txt` in `tests/goldens.rs`, the x86 side of the Cortex-M4 check.
 
 use crate::blob::{decode, encode};
 use crate::{MAX_WEIGHTS, Policy, Scratch};
 
 pub(super) const N5: &[u8] = include_bytes!("../../golden/n5_h16.blob");
-const N5_OBS: &[u8] = include_bytes!("../../golden/n5_h16.obs");
 const N9: &[u8] = include_bytes!("../../golden/n9_h32.blob");
 const N9_OBS: &[u8] = include_bytes!("../../golden/n9_h32.obs");
-const EXPECTED: &str = include_str!("../../golden/expected.txt");
-
-#[test]
-fn goldens_give_the_expected_bits() {
-    let mut lines = Vec::new();
-    for (name, modules, blob, obs) in [("n5_h16", 5, N5, N5_OBS), ("n9_h32", 9, N9, N9_OBS)] {
-        let mut store = vec![0; MAX_WEIGHTS];
-        let policy = Policy::load(blob, modules, &mut store).unwrap();
-        let values: Vec<i16> = obs.chunks_exact(2).map(|b| i16::from_le_bytes([b[0], b[1]])).collect();
-        for (i, o) in values.chunks_exact(policy.layout().observation_len()).enumerate() {
-            let actions = policy.act(o, &mut Scratch::new()).unwrap();
-            let hex: Vec<String> = actions.iter().map(|a| format!("{:04x}", *a as u16)).collect();
-            lines.push(format!("golden {name} {i} {}", hex.join(" ")));
-        }
-    }
-    assert_eq!(lines, EXPECTED.lines().collect::<Vec<_>>());
-}
 
 #[test]
 fn encode_reproduces_the_blob() {

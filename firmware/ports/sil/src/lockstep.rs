@@ -7,7 +7,7 @@ use std::cell::RefCell;
 use std::rc::Rc;
 use std::time::Duration;
 
-use snake_brain::{Brain, BrainConfig, Steering};
+use snake_brain::{BodyGeometry, Brain, BrainConfig, Steering};
 use snake_joint::{JointConfig, Node, NodeConfig};
 use snake_policy::{BlobError, PolicyKey};
 use snake_protocol::auth::RobotSecret;
@@ -294,6 +294,7 @@ impl Sil {
             steering: cfg.steering,
             policy_key: cfg.policy_key,
             robot_secret: cfg.robot_secret,
+            body: body_geometry(&cfg.spec),
         });
         let mut brain = BrainRunner::new(brain, HubPort::attach(&robot, &clock));
         if let Some(blob) = &cfg.policy {
@@ -510,6 +511,19 @@ impl Sil {
 
     fn sample(&self) -> Sample {
         sample(&self.sim)
+    }
+}
+
+/// The brain's picture of the robot `spec` builds, for its posture stability check.
+pub fn body_geometry(spec: &RobotSpec) -> BodyGeometry {
+    BodyGeometry {
+        link_length: spec.link_length,
+        axle_spacing: spec.axle_spacing,
+        axle_depth: spec.diameter / 2.0,
+        wheel_radius: spec.wheel_radius,
+        module_mass: spec.module_mass,
+        wheel_mass: spec.wheel_mass,
+        ..BodyGeometry::default()
     }
 }
 

@@ -24,7 +24,7 @@ use serde::Deserialize;
 use snake_brain::{Move, Planner, Posture, PostureError};
 use snake_joint::PARAMS;
 use snake_protocol::{Axis, ModuleId};
-use snake_sim::{GroundModel, ModuleState, Sim};
+use snake_sim::{GroundModel, ModuleState, RobotSpec, Sim};
 
 use crate::lockstep::{Sil, SilConfig, SilError};
 
@@ -123,6 +123,10 @@ impl std::fmt::Display for PostureFileError {
         match self {
             Self::Io(p, e) => write!(f, "{}: {e}", p.display()),
             Self::Toml(p, e) => write!(f, "{}: {e}", p.display()),
+            Self::Posture(PostureError::Unstable) => write!(
+                f,
+                "the robot would fall: at some step its centre of mass would rest too near the end of the wheels on the ground, or beyond it (`snake posture` prints the margin)"
+            ),
             Self::Posture(e) => write!(f, "the moves do not make a posture: {e:?}"),
             Self::NoSuchJoint(m) => write!(f, "module {m} carries no joint on this robot"),
             Self::Modules { posture, robot } => {
@@ -353,7 +357,58 @@ pub struct PostureFigures {
     pub final_contact: Vec<bool>,
 }
 
+impl PostureFile {
+    /// The samples from the posture's start: before it the robot settles onto its wheels.
+    pub fn after_start(&self, samples: &[PostureSample]) -> Vec<PostureSample> {
+        samples.iter().filter(|s| s.time >= self.start_s).cloned().collect()
+    }
+}
+
 impl PostureFigures {
+    /// What a run of `file` must show, as sentences, empty when it holds: every commanded angle
+    /// reached within 1 deg without overshooting it by 1 deg, the straight joints straight, no
+    /// joint over the speed or torque limit of `spec`, the ground kept by every module neither
+    /// lifted nor in transit, and the lifted ones off it at the end.
+    pub fn violations(&self, file: &PostureFile, spec: &RobotSpec) -> Vec<String> {
+        let one_deg = 1f32.to_radians();
+        let deg = |v: f32| v.to_degrees();
+        let mut out = Vec::new();
+        for j in 0..self.final_error.len() {
+            let joint = j + 1;
+            if self.final_error[j] > one_deg {
+                out.push(format!("joint {joint} ends {:.2} deg off its target", deg(self.final_error[j])));
+            }
+            if self.overshoot[j] >= one_deg {
+                out.push(format!("joint {joint} overshoots by {:.2} deg", deg(self.overshoot[j])));
+            }
+            if self.drift[j] > one_deg {
+                out.push(format!("straight joint {joint} moved {:.2} deg", deg(self.drift[j])));
+            }
+            // The yaw joints hold the body straight but give a little while it is lifted and come
+            // back: at most 2.9 deg (arch-11), 0.8 deg at the end.
+            if self.yaw[j] > 4.0 * one_deg {
+                out.push(format!("yaw joint {joint} gave {:.2} deg", deg(self.yaw[j])));
+            }
+            // The angle's own rate: the speed the simulator reports runs above it in the arches
+            // (docs/planner.md), up to 70 deg/s on arch-11 while no angle moves faster than 17.
+            if self.max_rate[j] > spec.speed_limit() {
+                out.push(format!("joint {joint} moved at {:.1} deg/s", deg(self.max_rate[j])));
+            }
+            if self.max_torque[j] > spec.torque_limit {
+                out.push(format!("joint {joint} drew {:.2} N m", self.max_torque[j]));
+            }
+        }
+        if !self.lost_contact.is_empty() {
+            out.push(format!("modules {:?} lost the ground", self.lost_contact));
+        }
+        for &m in &file.lifted {
+            if self.final_contact.get(m - 1).copied().unwrap_or(false) {
+                out.push(format!("module {m} should be off the ground"));
+            }
+        }
+        out
+    }
+
     /// Measures `samples` of a run of `file`.
     pub fn measure(file: &PostureFile, samples: &[PostureSample]) -> Self {
         let targets = file.targets();

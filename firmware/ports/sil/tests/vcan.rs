@@ -3,8 +3,6 @@
 //! --ignored`.
 #![cfg(target_os = "linux")]
 
-mod common;
-
 use std::path::Path;
 use std::process::Command;
 use std::time::Duration;
@@ -299,7 +297,7 @@ fn l_shape_7_on_vcan_reaches_every_angle_as_in_process() {
     let seconds = 7.0;
     let file = PostureFile::find(name).unwrap();
     let mut inproc = Sil::new(file.sil_config()).unwrap();
-    let reference = common::from_start(&file, run_posture(&mut inproc, &file, seconds, 1).unwrap());
+    let reference = file.after_start(&run_posture(&mut inproc, &file, seconds, 1).unwrap());
     let planner = inproc.brain().planner();
     println!(
         "{name} in-process: {:?}\n{}",
@@ -327,7 +325,7 @@ fn l_shape_7_on_vcan_reaches_every_angle_as_in_process() {
             },
         )
         .unwrap();
-    let samples = common::from_start(&file, samples);
+    let samples = file.after_start(&samples);
     let f = PostureFigures::measure(&file, &samples);
     println!("{name} on vcan, {} late answers:\n{}", run.stats.late, report_figures(&f));
     println!(
@@ -335,6 +333,6 @@ fn l_shape_7_on_vcan_reaches_every_angle_as_in_process() {
         final_angles(&samples),
         final_angles(&reference)
     );
-    common::assert_reached(name, &file, &f, &spec);
+    assert_eq!(f.violations(&file, &spec), Vec::<String>::new(), "{name}");
     assert_eq!(clamped, 0, "{name}: no torque command beyond the limit");
 }

@@ -100,6 +100,7 @@ fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
             .map(|s| snake_brain::Steering { path: args.course, ..s }),
         policy_key: snake_policy::PolicyKey::DEVELOPMENT,
         robot_secret: snake_protocol::auth::RobotSecret::DEVELOPMENT,
+        body: snake_sil::lockstep::body_geometry(&cfg.spec),
     });
     let robot =
         FaultySender::new(SocketCanBus::open(&args.bus)?, args.faults.faults()?, args.faults.fault_seed);

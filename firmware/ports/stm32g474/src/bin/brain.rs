@@ -58,6 +58,7 @@ async fn main(_spawner: Spawner) {
         policy_key: POLICY_KEY,
         // The development secret, which is public; a robot's own is provisioned (docs/security.md).
         robot_secret: snake_protocol::auth::RobotSecret::DEVELOPMENT,
+        body: snake_brain::BodyGeometry::default(),
     });
     let mut store = [0i16; STORE];
     let mut watchdog = IndependentWatchdog::new(p.IWDG, WATCHDOG_US);

@@ -8,8 +8,8 @@ use snake_protocol::transfer::{TransferKind, segments};
 use snake_protocol::{Axis, Destination, Mode};
 use snake_sil::{Sil, SilConfig, SilError};
 
-const SHIPPED: &[u8] = include_bytes!("../../../../experiments/fast-n9-s1/policy.blob");
-const GOLDEN: &[u8] = include_bytes!("../../../policy/golden/n9_h32.blob");
+const SHIPPED: &[u8] = include_bytes!("../experiments/fast-n9-s1/policy.blob");
+const GOLDEN: &[u8] = include_bytes!("../firmware/policy/golden/n9_h32.blob");
 
 fn signed(blob: &[u8], signer: &SigningKey) -> Vec<u8> {
     [blob, &trailer(blob, signer)[..]].concat()

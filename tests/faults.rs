@@ -94,7 +94,7 @@ fn a_stuck_joint_is_flagged_under_the_serpenoid_at_any_angle_on_any_module() {
 /// under `stuck_torque` (docs/faults.md).
 #[test]
 fn a_stuck_joint_is_flagged_under_the_shipped_policy() {
-    let blob = include_bytes!("../../../../experiments/fast-n9-s1/policy.blob");
+    let blob = include_bytes!("../experiments/fast-n9-s1/policy.blob");
     for angle in [-30.0, 0.0, 20.0] {
         for module in [1, 4, 8] {
             let held = check(
@@ -119,7 +119,7 @@ fn a_stuck_joint_is_flagged_under_the_shipped_policy() {
 fn the_defective_robots_faulty_joints_are_flagged_and_left_alone() {
     let spec = RobotSpec::load(Path::new(concat!(
         env!("CARGO_MANIFEST_DIR"),
-        "/../../../host-sim/scenarios/defective-11.toml"
+        "/../host-sim/scenarios/defective-11.toml"
     )))
     .unwrap();
     let mut cfg = SilConfig::new(spec.modules);

@@ -1,16 +1,17 @@
 //! Postures on the pitch axis, run by the brain's planner over the in-process robot bus against
 //! the simulated robot (`docs/planner.md`).
 
-mod common;
-
-use snake_brain::{Abort, Status};
-use snake_protocol::{Axis, Fault};
-use snake_sil::posture::{MoveSpec, PostureFigures, PostureFile, PostureSample, report, run_posture};
+use snake_brain::{Abort, Move, Posture, PostureError, Status};
+use snake_protocol::{Axis, Fault, ModuleId};
+use snake_sil::lockstep::body_geometry;
+use snake_sil::posture::{
+    MoveSpec, PostureFigures, PostureFile, PostureSample, postures_dir, report, run_posture,
+};
 use snake_sil::{Sil, SilConfig};
 use snake_sim::FaultSpec;
 
 fn run(file: &PostureFile, sil: &mut Sil, seconds: f64) -> Vec<PostureSample> {
-    common::from_start(file, run_posture(sil, file, seconds, 1).unwrap())
+    file.after_start(&run_posture(sil, file, seconds, 1).unwrap())
 }
 
 /// Runs the posture `name` for `seconds` and checks every figure the issue asks for.
@@ -23,12 +24,70 @@ fn reaches(name: &str, seconds: f64) {
     println!("{name}: {:?}", planner.status());
     println!("{}", report(planner, &f));
     assert_eq!(planner.status(), Status::Done, "{name}");
-    common::assert_reached(name, &file, &f, sil.sim().spec());
+    assert_eq!(f.violations(&file, sil.sim().spec()), Vec::<String>::new(), "{name}");
+    assert_rests_as_predicted(&file, samples.last().unwrap());
     assert_eq!(sil.sim().clamped(), 0, "{name}: no torque command beyond the limit");
     for n in sil.nodes() {
         assert!(n.joint(Axis::Pitch).faults().is_empty() && n.joint(Axis::Yaw).faults().is_empty());
         assert_eq!(n.counters().rejected, 0, "{name}: every parameter and setpoint accepted");
     }
+}
+
+/// The brain's forward kinematics and quasi-static rest (`snake_brain::BodyGeometry`) put every
+/// module where the simulator has it at the end of the posture: height within 1 cm, place along
+/// the body (from the last module, which never lifts) within 1.5 cm.
+fn assert_rests_as_predicted(file: &PostureFile, last: &PostureSample) {
+    let spec = file.sil_config().spec;
+    let posture = file.posture().unwrap();
+    let predicted = body_geometry(&spec).rest_poses(file.modules as u8, posture.moves());
+    let tail = |x: &[f32]| x.last().copied().unwrap();
+    let (px, sx): (Vec<f32>, Vec<f32>) =
+        predicted.iter().zip(&last.modules).map(|(p, s)| (p.translation.x, s.position.x)).unzip();
+    for (m, (p, s)) in predicted.iter().zip(&last.modules).enumerate() {
+        let (dz, dx) = (p.translation.z - s.position.z, (px[m] - tail(&px)) - (sx[m] - tail(&sx)));
+        println!(
+            "{} module {}: height {:.3} m predicted, {:.3} m simulated",
+            file.name,
+            m + 1,
+            p.translation.z,
+            s.position.z
+        );
+        assert!(dz.abs() < 0.01, "{} module {}: height {dz:+.3} m off", file.name, m + 1);
+        assert!(dx.abs() < 0.015, "{} module {}: {dx:+.3} m off along the body", file.name, m + 1);
+    }
+}
+
+/// Every shipped posture stands at every step of its sequence with the centre of mass at least the
+/// margin inside the wheels on the ground; one built to tip is refused before anything moves.
+#[test]
+fn the_stability_check_accepts_every_shipped_posture_and_refuses_one_built_to_tip() {
+    let mut names: Vec<_> = std::fs::read_dir(postures_dir()).unwrap().map(|e| e.unwrap().path()).collect();
+    names.sort();
+    assert!(names.len() >= 5);
+    for path in names {
+        let file = PostureFile::load(&path).unwrap();
+        let body = body_geometry(&file.sil_config().spec);
+        let s = body.stability(file.modules as u8, file.posture().unwrap().moves());
+        println!(
+            "{}: least margin {:.3} m at step {}, fall {:.1} deg",
+            file.name,
+            s.margin,
+            s.step,
+            s.fall.to_degrees()
+        );
+        assert!(s.holds(&body), "{}: {s:?}", file.name);
+    }
+    // Six modules: the front two lifted, then joint 3 lifts the rear three, leaving the body on
+    // module 3's wheels with its centre of mass behind them.
+    let mut tips = Posture::new();
+    for (module, deg) in [(2, 40.0f32), (3, 40.0)] {
+        let target = deg.to_radians();
+        tips.push(Move { module: ModuleId::new(module).unwrap(), target, speed: 0.2, accel: 0.5 }).unwrap();
+    }
+    let mut sil = Sil::new(SilConfig::new(6)).unwrap();
+    assert_eq!(sil.brain_mut().start_posture(tips), Err(PostureError::Unstable));
+    sil.run(1.0, |_| {}).unwrap();
+    assert_eq!(sil.brain().planner().status(), Status::Idle, "nothing ran");
 }
 
 #[test]
@@ -140,9 +199,8 @@ fn crawling_with_the_head_raised_keeps_most_of_the_flat_speed() {
     let file = PostureFile::find("head-up-9").unwrap();
     let flat =
         PostureFile { moves: Vec::new(), lifted: Vec::new(), params: Default::default(), ..file.clone() };
-    let blob =
-        std::fs::read(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../experiments/td3-n9-zero/policy.blob"))
-            .unwrap();
+    let blob = std::fs::read(concat!(env!("CARGO_MANIFEST_DIR"), "/../experiments/td3-n9-zero/policy.blob"))
+        .unwrap();
     let sources = [("serpenoid", SilConfig::new(9)), ("policy", SilConfig::with_policy(9, blob))];
     for (source, cfg) in sources {
         let (flat_speed, _, _) = crawl(&flat, cfg.clone());

@@ -1,23 +1,15 @@
-//! The firmware in the loop against the simulated robot, on the in-process buses.
+//! The crawl: the firmware in the loop against the simulated robot on the in-process buses, the
+//! serpenoid and the shipped policy, checked against the simulator's own PD gait, the environment and
+//! the other ground model.
 
 use snake_policy::PolicyKey;
 use snake_policy::signed::trailer;
 use snake_protocol::{Axis, Fault, Mode};
-use snake_sil::hub::LinkFaults;
-use snake_sil::record::write_candump;
-use snake_sil::{Babbler, Crash, Sil, SilConfig};
+use snake_sil::{Sil, SilConfig};
 use snake_sim::gait::GaitDriver;
 use snake_sim::run::run_gait;
 use snake_sim::{GroundModel, Sim};
-
-/// The robot's limits with the margins its own transients need (the built-in gait shows them too).
-fn assert_safe(sil: &Sil) {
-    let spec = sil.sim().spec();
-    let stats = sil.stats();
-    assert!(stats.max_angle <= spec.range() + 0.01, "angle {} beyond the range", stats.max_angle);
-    assert!(stats.max_torque <= spec.torque_limit, "torque {}", stats.max_torque);
-    assert!(sil.sim().is_finite());
-}
+use snake_tests::assert_safe;
 
 #[test]
 fn nine_modules_crawl_against_the_firmware() {
@@ -52,7 +44,7 @@ fn nine_modules_crawl_against_the_firmware() {
 /// not yet held to it.
 #[test]
 fn the_ground_models_agree_under_the_firmware() {
-    let blob = include_bytes!("../../../../experiments/td3-n9-zero/policy.blob").to_vec();
+    let blob = include_bytes!("../experiments/td3-n9-zero/policy.blob").to_vec();
     let runs = [SilConfig::new(5), SilConfig::new(9), SilConfig::new(11), SilConfig::with_policy(9, blob)];
     for cfg in runs {
         let [fast, wheels] = [GroundModel::Fast, GroundModel::Wheels].map(|ground| {
@@ -81,83 +73,9 @@ fn the_ground_models_agree_under_the_firmware() {
     }
 }
 
-fn log(seed: u64) -> Vec<u8> {
-    let mut cfg = SilConfig::new(5);
-    cfg.spec.seed = seed;
-    cfg.record = true;
-    cfg.robot_faults = LinkFaults { drop: 0.01, corrupt: 0.01, ..LinkFaults::default() };
-    let mut sil = Sil::new(cfg).unwrap();
-    sil.run(1.0, |_| {}).unwrap();
-    let mut out = Vec::new();
-    write_candump(&mut out, "vcan0", sil.robot_bus().recording()).unwrap();
-    out
-}
-
-#[test]
-fn same_seed_gives_byte_identical_candump_logs() {
-    let (a, b) = (log(1), log(1));
-    assert!(a.len() > 10_000);
-    assert_eq!(a, b);
-    assert_ne!(a, log(2), "the seed reaches the bus faults");
-}
-
-/// Runs 5 modules for `seconds` with `f` applied to the config.
-fn faulty(seconds: f64, f: impl FnOnce(&mut SilConfig)) -> Sil {
-    let mut cfg = SilConfig::new(5);
-    f(&mut cfg);
-    let mut sil = Sil::new(cfg).unwrap();
-    sil.run(seconds, |_| {}).unwrap();
-    sil
-}
-
-#[test]
-fn dropped_duplicated_delayed_and_corrupted_frames_leave_the_robot_safe() {
-    for faults in [
-        LinkFaults { drop: 0.05, ..LinkFaults::default() },
-        LinkFaults { duplicate: 0.05, ..LinkFaults::default() },
-        LinkFaults { delay: 0.05, delay_s: 0.004, ..LinkFaults::default() },
-        LinkFaults { corrupt: 0.05, ..LinkFaults::default() },
-    ] {
-        let sil = faulty(3.0, |c| c.robot_faults = faults);
-        assert_safe(&sil);
-        let bus = sil.robot_bus().stats();
-        assert!(
-            bus.dropped + bus.duplicated + bus.delayed + bus.error_frames > 0,
-            "{faults:?} injected nothing"
-        );
-        // A frame lost now and then never starves a joint for the watchdog's three periods.
-        for n in sil.nodes() {
-            assert!(!n.joint(Axis::Yaw).faults().contains(Fault::CommandTimeout), "{faults:?}");
-        }
-    }
-}
-
-#[test]
-fn a_babbling_node_starves_the_bus_and_every_joint_stops() {
-    let sil = faulty(2.0, |c| c.babbler = Some(Babbler { id: 0x07F, from_s: 1.0, until_s: 2.0 }));
-    assert_safe(&sil);
-    for n in sil.nodes() {
-        for axis in [Axis::Yaw, Axis::Pitch] {
-            let j = n.joint(axis);
-            assert_eq!(j.mode(), Mode::Off, "module {} {axis:?} still on", n.id().get());
-            assert!(j.faults().contains(Fault::CommandTimeout));
-        }
-    }
-}
-
-#[test]
-fn a_crashed_node_gets_zero_torque_and_a_restarted_one_follows_again() {
-    let sil = faulty(3.0, |c| c.crashes = vec![Crash { module: 2, at_s: 1.0, restart_s: Some(1.5) }]);
-    assert_safe(&sil);
-    let stats = sil.stats();
-    assert_eq!(stats.dead, 500, "0.5 s of a dead node at 1 kHz");
-    let n = sil.nodes().nth(1).unwrap();
-    assert_eq!(n.joint(Axis::Yaw).mode(), Mode::Position, "the brain's next setpoint re-engaged it");
-}
-
 #[test]
 fn a_policy_blob_drives_the_yaw_joints_with_torques() {
-    let golden = include_bytes!("../../../policy/golden/n9_h32.blob");
+    let golden = include_bytes!("../firmware/policy/golden/n9_h32.blob");
     let blob = [&golden[..], &trailer(golden, &PolicyKey::development_signer())].concat();
     let mut sil = Sil::new(SilConfig::with_policy(9, blob.clone())).unwrap();
     sil.run(2.0, |_| {}).unwrap();
@@ -180,7 +98,7 @@ fn a_policy_blob_drives_the_yaw_joints_with_torques() {
 /// m/s (1.19 in the environment: docs/EXPERIMENTS.md, experiment 6).
 #[test]
 fn the_shipped_policy_crawls_through_the_firmware() {
-    let blob = include_bytes!("../../../../experiments/fast-n9-s1/policy.blob").to_vec();
+    let blob = include_bytes!("../experiments/fast-n9-s1/policy.blob").to_vec();
     let mut sil = Sil::new(SilConfig::with_policy(9, blob)).unwrap();
     let report = sil.run(20.0, |_| {}).unwrap();
     let s = &report.summary;
