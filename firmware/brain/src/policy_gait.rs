@@ -85,7 +85,7 @@ impl<const BLOB: usize> Brain<BLOB> {
         let observation = self.observation()?;
         // The observation has the policy's length: both come from the same module count.
         let actions = policy.act(&observation, &mut self.scratch).map_err(|_| Fallback::WrongModules)?;
-        Ok(actions.iter().map(|&a| action::torque(a)).collect())
+        Ok(actions.iter().map(|&a| action::torque(snake_policy::Q15::from_bits(a))).collect())
     }
 
     /// Queues the policy's torques on the gait axis (in its sense, `Lie::sign`): Torque-mode

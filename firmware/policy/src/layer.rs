@@ -3,10 +3,11 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::Q3_12;
 use crate::blob::BlobError;
 use crate::kernel::{Kernel, ROW_ALIGN};
 use crate::requant::{ACC_LIMIT, Prepared, Requant};
-use crate::tanh::tanh_q15;
+use crate::tanh::tanh;
 
 /// Widest hidden layer the firmware's buffers hold.
 pub const MAX_HIDDEN: usize = 64;
@@ -22,7 +23,7 @@ const _: () = assert!(BIAS_LIMIT + crate::obs::MAX_OBSERVATION as i64 * (1 << 30
 pub(crate) enum Activation {
     /// Hidden layers: output clamped to [0, 32767].
     Relu,
-    /// Output layer: the Q3.12 pre-activation through [`tanh_q15`], giving an action in Q15.
+    /// Output layer: the Q3.12 pre-activation through [`tanh`](crate::tanh::tanh), giving an action in Q15.
     Tanh,
 }
 
@@ -132,7 +133,9 @@ impl<'w> Dense<'w> {
             let q = scale.apply(a);
             *out = match activation {
                 Activation::Relu => q.clamp(0, i16::MAX.into()) as i16,
-                Activation::Tanh => tanh_q15(q.clamp(i16::MIN.into(), i16::MAX.into()) as i16),
+                Activation::Tanh => {
+                    tanh(Q3_12::from_bits(q.clamp(i16::MIN.into(), i16::MAX.into()) as i16)).to_bits()
+                }
             };
         }
     }

@@ -34,6 +34,12 @@ pub mod tanh;
 mod tests;
 
 pub use blob::{BlobError, BufferTooSmall};
+
+/// The Q15 format of observations, hidden activations and actions: 1 sign bit, 15 fractional bits,
+/// range [-1, 1).
+pub type Q15 = fixed::types::I1F15;
+/// The Q3.12 format of the output layer's pre-activation, tanh's input: range [-8, 8).
+pub type Q3_12 = fixed::types::I4F12;
 pub use kernel::{Kernel, Portable, ROW_ALIGN};
 pub use layer::{BIAS_LIMIT, Layer, MAX_HIDDEN};
 pub use obs::{Layout, MAX_ACTIONS, MAX_MODULES, MAX_OBSERVATION, MIN_MODULES, Observation, Signal};

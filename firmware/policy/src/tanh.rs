@@ -1,10 +1,12 @@
 //! tanh on integers: a table of tanh at steps of 1/32 over [0, 8], linearly interpolated, odd
 //! symmetric. Integer arithmetic only, so every target gives the same bits.
 
+use crate::{Q3_12, Q15};
+
 /// Fractional bits of the input: the output layer's pre-activation is Q3.12 (range [-8, 8)).
-pub const INPUT_FRAC_BITS: u32 = 12;
+pub const INPUT_FRAC_BITS: u32 = Q3_12::FRAC_NBITS;
 /// Fractional bits of the output (Q15, range (-1, 1)).
-pub const OUTPUT_FRAC_BITS: u32 = 15;
+pub const OUTPUT_FRAC_BITS: u32 = Q15::FRAC_NBITS;
 
 /// Input bits below a table step (a step is 2^-5).
 const STEP_BITS: u32 = INPUT_FRAC_BITS - 5;
@@ -36,7 +38,8 @@ const TABLE: [i16; 257] = [
     32767, 32767, 32767, 32767, 32767,];
 
 /// tanh of a Q3.12 value, in Q15. Largest error against the exact value: 4 units of 2^-15 (test).
-pub fn tanh_q15(x: i16) -> i16 {
+pub fn tanh(x: Q3_12) -> Q15 {
+    let x = x.to_bits();
     let magnitude = u32::from(x.unsigned_abs());
     let i = (magnitude >> STEP_BITS) as usize;
     let frac = (magnitude & ((1 << STEP_BITS) - 1)) as i32;
@@ -45,12 +48,16 @@ pub fn tanh_q15(x: i16) -> i16 {
     let y = lo + (((hi - lo) * frac + (1 << (STEP_BITS - 1))) >> STEP_BITS);
     // |y| <= i16::MAX: it lies between two table entries.
     let y = y as i16;
-    if x < 0 { -y } else { y }
+    Q15::from_bits(if x < 0 { -y } else { y })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn q(x: i16) -> i16 {
+        tanh(Q3_12::from_bits(x)).to_bits()
+    }
 
     #[test]
     fn table_is_tanh() {
@@ -65,20 +72,20 @@ mod tests {
         let mut worst = 0.0f64;
         for x in i16::MIN..=i16::MAX {
             let exact = (f64::from(x) / 4096.0).tanh() * 32768.0;
-            worst = worst.max((f64::from(tanh_q15(x)) - exact).abs());
+            worst = worst.max((f64::from(q(x)) - exact).abs());
         }
         assert!(worst <= 4.0, "worst error {worst} units");
     }
 
     #[test]
     fn odd_and_monotonic() {
-        let mut last = tanh_q15(i16::MIN + 1);
+        let mut last = q(i16::MIN + 1);
         for x in (i16::MIN + 1)..=i16::MAX {
-            let y = tanh_q15(x);
-            assert_eq!(y, -tanh_q15(-x));
+            let y = q(x);
+            assert_eq!(y, -q(-x));
             assert!(y >= last);
             last = y;
         }
-        assert_eq!(tanh_q15(i16::MIN), -i16::MAX);
+        assert_eq!(q(i16::MIN), -i16::MAX);
     }
 }

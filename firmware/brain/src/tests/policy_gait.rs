@@ -192,7 +192,8 @@ fn a_loaded_blob_drives_torque_commands_with_the_policys_actions() {
             heartbeats(&mut b, [Mode::Torque, Mode::Position]);
         }
         let actions = policy.act(&b.observation().unwrap(), &mut Scratch::new()).unwrap();
-        let expected: Vec<Torque> = actions.iter().map(|&a| action::torque(a)).collect();
+        let expected: Vec<Torque> =
+            actions.iter().map(|&a| action::torque(snake_policy::Q15::from_bits(a))).collect();
         b.on_period_with(k as f32 * 0.01, Some(&policy));
         let msgs = drain(&mut b);
         let groups = group_torques(&msgs);
