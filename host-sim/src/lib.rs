@@ -6,7 +6,6 @@
 //! torques and read through encoder-like sensors and module states in the commanded frame.
 #![warn(missing_docs)]
 
-pub mod env;
 pub mod gait;
 mod ground;
 pub mod report;

@@ -35,6 +35,10 @@ mod tests;
 
 pub use blob::{BlobError, BufferTooSmall};
 
+/// The policy's control rate, Hz: it acts every 20 ms (thesis section 4.7). The environment steps at
+/// this rate and the brain runs a policy at it.
+pub const CONTROL_HZ: u32 = 50;
+
 /// The Q15 format of observations, hidden activations and actions: 1 sign bit, 15 fractional bits,
 /// range [-1, 1).
 pub type Q15 = fixed::types::I1F15;

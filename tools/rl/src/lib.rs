@@ -1,5 +1,5 @@
 //! Off-policy actor-critic reinforcement learning for the snake trainer: TD3 and SAC (thesis
-//! chapter 4) over an [`Env`] the caller implements, with the snake environment in `host-sim` and
+//! chapter 4) over an [`Env`] the caller implements, with the snake environment in `snake-env` (`tools/env`) and
 //! the `snake train` / `snake eval` commands in `tools` built on it.
 //!
 //! - [`Env`] / [`Step`]: the task. `terminated` is a true terminal (the target does not

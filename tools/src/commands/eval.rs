@@ -5,7 +5,7 @@
 use std::path::PathBuf;
 
 use serde::Serialize;
-use snake_sim::env::{Episode, SnakeEnv};
+use snake_env::{Episode, SnakeEnv};
 
 use crate::keys::TrustArgs;
 use snake_sim::{report, run};

@@ -5,7 +5,7 @@
 use std::path::PathBuf;
 
 use serde::Serialize;
-use snake_sim::env::{Episode, SnakeEnv};
+use snake_env::{Episode, SnakeEnv};
 use snake_sim::gait::{GaitDriver, Serpenoid};
 
 use crate::train::Task;

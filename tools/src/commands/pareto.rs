@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 
 use plotters::prelude::*;
 use serde::Deserialize;
-use snake_sim::env::Episode;
+use snake_env::Episode;
 use snake_sim::gait::Serpenoid;
 
 use super::eval::Summary;

@@ -4,13 +4,13 @@
 use std::path::PathBuf;
 
 use indicatif::{ProgressBar, ProgressStyle};
+use snake_env::{Episode, SnakeEnv};
 use snake_rl::{Config, Control, EpisodeEnd, Observer, Trainer, UpdateReport};
-use snake_sim::env::Episode;
 
 use crate::keys::SignArgs;
+use crate::train::export;
 use crate::train::log::{EpisodeLog, Record, read, write_reward_curves};
 use crate::train::preset::{Learning, Preset};
-use crate::train::{Crawl, export};
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -151,7 +151,7 @@ fn keep_log_until(path: &std::path::Path, steps: u64) -> Result<(), String> {
     Ok(())
 }
 
-fn finish(args: &Args, trainer: &Trainer<Crawl>) -> Result<(), String> {
+fn finish(args: &Args, trainer: &Trainer<SnakeEnv>) -> Result<(), String> {
     let records = read(&args.out.join("episodes.jsonl"))?;
     let returns: Vec<f64> = records.iter().map(|r| r.summary.reward).collect();
     let title =

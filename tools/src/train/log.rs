@@ -7,7 +7,7 @@ use std::path::Path;
 
 use plotters::prelude::*;
 use serde::{Deserialize, Serialize};
-use snake_sim::env::Episode;
+use snake_env::Episode;
 
 /// One line of `episodes.jsonl`.
 #[derive(Debug, Clone, Serialize, Deserialize)]

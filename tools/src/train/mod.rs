@@ -1,5 +1,4 @@
-//! Training and evaluating the crawling policy: the simulator's RL environment behind the trainer's
-//! `Env` interface, the task options `snake train` and `snake eval` share, and their outputs.
+//! Training and evaluating the crawling policy: the task options `snake train` and `snake eval` share, and their outputs.
 
 pub mod actor;
 pub mod log;
@@ -8,47 +7,12 @@ pub mod preset;
 use std::path::PathBuf;
 
 use snake_brain::Path;
+use snake_env::{Course, EnvConfig, Episode, RandomFaults, SnakeEnv};
 use snake_protocol::Axis;
-use snake_sim::env::{Course, EnvConfig, Episode, RandomFaults, SnakeEnv};
 use snake_sim::{FaultSpec, RobotSpec, SurfaceChoice};
 
 use crate::quantize::actor::FloatActor;
 use crate::quantize::quantizer::{MAX_ACTION_ERROR, quantize_checked};
-
-/// The environment as the trainer sees it.
-#[derive(Debug)]
-pub struct Crawl(pub SnakeEnv);
-
-impl snake_rl::Env for Crawl {
-    type Episode = Episode;
-
-    fn observation_len(&self) -> usize {
-        self.0.layout().observation_len()
-    }
-
-    fn action_len(&self) -> usize {
-        self.0.layout().action_len()
-    }
-
-    fn reset(&mut self, seed: u64) -> Vec<f32> {
-        // `SnakeEnv::new` built this robot already, so resetting it cannot fail.
-        self.0.reset(seed).expect("the environment's robot was validated when it was built")
-    }
-
-    fn step(&mut self, action: &[f32]) -> snake_rl::Step {
-        let s = self.0.step(action);
-        snake_rl::Step {
-            observation: s.observation,
-            reward: s.reward,
-            terminated: s.end.is_some_and(|e| e.is_failure()),
-            truncated: s.end.is_some_and(|e| !e.is_failure()),
-        }
-    }
-
-    fn episode(&self) -> Episode {
-        self.0.episode().clone()
-    }
-}
 
 /// The task: robot, faults, surface, initial states and path.
 #[derive(Debug, Clone, clap::Args)]
@@ -144,9 +108,9 @@ impl Task {
     }
 
     /// `count` environments of this task.
-    pub fn envs(&self, count: usize) -> Result<Vec<Crawl>, String> {
+    pub fn envs(&self, count: usize) -> Result<Vec<SnakeEnv>, String> {
         let config = self.config()?;
-        (0..count).map(|_| SnakeEnv::new(config.clone()).map(Crawl).map_err(|e| e.to_string())).collect()
+        (0..count).map(|_| SnakeEnv::new(config.clone()).map_err(|e| e.to_string())).collect()
     }
 }
 

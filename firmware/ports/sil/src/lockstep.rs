@@ -122,7 +122,7 @@ impl SilConfig {
     /// (the rate the policy was trained at), the joints' watchdog at three of those periods.
     pub fn with_policy(modules: usize, blob: Vec<u8>) -> Self {
         let mut cfg = Self::new(modules);
-        cfg.control_hz = snake_sim::env::EnvConfig::default().control_hz as u32;
+        cfg.control_hz = snake_policy::CONTROL_HZ;
         cfg.joint.watchdog_s = 3.0 / cfg.control_hz as f32;
         cfg.policy = Some(blob);
         cfg

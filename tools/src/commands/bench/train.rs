@@ -6,13 +6,13 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use indicatif::{ProgressBar, ProgressStyle};
+use snake_env::{Episode, SnakeEnv};
 use snake_rl::{Control, EpisodeEnd, Observer, Trainer};
-use snake_sim::env::{Episode, SnakeEnv};
 
 use crate::commands::eval::Summary;
 use crate::train::log::{moving_average, write_curves};
 use crate::train::preset::{Learning, Preset};
-use crate::train::{Crawl, Task, rollout};
+use crate::train::{Task, rollout};
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -35,7 +35,7 @@ pub struct Args {
 const PRESETS: [Preset; 2] = [Preset::Thesis, Preset::Fast];
 
 /// A trainer for `preset` on the task.
-fn trainer(args: &Args, preset: Preset) -> Result<Trainer<Crawl>, String> {
+fn trainer(args: &Args, preset: Preset) -> Result<Trainer<SnakeEnv>, String> {
     let task = preset.task(&args.learning.task);
     let config = snake_rl::Config { seed: args.seed, ..preset.config(&args.learning.algorithm) };
     Trainer::new(config, task.envs(preset.envs())?).map_err(|e| e.to_string())
@@ -91,7 +91,7 @@ fn evaluate(args: &Args, policy: &snake_rl::Policy) -> Result<Summary, String> {
     Ok(Summary::of(&episodes))
 }
 
-fn curve(args: &Args, preset: Preset, minutes: f64) -> Result<(Curve, Trainer<Crawl>), String> {
+fn curve(args: &Args, preset: Preset, minutes: f64) -> Result<(Curve, Trainer<SnakeEnv>), String> {
     let mut t = trainer(args, preset)?;
     let end = minutes * 60.0;
     let bar = ProgressBar::new(end as u64);

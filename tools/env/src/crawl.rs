@@ -8,11 +8,11 @@ use serde::{Deserialize, Serialize};
 use snake_joint::{JointConfig, Limits};
 use snake_policy::{Layout, Signal};
 
-use super::course::Course;
-use super::faults::RandomFaults;
-use super::reward::{CrossingCounter, StepInputs, Terms, Weights};
-use crate::sim::Sim;
-use crate::spec::{FaultSpec, RobotSpec};
+use snake_sim::{FaultSpec, RobotSpec, Sim};
+
+use crate::course::Course;
+use crate::faults::RandomFaults;
+use crate::reward::{CrossingCounter, StepInputs, Terms, Weights};
 
 /// How an episode is set up and when it ends.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -58,7 +58,7 @@ impl Default for EnvConfig {
         Self {
             robot: RobotSpec::default(),
             random_faults: None,
-            control_hz: 50.0,
+            control_hz: snake_policy::CONTROL_HZ as f32,
             max_seconds: 20.0,
             randomise: 0.5,
             random_angle_deg: 15.0,

@@ -6,7 +6,7 @@ use std::f32::consts::PI;
 use rapier3d::math::Vector;
 use serde::{Deserialize, Serialize};
 
-use crate::sim::CommandedFrame;
+use snake_sim::CommandedFrame;
 
 /// The path the robot is commanded to follow, starting at the head's initial position.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]

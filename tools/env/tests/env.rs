@@ -1,7 +1,7 @@
 //! The RL environment against what physics and the thesis say it must do.
 
+use snake_env::{Course, End, EnvConfig, RandomFaults, SnakeEnv};
 use snake_sim::FaultSpec;
-use snake_sim::env::{Course, End, EnvConfig, RandomFaults, SnakeEnv};
 use snake_sim::gait::Serpenoid;
 
 fn config(modules: usize) -> EnvConfig {

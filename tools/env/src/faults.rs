@@ -5,7 +5,7 @@ use rand::Rng;
 use serde::{Deserialize, Serialize};
 use snake_protocol::Axis;
 
-use crate::spec::FaultSpec;
+use snake_sim::FaultSpec;
 
 /// How each episode's yaw-joint faults are drawn: a count uniform in `0..=max_faults` (capped at
 /// the joints), on distinct joints chosen uniformly, each stuck with probability `stuck_share`
