@@ -7,7 +7,7 @@ use snake_protocol::Axis;
 use crate::surface::Surface;
 
 /// Which ground contact model the simulator uses.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "kebab-case")]
 pub enum GroundModel {
     /// Explicit anisotropic friction forces at each wheel's contact point; no rapier contacts. Fast,
@@ -222,8 +222,10 @@ pub enum SpecError {
     Io(std::path::PathBuf, std::io::Error),
     /// The TOML does not parse into a spec.
     Parse(toml::de::Error),
-    /// A value is out of range; the message says which and why.
+    /// Values out of range; the message names each, with its allowed range.
     Invalid(String),
+    /// One of the above, in this file.
+    File(std::path::PathBuf, Box<SpecError>),
 }
 
 impl std::fmt::Display for SpecError {
@@ -232,6 +234,7 @@ impl std::fmt::Display for SpecError {
             SpecError::Io(path, e) => write!(f, "cannot read {}: {e}", path.display()),
             SpecError::Parse(e) => write!(f, "bad robot spec: {e}"),
             SpecError::Invalid(why) => write!(f, "invalid robot spec: {why}"),
+            SpecError::File(path, e) => write!(f, "{}: {e}", path.display()),
         }
     }
 }
@@ -242,7 +245,7 @@ impl RobotSpec {
     /// Reads and validates a spec file.
     pub fn load(path: &std::path::Path) -> Result<Self, SpecError> {
         let text = std::fs::read_to_string(path).map_err(|e| SpecError::Io(path.to_owned(), e))?;
-        Self::from_toml(&text)
+        Self::from_toml(&text).map_err(|e| SpecError::File(path.to_owned(), Box::new(e)))
     }
 
     /// Parses and validates a spec.
@@ -280,14 +283,12 @@ impl RobotSpec {
         self.modules - 1
     }
 
-    /// Checks every value; the error names the first bad one.
+    /// Checks every value; the error lists every bad one, each with its field and allowed range.
     pub fn validate(&self) -> Result<(), SpecError> {
-        let bad = |why: String| Err(SpecError::Invalid(why));
+        let mut problems = Vec::new();
+        let mut bad = |why: String| problems.push(why);
         if !(4..=63).contains(&self.modules) {
-            return bad(format!(
-                "modules = {}: need 4..=63 (fewer than 4 cannot crawl, chapter 2)",
-                self.modules
-            ));
+            bad(format!("modules = {}: need 4..=63 (fewer than 4 cannot crawl, chapter 2)", self.modules));
         }
         let positive = [
             ("module_mass", self.module_mass),
@@ -305,7 +306,7 @@ impl RobotSpec {
         ];
         for (name, v) in positive {
             if !(v.is_finite() && v > 0.0) {
-                return bad(format!("{name} = {v}: must be a positive number"));
+                bad(format!("{name} = {v}: must be a positive number"));
             }
         }
         let non_negative = [
@@ -318,27 +319,42 @@ impl RobotSpec {
         ];
         for (name, v) in non_negative {
             if !(v.is_finite() && v >= 0.0) {
-                return bad(format!("{name} = {v}: must be zero or positive"));
+                bad(format!("{name} = {v}: must be zero or positive"));
             }
         }
         if self.dt > 0.01 {
-            return bad(format!("dt = {} s: at most 0.01 s", self.dt));
+            bad(format!("dt = {} s: at most 0.01 s", self.dt));
         }
         if 4.0 * self.wheel_mass >= self.module_mass {
-            return bad("the four wheels must weigh less than the module".into());
+            bad(format!(
+                "wheel_mass = {}: the four wheels must weigh less than module_mass = {} (below {})",
+                self.wheel_mass,
+                self.module_mass,
+                self.module_mass / 4.0
+            ));
         }
-        if self.axle_spacing >= self.link_length || self.wheel_track >= self.diameter {
-            return bad(
-                "wheels must sit under the module (axle_spacing < link_length, wheel_track < diameter)"
-                    .into(),
-            );
+        if self.axle_spacing >= self.link_length {
+            bad(format!(
+                "axle_spacing = {}: the wheels sit under the module, below link_length = {}",
+                self.axle_spacing, self.link_length
+            ));
         }
-        self.surface()?;
-        for f in &self.faults {
+        if self.wheel_track >= self.diameter {
+            bad(format!(
+                "wheel_track = {}: the wheels sit under the module, below diameter = {}",
+                self.wheel_track, self.diameter
+            ));
+        }
+        match self.surface() {
+            Err(SpecError::Invalid(why)) => bad(format!("surface: {why}")),
+            Err(e) => bad(format!("surface: {e}")),
+            Ok(_) => {}
+        }
+        for (i, f) in self.faults.iter().enumerate() {
             let (module, _) = f.joint();
             if !(1..self.modules).contains(&module) {
-                return bad(format!(
-                    "fault on module {module}: joints are carried by modules 1..={}",
+                bad(format!(
+                    "faults[{i}].module = {module}: joints are carried by modules 1..={}",
                     self.joints()
                 ));
             }
@@ -346,29 +362,55 @@ impl RobotSpec {
                 FaultSpec::Stuck { angle_deg, tolerance_deg, .. }
                     if !(tolerance_deg > 0.0 && angle_deg.abs() + tolerance_deg <= self.joint_range_deg) =>
                 {
-                    return bad(format!(
-                        "stuck fault at {angle_deg} ± {tolerance_deg} deg is outside the range"
+                    bad(format!(
+                        "faults[{i}]: stuck at {angle_deg} ± {tolerance_deg} deg: need tolerance_deg > 0 and the angle within joint_range_deg = ±{}",
+                        self.joint_range_deg
                     ));
                 }
                 FaultSpec::Weak { scale, .. } if !(0.0..=1.0).contains(&scale) => {
-                    return bad(format!("weak motor scale {scale}: need 0..=1"));
+                    bad(format!("faults[{i}].scale = {scale}: need 0..=1"));
                 }
                 FaultSpec::EncoderNoise { std_deg, .. } if !(std_deg.is_finite() && std_deg >= 0.0) => {
-                    return bad(format!("encoder noise {std_deg} deg: need >= 0"));
+                    bad(format!("faults[{i}].std_deg = {std_deg}: need 0 or more"));
                 }
                 FaultSpec::EncoderDropout { probability, .. } if !(0.0..=1.0).contains(&probability) => {
-                    return bad(format!("dropout probability {probability}: need 0..=1"));
+                    bad(format!("faults[{i}].probability = {probability}: need 0..=1"));
                 }
                 _ => {}
             }
         }
-        Ok(())
+        match problems.as_slice() {
+            [] => Ok(()),
+            [one] => Err(SpecError::Invalid(one.clone())),
+            many => Err(SpecError::Invalid(format!("{} problems:\n  - {}", many.len(), many.join("\n  - ")))),
+        }
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_bad_spec_names_every_problem_and_its_file() {
+        let text = "modules = 2\nwheel_mass = 0.3\ndt = 0.02\nsurface = \"ice\"\n[[faults]]\nkind = \"unpowered\"\nmodule = 9\naxis = \"yaw\"\n";
+        let Err(SpecError::Invalid(why)) = RobotSpec::from_toml(text) else { panic!("accepted") };
+        for field in [
+            "5 problems",
+            "modules = 2: need 4..=63",
+            "wheel_mass = 0.3",
+            "dt = 0.02 s: at most 0.01",
+            "surface: unknown surface \"ice\"",
+            "faults[0].module = 9",
+        ] {
+            assert!(why.contains(field), "{field} not in {why}");
+        }
+        let path = std::env::temp_dir().join(format!("snake-bad-spec-{}.toml", std::process::id()));
+        std::fs::write(&path, text).unwrap();
+        let e = RobotSpec::load(&path).unwrap_err().to_string();
+        std::fs::remove_file(&path).unwrap();
+        assert!(e.starts_with(&format!("{}: invalid robot spec: 5 problems", path.display())), "{e}");
+    }
 
     #[test]
     fn defaults_are_the_thesis_robot() {
@@ -406,7 +448,7 @@ mod tests {
             ("modules = 3", "modules = 3"),
             ("dt = -1.0", "dt = -1"),
             ("surface = \"ice\"", "unknown surface"),
-            ("[[faults]]\nkind = \"unpowered\"\nmodule = 9\naxis = \"yaw\"", "module 9"),
+            ("[[faults]]\nkind = \"unpowered\"\nmodule = 9\naxis = \"yaw\"", "faults[0].module = 9"),
             ("colour = 1", "unknown field"),
             ("surface = { stiffness = 1.0, damping = 1.0, mu_static = 0.5, mu_dynamic = 0.9 }", "mu_static"),
         ] {

@@ -35,6 +35,11 @@ impl Surface {
         ("unseen-3", Surface::UNSEEN_3),
     ];
 
+    /// The names of [`Surface::NAMED`], for a command line's choices.
+    pub fn names() -> clap::builder::PossibleValuesParser {
+        clap::builder::PossibleValuesParser::new(Self::NAMED.map(|(n, _)| n))
+    }
+
     /// The surface called `name`.
     pub fn named(name: &str) -> Option<Surface> {
         Self::NAMED.iter().find(|(n, _)| *n == name).map(|(_, s)| *s)

@@ -1,6 +1,7 @@
 //! `snake`: the command line of the snake-robot project.
 
 mod commands;
+mod error;
 mod keys;
 mod quantize;
 mod train;
@@ -13,7 +14,7 @@ fn main() -> std::process::ExitCode {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e}");
-            std::process::ExitCode::FAILURE
+            e.exit_code()
         }
     }
 }

@@ -41,10 +41,10 @@ struct Args {
     #[arg(long)]
     modules: Option<usize>,
     /// Override the ground model.
-    #[arg(long, value_parser = ["fast", "wheels"])]
-    ground: Option<String>,
-    /// Override the surface (training, unseen-1, unseen-2, unseen-3).
-    #[arg(long)]
+    #[arg(long, value_enum)]
+    ground: Option<GroundModel>,
+    /// Override the surface (thesis table 3.3).
+    #[arg(long, value_parser = snake_sim::Surface::names())]
     surface: Option<String>,
     /// Override the physics step, s.
     #[arg(long)]
@@ -94,8 +94,8 @@ fn run_main(args: Args) -> Result<(), Box<dyn std::error::Error>> {
     if let Some(n) = args.modules {
         spec.modules = n;
     }
-    if let Some(g) = &args.ground {
-        spec.ground = if g == "wheels" { GroundModel::Wheels } else { GroundModel::Fast };
+    if let Some(g) = args.ground {
+        spec.ground = g;
     }
     if let Some(s) = &args.surface {
         spec.surface = SurfaceChoice::Named(s.clone());

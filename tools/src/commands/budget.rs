@@ -23,7 +23,7 @@ pub struct Args {
     detail: bool,
 }
 
-pub fn exec(args: &Args) -> Result<(), String> {
+pub fn exec(args: &Args) -> Result<(), crate::error::Error> {
     println!(
         "Robot-bus load, worst-case bit stuffing, {} kbit/s, heartbeats at {} Hz",
         args.bitrate / 1000,

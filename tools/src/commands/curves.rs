@@ -17,7 +17,7 @@ pub struct Args {
     out: PathBuf,
 }
 
-pub fn exec(args: &Args) -> Result<(), String> {
+pub fn exec(args: &Args) -> Result<(), crate::error::Error> {
     let runs = args
         .runs
         .iter()

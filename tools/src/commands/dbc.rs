@@ -21,7 +21,7 @@ pub fn database(modules: u8) -> String {
     Dbc { modules, params: &params }.to_string()
 }
 
-pub fn exec(args: &Args) -> Result<(), String> {
+pub fn exec(args: &Args) -> Result<(), crate::error::Error> {
     let text = database(args.modules);
     std::fs::write(&args.out, &text).map_err(|e| format!("cannot write {}: {e}", args.out.display()))?;
     let messages = text.lines().filter(|l| l.starts_with("BO_ ")).count();

@@ -29,7 +29,7 @@ enum Decoded {
     Plant(PlantMessage),
 }
 
-pub fn exec(args: &Args) -> Result<(), String> {
+pub fn exec(args: &Args) -> Result<(), crate::error::Error> {
     let text =
         std::fs::read_to_string(&args.log).map_err(|e| format!("cannot read {}: {e}", args.log.display()))?;
     let frames = parse_candump(&text).map_err(|e| format!("{}: {e}", args.log.display()))?;

@@ -125,7 +125,7 @@ pub fn evaluate(args: &Args) -> Result<Report, String> {
     Ok(report)
 }
 
-pub fn exec(args: &Args) -> Result<(), String> {
+pub fn exec(args: &Args) -> Result<(), crate::error::Error> {
     let r = evaluate(args)?;
     let drawn = r.episodes.iter().any(|e| !e.faults.is_empty());
     println!(
@@ -163,18 +163,18 @@ pub fn exec(args: &Args) -> Result<(), String> {
         args.out.display()
     );
     if let Some(min) = args.min_success.filter(|&m| s.success_rate < m) {
-        return Err(format!(
+        return Err(crate::error::Error::check(format!(
             "{}: success {:.0} % is below --min-success {min}",
             args.policy.display(),
             100.0 * s.success_rate
-        ));
+        )));
     }
     if let Some(min) = args.min_speed.filter(|&m| s.forward_speed < m || s.forward_speed.is_nan()) {
-        return Err(format!(
+        return Err(crate::error::Error::check(format!(
             "{}: forward speed {:.3} m/s is below --min-speed {min}",
             args.policy.display(),
             s.forward_speed
-        ));
+        )));
     }
     Ok(())
 }

@@ -49,7 +49,7 @@ fn trial(env: &mut SnakeEnv, gait: Serpenoid) -> Result<Trial, String> {
     }
 }
 
-pub fn exec(args: &Args) -> Result<(), String> {
+pub fn exec(args: &Args) -> Result<(), crate::error::Error> {
     let mut task = args.task.clone();
     task.randomise = 0.0;
     let config = task.config()?;

@@ -17,9 +17,18 @@ mod train;
 
 use clap::{Parser, Subcommand};
 
+/// What the exit code says (`crate::error::Failure`).
+const EXIT_CODES: &str = "Exit codes:
+  0  success
+  1  a check asked for did not hold (--min-success, --min-speed, a posture missed)
+  2  usage: a command line the parser refused
+  3  input refused: a spec, blob, posture, log, key or flag value
+  4  a file could not be read or written
+  5  the run failed: a bus, the simulator or the trainer";
+
 /// Software of a modular snake robot: firmware, policy and simulator.
 #[derive(Debug, Parser)]
-#[command(name = "snake", version)]
+#[command(name = "snake", version, after_help = EXIT_CODES)]
 pub struct Cli {
     #[command(subcommand)]
     pub command: Command,
@@ -60,7 +69,7 @@ pub enum Command {
 }
 
 impl Command {
-    pub fn exec(self) -> Result<(), String> {
+    pub fn exec(self) -> Result<(), crate::error::Error> {
         match self {
             Command::Run(args) => run::exec(&args),
             Command::Bench(args) => bench::exec(&args),
@@ -92,4 +101,17 @@ fn parse<A: clap::Args>(line: &str) -> A {
     One::<A>::try_parse_from(std::iter::once("snake").chain(line.split_whitespace()))
         .unwrap_or_else(|e| unreachable!("{line}: {e}"))
         .args
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::error::Failure;
+
+    #[test]
+    fn the_help_lists_every_exit_code() {
+        for (_, code, what) in Failure::ALL {
+            assert!(EXIT_CODES.contains(&format!("  {code}  {what}")), "{code} {what}");
+        }
+    }
 }

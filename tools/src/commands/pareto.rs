@@ -106,7 +106,7 @@ fn learned(arg: &str) -> Result<Point, String> {
     })
 }
 
-pub fn exec(args: &Args) -> Result<(), String> {
+pub fn exec(args: &Args) -> Result<(), crate::error::Error> {
     let gaits = serpenoids(&args.gaits)?;
     let policies = args.evals.iter().map(|a| learned(a)).collect::<Result<Vec<_>, _>>()?;
     let serpenoid_front = front(&gaits);

@@ -3,10 +3,20 @@
 
 use std::path::{Path, PathBuf};
 
+use crate::error::Error;
 use plotters::prelude::*;
 use snake_sil::lockstep::body_geometry;
 use snake_sil::posture::{PostureFigures, PostureFile, PostureSample, postures_dir, report, run_posture};
 use snake_sil::{Sil, SilConfig};
+
+/// What the yaw axis does while the posture runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+enum Yaw {
+    /// Straight.
+    None,
+    /// The serpenoid: crawling with the posture (hybrid operation).
+    Serpenoid,
+}
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -16,22 +26,22 @@ pub struct Args {
     #[arg(long, default_value_t = 12.0)]
     seconds: f64,
     /// The yaw axis meanwhile: `none` (straight) or `serpenoid` (hybrid operation: crawling).
-    #[arg(long, default_value = "none", value_parser = ["none", "serpenoid"])]
-    yaw: String,
+    #[arg(long, value_enum, default_value_t = Yaw::None)]
+    yaw: Yaw,
     /// Where the plots go.
     #[arg(long, default_value = "target/snake-posture")]
     out: PathBuf,
 }
 
-pub fn exec(args: &Args) -> Result<(), String> {
-    let file =
-        PostureFile::find(&args.name).map_err(|e| format!("{e} (shipped: {})", postures_dir().display()))?;
+pub fn exec(args: &Args) -> Result<(), crate::error::Error> {
+    let file = PostureFile::find(&args.name)
+        .map_err(|e| Error::input(format!("{e} (shipped: {})", postures_dir().display())))?;
     let mut cfg = file.sil_config();
-    if args.yaw == "serpenoid" {
+    if args.yaw == Yaw::Serpenoid {
         cfg.gait = SilConfig::new(file.modules).gait;
     }
     let body = body_geometry(&cfg.spec);
-    let moves = file.posture().map_err(|e| e.to_string())?;
+    let moves = file.posture().map_err(|e| Error::input(e.to_string()))?;
     let s = body.stability(file.modules as u8, moves.moves());
     println!(
         "static stability: the centre of mass at least {:.3} m inside the wheels on the ground (step {}), falls {:.1} deg at most (limits {:.3} m, {:.1} deg)",
@@ -41,23 +51,23 @@ pub fn exec(args: &Args) -> Result<(), String> {
         body.margin,
         body.max_fall.to_degrees()
     );
-    let mut sil = Sil::new(cfg).map_err(|e| e.to_string())?;
-    let samples = run_posture(&mut sil, &file, args.seconds, 1).map_err(|e| e.to_string())?;
+    let mut sil = Sil::new(cfg)?;
+    let samples = run_posture(&mut sil, &file, args.seconds, 1)?;
     let planner = sil.brain().planner();
     println!("{}: {} ({} modules) -> {:?}", file.name, file.description, file.modules, planner.status());
     let after = file.after_start(&samples);
     let f = PostureFigures::measure(&file, &after);
     println!("{}", report(planner, &f));
-    match f.violations(&file, sil.sim().spec()).as_slice() {
-        [] => println!("  every angle reached within 1 deg, within the joint limits, the ground kept"),
-        missed => println!("  missed: {}", missed.join("; ")),
+    let missed = f.violations(&file, sil.sim().spec());
+    if missed.is_empty() {
+        println!("  every angle reached within 1 deg, within the joint limits, the ground kept");
     }
     println!("  (lifted {:?}, in transit {:?})", file.lifted, file.transit);
     if let (Some(first), Some(last)) = (after.first(), after.last()) {
         let tail = |s: &PostureSample| s.modules.last().map_or(0.0, |m| m.position.x);
         println!("  tail module moved {:+.3} m along the body axis", tail(last) - tail(first));
     }
-    std::fs::create_dir_all(&args.out).map_err(|e| e.to_string())?;
+    std::fs::create_dir_all(&args.out).map_err(|e| crate::error::io(&args.out, e))?;
     let pitch = args.out.join(format!("{}-pitch.svg", file.name));
     let side = args.out.join(format!("{}-side.svg", file.name));
     // The figures above use every physics step; 10 ms is plenty for the plots.
@@ -71,7 +81,11 @@ pub fn exec(args: &Args) -> Result<(), String> {
     plot_side(&side, &file, &thinned, [file.start_s, (first + f64::from(last)) / 2.0, end])
         .map_err(|e| e.to_string())?;
     println!("  plots: {} {}", pitch.display(), side.display());
-    Ok(())
+    if missed.is_empty() {
+        Ok(())
+    } else {
+        Err(Error::check(format!("{}: {}", file.name, missed.join("; "))))
+    }
 }
 
 type Plot = Result<(), Box<dyn std::error::Error>>;

@@ -52,7 +52,7 @@ pub struct Args {
     key: SignArgs,
 }
 
-pub fn exec(args: &Args) -> Result<(), String> {
+pub fn exec(args: &Args) -> Result<(), crate::error::Error> {
     let signer = args.key.signer()?;
     let layout = args.task.layout()?;
     let actor = match (&args.weights, args.random_init) {

@@ -22,9 +22,9 @@ pub struct Args {
     speed: f64,
 }
 
-pub fn exec(args: &Args) -> Result<(), String> {
+pub fn exec(args: &Args) -> Result<(), crate::error::Error> {
     if !(args.speed.is_finite() && args.speed > 0.0) {
-        return Err(format!("--speed {}: must be positive", args.speed));
+        return Err(crate::error::Error::input(format!("--speed {}: must be positive", args.speed)));
     }
     let text = std::fs::read_to_string(&args.log).map_err(|e| format!("{}: {e}", args.log.display()))?;
     let log: Vec<Delivery> = parse_candump(&text)

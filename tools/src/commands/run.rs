@@ -25,12 +25,12 @@ pub struct Args {
     /// (--modules, --surface, --ground, --seed) overrides it.
     #[arg(long)]
     spec: Option<PathBuf>,
-    /// Surface (training, unseen-1, unseen-2, unseen-3).
-    #[arg(long)]
+    /// Surface (thesis table 3.3).
+    #[arg(long, value_parser = snake_sim::Surface::names())]
     surface: Option<String>,
     /// Ground model.
-    #[arg(long, value_parser = ["fast", "wheels"])]
-    ground: Option<String>,
+    #[arg(long, value_enum)]
+    ground: Option<GroundModel>,
     /// Robot bus: `inproc` (deterministic, virtual time) or a SocketCAN interface (`vcan0`): then
     /// every joint node and the brain run as separate processes (`joint-node`, `brain-node`, built
     /// by `cargo build --release -p snake-sil`).
@@ -42,8 +42,8 @@ pub struct Args {
     /// What drives the yaw joints: `policy` (the brain runs a trained policy blob and sends Torque
     /// commands) or `serpenoid` (Position-mode setpoints of the serpenoid gait). Default: the policy
     /// where there is one (--policy, or the shipped one for 9 modules), else the serpenoid.
-    #[arg(long, value_parser = ["policy", "serpenoid"])]
-    gait: Option<String>,
+    #[arg(long, value_enum)]
+    gait: Option<Gait>,
     /// Let the serpenoid drift: no line-of-sight steering through its offset (docs/sil.md).
     #[arg(long)]
     no_steering: bool,
@@ -95,6 +95,15 @@ pub struct Args {
     trust: TrustArgs,
 }
 
+/// What drives the yaw joints.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+enum Gait {
+    /// A trained policy's torques.
+    Policy,
+    /// The serpenoid's position setpoints.
+    Serpenoid,
+}
+
 /// The widest the centre of mass strays from `path` (which starts where it starts) over `samples`, m.
 fn widest_off(path: &Path, samples: &[snake_sim::run::Sample]) -> f32 {
     let centre = |s: &snake_sim::run::Sample| {
@@ -142,9 +151,9 @@ fn crash(text: &str) -> Result<Crash, String> {
 }
 
 /// The robot of the run: the spec's (or the thesis robot), with what the flags given override.
-fn robot_spec(args: &Args) -> Result<RobotSpec, String> {
+fn robot_spec(args: &Args) -> Result<RobotSpec, crate::error::Error> {
     let mut spec = match &args.spec {
-        Some(path) => RobotSpec::load(path).map_err(|e| e.to_string())?,
+        Some(path) => RobotSpec::load(path)?,
         None => RobotSpec::default(),
     };
     if let Some(m) = args.modules {
@@ -156,25 +165,25 @@ fn robot_spec(args: &Args) -> Result<RobotSpec, String> {
     if let Some(s) = &args.surface {
         spec.surface = SurfaceChoice::Named(s.clone());
     }
-    if let Some(g) = &args.ground {
-        spec.ground = if g == "wheels" { GroundModel::Wheels } else { GroundModel::Fast };
+    if let Some(g) = args.ground {
+        spec.ground = g;
     }
     Ok(spec)
 }
 
-pub fn exec(args: &Args) -> Result<(), String> {
+pub fn exec(args: &Args) -> Result<(), crate::error::Error> {
     let sockets = match (args.bus.as_str(), args.plant.as_str()) {
         ("inproc", "inproc") => false,
         (bus, plant) if bus != "inproc" && plant != "inproc" => true,
         _ => return Err("--bus and --plant: both in-process or both SocketCAN interfaces".into()),
     };
     if !(args.seconds.is_finite() && args.seconds > 0.0) {
-        return Err(format!("--seconds {}: must be positive", args.seconds));
+        return Err(crate::error::Error::input(format!("--seconds {}: must be positive", args.seconds)));
     }
     let spec = robot_spec(args)?;
     let modules = spec.modules;
-    let policy = match args.gait.as_deref() {
-        Some(g) => g == "policy",
+    let policy = match args.gait {
+        Some(g) => g == Gait::Policy,
         None => args.policy.is_some() || (modules == SHIPPED_MODULES && !sockets),
     };
     let mut cfg = if policy {
@@ -184,12 +193,12 @@ pub fn exec(args: &Args) -> Result<(), String> {
             );
         }
         let blob = match &args.policy {
-            Some(path) => std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?,
+            Some(path) => std::fs::read(path).map_err(|e| crate::error::io(path, e))?,
             None if modules == SHIPPED_MODULES => SHIPPED_POLICY.to_vec(),
             None => {
-                return Err(format!(
+                return Err(crate::error::Error::input(format!(
                     "the shipped policy is for {SHIPPED_MODULES} modules: give --policy or --gait serpenoid"
-                ));
+                )));
             }
         };
         let (key, name) = args.trust.key()?;
@@ -218,14 +227,16 @@ pub fn exec(args: &Args) -> Result<(), String> {
         steering.path = args.course;
     }
     if sockets && cfg.knock_over.is_some() {
-        return Err("--knock-over pushes the simulated robot in-process only; drop --bus/--plant".into());
+        return Err(crate::error::Error::input(
+            "--knock-over pushes the simulated robot in-process only; drop --bus/--plant",
+        ));
     }
     if sockets {
-        return sockets::run(args, cfg);
+        return Ok(sockets::run(args, cfg)?);
     }
     cfg.record = true;
     cfg.record_plant = args.plant_log;
-    let mut sil = Sil::new(cfg).map_err(|e| e.to_string())?;
+    let mut sil = Sil::new(cfg)?;
     let bar = ProgressBar::new(1000);
     if let Ok(style) =
         ProgressStyle::with_template("{bar:40} {percent:>3}% simulated, {elapsed} elapsed, eta {eta}")
@@ -233,8 +244,7 @@ pub fn exec(args: &Args) -> Result<(), String> {
         bar.set_style(style);
     }
     let wall = std::time::Instant::now();
-    let report =
-        sil.run(args.seconds, |f| bar.set_position((f * 1000.0) as u64)).map_err(|e| e.to_string())?;
+    let report = sil.run(args.seconds, |f| bar.set_position((f * 1000.0) as u64))?;
     bar.finish_and_clear();
     let realtime = args.seconds / wall.elapsed().as_secs_f64();
     write_outputs(args, &sil, &report).map_err(|e| format!("writing {}: {e}", args.out.display()))?;

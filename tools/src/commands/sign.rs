@@ -22,13 +22,13 @@ pub struct SignCommand {
     key: SignArgs,
 }
 
-pub fn keygen(args: &KeygenArgs) -> Result<(), String> {
+pub fn keygen(args: &KeygenArgs) -> Result<(), crate::error::Error> {
     let (secret, public) = keys::generate(&args.out)?;
     println!("wrote {} (secret) and {} (public)", secret.display(), public.display());
     Ok(())
 }
 
-pub fn sign(args: &SignCommand) -> Result<(), String> {
+pub fn sign(args: &SignCommand) -> Result<(), crate::error::Error> {
     let signer = args.key.signer()?;
     for path in &args.blobs {
         let blob = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;

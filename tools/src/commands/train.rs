@@ -88,13 +88,13 @@ fn config(args: &Args) -> Result<Config, String> {
             let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
             serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?
         }
-        None => args.preset.config(&args.learning.algorithm),
+        None => args.preset.config(args.learning.algorithm),
     };
     config.seed = args.seed;
     Ok(config)
 }
 
-pub fn exec(args: &Args) -> Result<(), String> {
+pub fn exec(args: &Args) -> Result<(), crate::error::Error> {
     std::fs::create_dir_all(&args.out).map_err(|e| format!("{}: {e}", args.out.display()))?;
     let checkpoint = args.out.join("checkpoint.safetensors");
     let envs_count = args.envs.map_or(args.preset.envs(), |n| n as usize);
@@ -130,12 +130,12 @@ pub fn exec(args: &Args) -> Result<(), String> {
         let next = (trainer.steps / chunk + 1) * chunk;
         trainer.run(next.min(args.steps) - trainer.steps, &mut progress);
         if let Some(e) = progress.error.take() {
-            return Err(e);
+            return Err(e.into());
         }
         trainer.save(&checkpoint).map_err(|e| format!("{}: {e}", checkpoint.display()))?;
     }
     progress.bar.finish();
-    finish(args, &trainer)
+    Ok(finish(args, &trainer)?)
 }
 
 /// Drops the episodes a run logged after its last checkpoint: the resumed run runs them again.
@@ -154,9 +154,8 @@ fn keep_log_until(path: &std::path::Path, steps: u64) -> Result<(), String> {
 fn finish(args: &Args, trainer: &Trainer<SnakeEnv>) -> Result<(), String> {
     let records = read(&args.out.join("episodes.jsonl"))?;
     let returns: Vec<f64> = records.iter().map(|r| r.summary.reward).collect();
-    let title =
-        format!("{} on {} modules", args.learning.algorithm.to_uppercase(), args.learning.task.modules);
-    write_reward_curves(&args.out.join("reward.svg"), &title, &[(&args.learning.algorithm, returns)])?;
+    let title = format!("{} on {} modules", args.learning.algorithm.label(), args.learning.task.modules);
+    write_reward_curves(&args.out.join("reward.svg"), &title, &[(args.learning.algorithm.label(), returns)])?;
     let report = export(&trainer.policy(), &args.learning.task, &args.out, &args.key.signer()?)?;
     let last: Vec<&Record> = records.iter().rev().take(20).collect();
     let mean = |f: fn(&Record) -> f64| last.iter().map(|r| f(r)).sum::<f64>() / last.len().max(1) as f64;

@@ -26,8 +26,8 @@ pub struct Task {
     /// ±30 deg or unpowered, half and half), or a robot spec TOML whose `faults` are taken.
     #[arg(long, default_value = "none")]
     pub faults: String,
-    /// Surface (training, unseen-1, unseen-2, unseen-3).
-    #[arg(long, default_value = "training")]
+    /// Surface (thesis table 3.3).
+    #[arg(long, default_value = "training", value_parser = snake_sim::Surface::names())]
     pub surface: String,
     /// Probability of a randomised initial state (±15 deg, ±60 deg/s on the yaw joints).
     #[arg(long, default_value_t = 0.5)]

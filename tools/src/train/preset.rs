@@ -12,8 +12,27 @@ pub struct Learning {
     #[command(flatten)]
     pub task: Task,
     /// The algorithm.
-    #[arg(long, default_value = "td3", value_parser = ["td3", "sac"])]
-    pub algorithm: String,
+    #[arg(long, value_enum, default_value_t = AlgorithmName::Td3)]
+    pub algorithm: AlgorithmName,
+}
+
+/// The thesis's two algorithms.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum AlgorithmName {
+    /// Twin delayed DDPG (Fujimoto et al. 2018).
+    Td3,
+    /// Soft actor-critic (Haarnoja et al. 2018).
+    Sac,
+}
+
+impl AlgorithmName {
+    /// Its name as the plots and logs print it.
+    pub fn label(self) -> &'static str {
+        match self {
+            Self::Td3 => "TD3",
+            Self::Sac => "SAC",
+        }
+    }
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -56,11 +75,11 @@ impl Preset {
         Task { physics_ms: Some(task.physics_ms.unwrap_or(self.physics_ms())), ..task.clone() }
     }
 
-    /// The learner's hyperparameters for `algorithm` (`td3` or `sac`).
-    pub fn config(self, algorithm: &str) -> Config {
+    /// The learner's hyperparameters for `algorithm`.
+    pub fn config(self, algorithm: AlgorithmName) -> Config {
         let algorithm = match algorithm {
-            "sac" => Algorithm::Sac(SacConfig::default()),
-            _ => Algorithm::Td3(Td3Config::default()),
+            AlgorithmName::Sac => Algorithm::Sac(SacConfig::default()),
+            AlgorithmName::Td3 => Algorithm::Td3(Td3Config::default()),
         };
         let base = Config { algorithm, ..Config::default() };
         match self {

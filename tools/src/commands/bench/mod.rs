@@ -18,7 +18,7 @@ enum What {
     Train(train::Args),
 }
 
-pub fn exec(args: &Args) -> Result<(), String> {
+pub fn exec(args: &Args) -> Result<(), crate::error::Error> {
     match &args.what {
         What::Sil(a) => sil::exec(a),
         What::Train(a) => train::exec(a),

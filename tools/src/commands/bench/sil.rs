@@ -25,10 +25,10 @@ fn median(mut v: Vec<f64>) -> f64 {
     v.get(v.len() / 2).copied().unwrap_or(f64::NAN)
 }
 
-pub fn exec(args: &Args) -> Result<(), String> {
+pub fn exec(args: &Args) -> Result<(), crate::error::Error> {
     let &Args { modules, seconds, runs } = args;
     if !(seconds.is_finite() && seconds > 0.0) {
-        return Err(format!("--seconds {seconds}: must be positive"));
+        return Err(crate::error::Error::input(format!("--seconds {seconds}: must be positive")));
     }
     let cfg = SilConfig::new(usize::from(modules));
     let (mut alone, mut sil) = (Vec::new(), Vec::new());

@@ -37,7 +37,7 @@ const PRESETS: [Preset; 2] = [Preset::Thesis, Preset::Fast];
 /// A trainer for `preset` on the task.
 fn trainer(args: &Args, preset: Preset) -> Result<Trainer<SnakeEnv>, String> {
     let task = preset.task(&args.learning.task);
-    let config = snake_rl::Config { seed: args.seed, ..preset.config(&args.learning.algorithm) };
+    let config = snake_rl::Config { seed: args.seed, ..preset.config(args.learning.algorithm) };
     Trainer::new(config, task.envs(preset.envs())?).map_err(|e| e.to_string())
 }
 
@@ -105,17 +105,17 @@ fn curve(args: &Args, preset: Preset, minutes: f64) -> Result<(Curve, Trainer<Sn
     Ok((c, t))
 }
 
-pub fn exec(args: &Args) -> Result<(), String> {
+pub fn exec(args: &Args) -> Result<(), crate::error::Error> {
     if !(args.seconds.is_finite() && args.seconds > 0.0) {
-        return Err(format!("--seconds {}: must be positive", args.seconds));
+        return Err(crate::error::Error::input(format!("--seconds {}: must be positive", args.seconds)));
     }
     if let Some(m) = args.minutes.filter(|m| !(m.is_finite() && *m > 0.0)) {
-        return Err(format!("--minutes {m}: must be positive"));
+        return Err(crate::error::Error::input(format!("--minutes {m}: must be positive")));
     }
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     println!(
         "{} on {} modules, {cores} cores, each preset timed for {} s after its warm-up",
-        args.learning.algorithm.to_uppercase(),
+        args.learning.algorithm.label(),
         args.learning.task.modules,
         args.seconds
     );
@@ -123,7 +123,7 @@ pub fn exec(args: &Args) -> Result<(), String> {
     let mut rates = Vec::new();
     for preset in PRESETS {
         let r = rate(args, preset)?;
-        let c = preset.config(&args.learning.algorithm);
+        let c = preset.config(args.learning.algorithm);
         println!(
             "{:<6}  {:>4}  {:>4} ms  {:>5}  {:>18}  {:>6}  {:>13.0}  {:>9.0}",
             preset.name(),
@@ -174,8 +174,7 @@ pub fn exec(args: &Args) -> Result<(), String> {
         rewards.push((preset.name(), c.rewards));
         speeds.push((preset.name(), c.speeds));
     }
-    let what =
-        format!("{} on {} modules", args.learning.algorithm.to_uppercase(), args.learning.task.modules);
+    let what = format!("{} on {} modules", args.learning.algorithm.label(), args.learning.task.modules);
     for (file, y, runs) in
         [("reward-time.svg", "episode reward", rewards), ("speed-time.svg", "forward speed, m/s", speeds)]
     {
