@@ -3,6 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 use snake_protocol::Axis;
+use snake_protocol::limits::THESIS;
 
 use crate::surface::Surface;
 
@@ -195,11 +196,11 @@ impl Default for RobotSpec {
             module_mass: 0.7,
             diameter: 0.13,
             link_length: 0.19,
-            joint_range_deg: 42.5,
+            joint_range_deg: THESIS.range_deg,
             joint_damping: 1.1,
             armature: 0.005,
-            torque_limit: 6.5,
-            speed_limit_deg_s: 65.0,
+            torque_limit: THESIS.torque,
+            speed_limit_deg_s: THESIS.speed_deg_s,
             wheel_radius: 0.025,
             wheel_mass: 0.02,
             axle_spacing: 0.1,

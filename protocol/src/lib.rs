@@ -63,6 +63,7 @@ pub mod fault;
 mod frame;
 mod id;
 pub mod layout;
+pub mod limits;
 mod message;
 pub mod plant;
 mod signals;

@@ -3,6 +3,7 @@
 //! `ParamRequest` frames (`docs/joint.md` lists it).
 
 use snake_protocol::ParamId;
+use snake_protocol::limits::THESIS;
 
 use crate::limiter::Limits;
 use crate::schedule::LoopSchedule;
@@ -77,12 +78,12 @@ macro_rules! params {
 }
 
 params! {
-    /// Largest motor torque (thesis table 3.1).
-    0 torque_limit: "N m", 0.0, 10.0, 6.5;
+    /// Largest motor torque: 6.5 N m (thesis table 3.1, `snake_protocol::limits`).
+    0 torque_limit: "N m", 0.0, 10.0, THESIS.torque;
     /// Largest joint speed: 65 deg/s (table 3.1).
-    1 speed_limit: "rad/s", 0.01, 3.0, 65.0 * DEG;
+    1 speed_limit: "rad/s", 0.01, 3.0, THESIS.speed();
     /// Range end: ±42.5 deg (table 3.1).
-    2 range: "rad", 0.01, 1.5, 42.5 * DEG;
+    2 range: "rad", 0.01, 1.5, THESIS.range();
     /// Deceleration the soft range limit plans with: the joint brakes to stop at the range end.
     3 range_decel: "rad/s^2", 0.1, 1000.0, 20.0;
     /// Shaper acceleration; 0 turns the shaper off (setpoints step).

@@ -8,6 +8,7 @@
 //! divided by its limit and clamped to [-1, 1]. Changing a limit changes what a trained network
 //! means, so it changes the blob format version.
 
+use snake_protocol::limits::THESIS;
 use snake_protocol::units::{Meter, MeterPerSec, NewtonMeter, Rad, RadPerSec, Unit};
 
 /// Fewest modules of a snake (one yaw joint).
@@ -58,15 +59,16 @@ impl Signal {
     }
 
     /// The value that normalises to 1, in robot-bus counts. Joint values use the limits of thesis
-    /// table 3.1 (±42.5 deg, 65 deg/s, 6.5 N m); the lateral position the 1.5 m termination bound of
+    /// table 3.1 (`snake_protocol::limits::THESIS`: ±42.5 deg, 65 deg/s, 6.5 N m), rounded up to
+    /// whole counts; the lateral position the 1.5 m termination bound of
     /// section 4.7; the velocities 1 m/s, a margin over the 0.15-0.3 m/s of a crawling snake.
     pub const fn limit_counts(self) -> i16 {
         match self {
             Signal::VelocityX | Signal::VelocityY => 1000,
             Signal::LateralPosition => 1500,
-            Signal::JointAngle => 7418,
-            Signal::JointSpeed => 1135,
-            Signal::PreviousTorque => 6500,
+            Signal::JointAngle => THESIS.range_counts(),
+            Signal::JointSpeed => THESIS.speed_counts(),
+            Signal::PreviousTorque => THESIS.torque_counts(),
         }
     }
 
