@@ -8,6 +8,7 @@ use serde::{Deserialize, Serialize};
 use snake_joint::{JointConfig, Limits};
 use snake_policy::{Layout, Signal};
 
+use snake_sim::gait::Pd;
 use snake_sim::{FaultSpec, RobotSpec, Sim};
 
 use crate::course::Course;
@@ -42,7 +43,7 @@ pub struct EnvConfig {
     #[serde(skip, default = "robot_limits")]
     pub limits: Limits,
     /// The pitch joints hold 0 with this PD (N m/rad, N m s/rad), as the planner's Position mode would.
-    pub pitch_gains: (f32, f32),
+    pub pitch_hold: Pd,
     /// Termination: the central module this far off the line, m (section 4.7).
     pub max_lateral_m: f32,
     /// Termination: fewer than this fraction of the modules touching the ground.
@@ -66,7 +67,7 @@ impl Default for EnvConfig {
             course: Course::default(),
             weights: Weights::default(),
             limits: robot_limits(),
-            pitch_gains: (40.0, 1.0),
+            pitch_hold: Pd::GAIT,
             max_lateral_m: 1.5,
             min_contact_fraction: 4.0 / 9.0,
             min_speed_m_s: 0.15,
@@ -308,7 +309,7 @@ impl SnakeEnv {
     /// the policy, such as a serpenoid gait tracked by a 1 kHz PD.
     pub fn step_with(&mut self, mut yaw: impl FnMut(usize, f32, f32, f64) -> f32) -> EnvStep {
         let joints = self.layout.action_len();
-        let (kp, kd) = self.config.pitch_gains;
+        let hold = self.config.pitch_hold;
         let energy0 = self.sim.energy();
         let t0 = self.episode.seconds;
         for k in 0..self.substeps {
@@ -321,7 +322,7 @@ impl SnakeEnv {
                         *last = u;
                     }
                     let u = self.config.limits.apply(u, angle[0], speed[0]).torque;
-                    [u, -kp * angle[1] - kd * speed[1]]
+                    [u, hold.torque(0.0, 0.0, angle[1], speed[1])]
                 })
                 .collect();
             self.sim.step(&torques);

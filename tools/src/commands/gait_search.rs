@@ -37,11 +37,11 @@ pub struct Trial {
 
 fn trial(env: &mut SnakeEnv, gait: Serpenoid) -> Result<Trial, String> {
     env.reset(0).map_err(|e| e.to_string())?;
-    let pd = GaitDriver::new(gait);
+    let pd = GaitDriver::new(gait).pd;
     loop {
         let step = env.step_with(|j, angle, speed, t| {
             let (target, target_speed) = gait.reference(j, t);
-            pd.kp * (target - angle) + pd.kd * (target_speed - speed)
+            pd.torque(target, target_speed, angle, speed)
         });
         if step.end.is_some() {
             return Ok(Trial { gait, episode: env.episode().clone() });
