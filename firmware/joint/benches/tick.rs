@@ -9,8 +9,6 @@ use std::time::Instant;
 
 use snake_joint::{Command, Joint, JointConfig, Node, NodeConfig, Sensor};
 use snake_protocol::ModuleId;
-use snake_protocol::plant::{JointSensor, SensorFrame};
-use snake_protocol::units::Fixed32;
 
 const DT: f32 = 0.005;
 const TICKS: usize = 200_000;
@@ -65,15 +63,7 @@ fn main() {
         let mut sum = 0.0;
         for i in 0..TICKS {
             let s = sensors[i % sensors.len()];
-            let j = JointSensor {
-                angle: Fixed32::saturating_from_si(s.angle).value,
-                speed: Fixed32::saturating_from_si(s.speed).value,
-                current: Fixed32::saturating_from_si(s.current).value,
-            };
-            let frame = SensorFrame { module: id, seq: i as u32, joints: [Some(j), Some(j)] };
-            if let Some(out) = node.on_sensor(black_box(&frame)) {
-                sum += out.torques[0].to_si();
-            }
+            sum += node.tick(black_box([Some(s), Some(s)]))[0];
             while node.poll_transmit().is_some() {}
         }
         sum

@@ -1,17 +1,17 @@
 //! The module node: both joints of one module behind the robot bus and the plant link.
 //!
-//! Sans-IO, in the style of quinn-proto: the port hands in frames ([`Node::on_frame`]) and sensor
-//! frames ([`Node::on_sensor`], one control tick each), and drains what to send with
-//! [`Node::poll_transmit`]. The node handles frames addressed to it or to all, validates every field,
+//! Sans-IO, in the style of quinn-proto: the port hands in frames ([`Node::on_frame`]) and, each
+//! control tick, both joints' plain readings ([`Node::tick`], which returns their torques), and
+//! drains what to send with [`Node::poll_transmit`]. Where the readings come from (an encoder on the
+//! MCU, a plant-link frame in the SIL) is the port's business. The node handles frames addressed to it or to all, validates every field,
 //! and counts what it refuses. It publishes both joint states once per sync period, timed to reach
 //! the brain just before its next sync, a heartbeat on a timer, and a fault frame whenever a joint's
 //! latched faults change.
 
 use heapless::Deque;
 use snake_protocol::auth::{Auth, ModuleSecret};
-use snake_protocol::plant::{ActuatorFrame, JointSensor, SensorFrame};
 use snake_protocol::transfer::{self, ParamSet, Reassembler, TransferKind};
-use snake_protocol::units::{Fixed16, Fixed32, NewtonMeter};
+use snake_protocol::units::Fixed16;
 use snake_protocol::{
     Axis, CanId, ClassicFrame, Command as BusCommand, Destination, EStop, Fault, FaultReport, FaultSet,
     Function, GroupIndex, GroupTorque, Heartbeat, JointState, Message, Mode, ModuleId, NodeCommand,
@@ -57,8 +57,6 @@ pub struct Counters {
     pub rejected: u16,
     /// Frames it could not queue for sending.
     pub tx_dropped: u16,
-    /// Sensor frames addressed to another module.
-    pub misrouted: u16,
 }
 
 /// One joint and the node's bookkeeping for it.
@@ -374,22 +372,19 @@ impl Node {
         }
     }
 
-    /// One control tick on a sensor frame; returns the actuator frame that answers it.
-    pub fn on_sensor(&mut self, sensor: &SensorFrame) -> Option<ActuatorFrame> {
-        if sensor.module != self.config.id {
-            self.counters.misrouted = self.counters.misrouted.saturating_add(1);
-            return None;
-        }
-        let [yaw, pitch] = sensor.joints;
+    /// One control tick on the yaw and pitch joints' readings (`None` where an encoder gave
+    /// nothing this tick); returns their torques, N m, `[yaw, pitch]`.
+    pub fn tick(&mut self, readings: [Option<Sensor>; 2]) -> [f32; 2] {
+        let [yaw, pitch] = readings;
         let torques = [self.tick_joint(Axis::Yaw, yaw), self.tick_joint(Axis::Pitch, pitch)];
         self.ticks = self.ticks.wrapping_add(1);
         self.timing.on_tick();
         self.publish();
-        Some(ActuatorFrame { module: self.config.id, seq: sensor.seq, torques })
+        torques
     }
 
     /// The watchdog, then one control tick of one joint.
-    fn tick_joint(&mut self, axis: Axis, reading: Option<JointSensor>) -> Fixed32<NewtonMeter> {
+    fn tick_joint(&mut self, axis: Axis, reading: Option<Sensor>) -> f32 {
         let c = self.channel_mut(axis);
         c.since_command = c.since_command.saturating_add(1);
         let limit = c.joint.config().watchdog_s;
@@ -397,9 +392,7 @@ impl Node {
         if limit > 0.0 && c.joint.mode() != Mode::Off && c.since_command >= timeout_ticks {
             c.joint.latch(Fault::CommandTimeout);
         }
-        let out = c.joint.tick(reading.map(to_sensor));
-        // The torque limit is at most 10 N m (its parameter range), far inside the field.
-        Fixed32::saturating_from_si(out.torque).value
+        c.joint.tick(reading).torque
     }
 
     fn publish(&mut self) {
@@ -507,8 +500,4 @@ impl StateTiming {
         self.sent |= due;
         due
     }
-}
-
-fn to_sensor(j: JointSensor) -> Sensor {
-    Sensor { angle: j.angle.to_si(), speed: j.speed.to_si(), current: j.current.to_si() }
 }

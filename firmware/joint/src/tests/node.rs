@@ -1,8 +1,7 @@
 //! The module node over its frames: addressing, validation, watchdog, parameters, publication.
 
-use snake_protocol::plant::{JointSensor, SensorFrame};
 use snake_protocol::transfer::{self, ParamEntry, ParamSet, TransferKind};
-use snake_protocol::units::{Fixed16, Fixed32};
+use snake_protocol::units::Fixed16;
 use snake_protocol::{
     Axis, AxisMask, Command as BusCommand, Destination, EStop, Fault, GroupIndex, GroupTorque, Message, Mode,
     ModuleId, NodeCommand, NodeState, ParamId, ParamOp, ParamRequest, ParamStatus, Setpoint, Source,
@@ -69,19 +68,7 @@ impl Rig {
     }
 
     fn tick(&mut self) {
-        let joints = self.plants.each_ref().map(|p| {
-            let s = p.sensor();
-            Some(JointSensor {
-                angle: Fixed32::from_si(s.angle).unwrap(),
-                speed: Fixed32::from_si(s.speed).unwrap(),
-                current: Fixed32::from_si(s.current).unwrap(),
-            })
-        });
-        let frame = SensorFrame { module: self.node.id(), seq: self.seq, joints };
-        let out = self.node.on_sensor(&frame).unwrap();
-        assert_eq!(out.seq, self.seq);
-        self.seq += 1;
-        self.torques = out.torques.map(|t| t.to_si());
+        self.torques = self.node.tick(self.plants.each_ref().map(|p| Some(p.sensor())));
         for (plant, torque) in self.plants.iter_mut().zip(self.torques) {
             plant.apply(torque, DT);
         }
@@ -226,10 +213,6 @@ fn only_frames_for_this_node_are_handled_and_bad_ones_are_counted() {
     rig.setpoint(Axis::Yaw, Mode::Position, 1.0, 0.0);
     assert_eq!(rig.node.counters().rejected, 2);
     assert_eq!(rig.node.joint(Axis::Yaw).mode(), Mode::Off);
-    // A sensor frame for another module is not ticked.
-    let frame = SensorFrame { module: ModuleId::new(9).unwrap(), seq: 0, joints: [None, None] };
-    assert!(rig.node.on_sensor(&frame).is_none());
-    assert_eq!(rig.node.counters().misrouted, 1);
 }
 
 #[test]

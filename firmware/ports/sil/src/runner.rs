@@ -3,14 +3,27 @@
 use std::time::Duration;
 
 use snake_brain::Brain;
-use snake_joint::Node;
+use snake_joint::{Node, Sensor};
 use snake_policy::{BlobError, MAX_WEIGHTS, Policy};
-use snake_protocol::plant::PlantMessage;
+use snake_protocol::plant::{ActuatorFrame, JointSensor, PlantMessage, SensorFrame};
+use snake_protocol::units::Fixed32;
 use snake_protocol::{Message, ModuleId};
 
 use crate::bus::{BusError, CanBus};
 use crate::frame::BusFrame;
 
+/// One control tick of `node` on a plant-link sensor frame, and the actuator frame that answers it
+/// (its sequence number echoed, the torques in the link's 32-bit fields).
+pub fn actuate(node: &mut Node, s: &SensorFrame) -> ActuatorFrame {
+    let reading = |j: JointSensor| Sensor {
+        angle: j.angle.to_si(),
+        speed: j.speed.to_si(),
+        current: j.current.to_si(),
+    };
+    // The torque limit is at most 10 N m (its parameter range), far inside the field.
+    let torques = node.tick(s.joints.map(|j| j.map(reading))).map(|t| Fixed32::saturating_from_si(t).value);
+    ActuatorFrame { module: node.id(), seq: s.seq, torques }
+}
 /// What a runner could not hand to its firmware.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct PortCounters {
@@ -71,9 +84,8 @@ impl<R: CanBus, P: CanBus> JointRunner<R, P> {
             handled += 1;
             match PlantMessage::decode(frame.id().raw(), frame.data()) {
                 Ok(PlantMessage::Sensor(s)) if s.module == self.node.id() => {
-                    if let Some(out) = self.node.on_sensor(&s) {
-                        self.plant.send(&BusFrame::Fd(PlantMessage::Actuator(out).encode()))?;
-                    }
+                    let out = actuate(&mut self.node, &s);
+                    self.plant.send(&BusFrame::Fd(PlantMessage::Actuator(out).encode()))?;
                 }
                 // Other modules' sensor frames and actuator frames are not for this node.
                 Ok(_) => {}

@@ -23,11 +23,9 @@ use embassy_stm32::{bind_interrupts, peripherals};
 use embassy_time::{Duration, Ticker};
 use panic_probe as _;
 use snake_drivers::{Encoder, MotorDriver, MotorModel};
-use snake_joint::{JointConfig, Node, NodeConfig};
+use snake_joint::{JointConfig, Node, NodeConfig, Sensor};
 use snake_protocol::Axis;
 use snake_protocol::auth::RobotSecret;
-use snake_protocol::plant::{JointSensor, SensorFrame};
-use snake_protocol::units::Fixed32;
 use snake_stm32g474::bus::Event;
 use snake_stm32g474::encoder::quadrature;
 use snake_stm32g474::motor::bridge;
@@ -110,19 +108,14 @@ async fn main(_spawner: Spawner) {
     let mut watchdog = IndependentWatchdog::new(p.IWDG, WATCHDOG_US);
     watchdog.unleash();
     let mut ticker = Ticker::every(Duration::from_hz(TICK_HZ));
-    let mut seq: u32 = 0;
     loop {
         match bus::next(&mut ticker, &mut rx).await {
             Event::Tick => {
                 let yaw = sense(&mut yaw_encoder, &mut yaw_motor);
                 let pitch = sense(&mut pitch_encoder, &mut pitch_motor);
-                let frame = SensorFrame { module: id, seq, joints: [yaw, pitch] };
-                if let Some(act) = node.on_sensor(&frame) {
-                    let [yaw_torque, pitch_torque] = act.torques;
-                    yaw_motor.drive(yaw_torque.to_si(), yaw.map_or(0.0, |s| s.speed.to_si()));
-                    pitch_motor.drive(pitch_torque.to_si(), pitch.map_or(0.0, |s| s.speed.to_si()));
-                }
-                seq = seq.wrapping_add(1);
+                let [yaw_torque, pitch_torque] = node.tick([yaw, pitch]);
+                yaw_motor.drive(yaw_torque, yaw.map_or(0.0, |s| s.speed));
+                pitch_motor.drive(pitch_torque, pitch.map_or(0.0, |s| s.speed));
                 watchdog.pet();
                 let faulted = Axis::ALL.iter().any(|&axis| !node.joint(axis).faults().is_empty());
                 fault_led.set_level(Level::from(faulted));
@@ -134,11 +127,7 @@ async fn main(_spawner: Spawner) {
 }
 
 /// One joint's readings as the plant link carries them in SIL: the node takes the same frame.
-fn sense(encoder: &mut impl Encoder, motor: &mut impl MotorDriver) -> Option<JointSensor> {
+fn sense(encoder: &mut impl Encoder, motor: &mut impl MotorDriver) -> Option<Sensor> {
     let (angle, speed) = encoder.sample(DT)?;
-    Some(JointSensor {
-        angle: Fixed32::saturating_from_si(angle).value,
-        speed: Fixed32::saturating_from_si(speed).value,
-        current: Fixed32::saturating_from_si(motor.current()).value,
-    })
+    Some(Sensor { angle, speed, current: motor.current() })
 }
