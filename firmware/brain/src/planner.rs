@@ -22,10 +22,8 @@
 
 use heapless::Vec;
 use micromath::F32Ext;
-use snake_joint::{JointConfig, PARAMS, Shaper};
-use snake_protocol::{
-    Axis, AxisMask, FaultSet, Message, ModuleId, ParamId, ParamOp, ParamResponse, ParamStatus,
-};
+use snake_joint::{JointConfig, Shaper, param};
+use snake_protocol::{Axis, AxisMask, FaultSet, Message, ModuleId, ParamOp, ParamResponse, ParamStatus};
 use snake_protocol::{Command, Destination, NodeCommand, ParamRequest};
 
 use crate::brain::{MAX_JOINTS, position};
@@ -175,11 +173,6 @@ impl Default for Planner {
     }
 }
 
-/// The bus id of the joint parameter `name` (the joint's register table is the one definition).
-fn param(name: &str) -> Option<ParamId> {
-    PARAMS.iter().find(|p| p.name == name).map(|p| p.id)
-}
-
 impl Planner {
     /// A planner with no posture.
     pub const fn new() -> Self {
@@ -324,11 +317,11 @@ impl Planner {
         let moving = self.posture.moves().iter().position(|m| m.module == r.source);
         let track = moving.and_then(|i| self.tracks.get_mut(i)).filter(|_| r.axis == axis);
         match (track, posture_param) {
-            (Some(t), _) if r.write && Some(r.param) == param("accel_limit") => {
+            (Some(t), _) if r.write && r.param == param::ACCEL_LIMIT => {
                 *pending &= !ACCEL_BIT;
                 t.accel = Some(r.value);
             }
-            (Some(t), _) if !r.write && Some(r.param) == param("speed_limit") => {
+            (Some(t), _) if !r.write && r.param == param::SPEED_LIMIT => {
                 *pending &= !SPEED_BIT;
                 t.speed_limit = Some(r.value);
             }
@@ -486,9 +479,9 @@ fn request(posture: &Posture, axis: Axis, module: ModuleId, bit: u8) -> Option<M
     let (axis, param, op) = match bit {
         ACCEL_BIT => {
             let m = posture.moves().iter().find(|m| m.module == module)?;
-            (axis, param("accel_limit")?, ParamOp::Write(m.accel))
+            (axis, param::ACCEL_LIMIT, ParamOp::Write(m.accel))
         }
-        SPEED_BIT => (axis, param("speed_limit")?, ParamOp::Read),
+        SPEED_BIT => (axis, param::SPEED_LIMIT, ParamOp::Read),
         _ => {
             let &(role, id, value) = posture.params().get(usize::try_from(bit.trailing_zeros()).ok()?)?;
             (physical(axis, role), id, ParamOp::Write(value))
@@ -525,7 +518,7 @@ mod tests {
         posture.push(Move { module: module(2), target: 0.5, speed: SPEED, accel: 3.0 }).unwrap();
         posture.push(Move { module: module(1), target: 0.3, speed: SPEED, accel: 1.0 }).unwrap();
         let mut p = Planner::new();
-        posture.set_param(Axis::Pitch, param("governor_gain").unwrap(), 10.0).unwrap();
+        posture.set_param(Axis::Pitch, param::GOVERNOR_GAIN, 10.0).unwrap();
         p.start(posture, 3, Lie::Upright);
         p
     }
@@ -641,8 +634,8 @@ mod tests {
     #[test]
     fn the_configuration_is_spread_over_periods() {
         let mut posture = Posture::new();
-        for name in ["governor_gain", "spd_kp_min", "spd_kp_max"] {
-            posture.set_param(Axis::Pitch, param(name).unwrap(), 1.0).unwrap();
+        for id in [param::GOVERNOR_GAIN, param::SPD_KP_MIN, param::SPD_KP_MAX] {
+            posture.set_param(Axis::Pitch, id, 1.0).unwrap();
         }
         posture.push(Move { module: module(1), target: 0.3, speed: SPEED, accel: 1.0 }).unwrap();
         let mut p = Planner::new();
@@ -683,7 +676,7 @@ mod tests {
         let mut p = planner();
         let _ = period(&mut p, 0.0, &joints);
         let status = ParamStatus::OutOfRange;
-        let param = param("accel_limit").unwrap();
+        let param = param::ACCEL_LIMIT;
         p.on_param_response(&ParamResponse {
             source: module(1),
             axis: Axis::Pitch,

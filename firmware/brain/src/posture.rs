@@ -84,7 +84,7 @@ impl Posture {
         if !value.is_finite() {
             return Err(PostureError::NotFinite);
         }
-        if axis == Axis::Pitch && snake_joint::PARAMS.iter().any(|p| p.id == id && p.name == "accel_limit") {
+        if axis == Axis::Pitch && id == snake_joint::param::ACCEL_LIMIT {
             return Err(PostureError::AccelIsPerMove);
         }
         match self.params.iter_mut().find(|(a, p, _)| (*a, *p) == (axis, id)) {

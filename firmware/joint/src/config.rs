@@ -23,7 +23,14 @@ pub enum ParamError {
 }
 
 macro_rules! params {
-    ($($(#[$doc:meta])* $id:literal $field:ident : $unit:literal, $min:expr, $max:expr, $default:expr;)+) => {
+    ($($(#[$doc:meta])* $id:literal $field:ident $konst:ident : $unit:literal, $min:expr, $max:expr, $default:expr;)+) => {
+        /// Every parameter's bus id, by name: what the brain and the hosts address a joint's
+        /// parameters with, checked by the compiler instead of looked up by string.
+        pub mod param {
+            use snake_protocol::ParamId;
+            $($(#[$doc])* pub const $konst: ParamId = ParamId($id);)+
+        }
+
         /// Every parameter of one joint, in SI units.
         #[derive(Clone, Copy, Debug, PartialEq)]
         pub struct JointConfig {
@@ -79,83 +86,83 @@ macro_rules! params {
 
 params! {
     /// Largest motor torque: 6.5 N m (thesis table 3.1, `snake_protocol::limits`).
-    0 torque_limit: "N m", 0.0, 10.0, THESIS.torque;
+    0 torque_limit TORQUE_LIMIT: "N m", 0.0, 10.0, THESIS.torque;
     /// Largest joint speed: 65 deg/s (table 3.1).
-    1 speed_limit: "rad/s", 0.01, 3.0, THESIS.speed();
+    1 speed_limit SPEED_LIMIT: "rad/s", 0.01, 3.0, THESIS.speed();
     /// Range end: ±42.5 deg (table 3.1).
-    2 range: "rad", 0.01, 1.5, THESIS.range();
+    2 range RANGE: "rad", 0.01, 1.5, THESIS.range();
     /// Deceleration the soft range limit plans with: the joint brakes to stop at the range end.
-    3 range_decel: "rad/s^2", 0.1, 1000.0, 20.0;
+    3 range_decel RANGE_DECEL: "rad/s^2", 0.1, 1000.0, 20.0;
     /// Shaper acceleration; 0 turns the shaper off (setpoints step).
-    4 accel_limit: "rad/s^2", 0.0, 200.0, 4.0;
+    4 accel_limit ACCEL_LIMIT: "rad/s^2", 0.0, 200.0, 4.0;
     /// Position loop P gain at large error (eq. 5.1 Gmin).
-    5 pos_kp_min: "1/s", 0.0, 200.0, 10.0;
+    5 pos_kp_min POS_KP_MIN: "1/s", 0.0, 200.0, 10.0;
     /// Position loop P gain at zero error (eq. 5.1 Gmax).
-    6 pos_kp_max: "1/s", 0.0, 200.0, 20.0;
+    6 pos_kp_max POS_KP_MAX: "1/s", 0.0, 200.0, 20.0;
     /// Position loop I gain at large error.
-    7 pos_ki_min: "1/s^2", 0.0, 500.0, 0.0;
+    7 pos_ki_min POS_KI_MIN: "1/s^2", 0.0, 500.0, 0.0;
     /// Position loop I gain at zero error.
-    8 pos_ki_max: "1/s^2", 0.0, 500.0, 10.0;
+    8 pos_ki_max POS_KI_MAX: "1/s^2", 0.0, 500.0, 10.0;
     /// Position schedule sensitivity K.
-    9 pos_sched_k: "1/rad", 0.0, 1000.0, 20.0;
+    9 pos_sched_k POS_SCHED_K: "1/rad", 0.0, 1000.0, 20.0;
     /// Position schedule saturation c.
-    10 pos_sched_c: "", 0.0, 20.0, 2.0;
+    10 pos_sched_c POS_SCHED_C: "", 0.0, 20.0, 2.0;
     /// Position loop D gain on the measured speed (small, unscheduled).
-    11 pos_kd: "", 0.0, 1.0, 0.0;
+    11 pos_kd POS_KD: "", 0.0, 1.0, 0.0;
     /// Speed loop P gain at large error.
-    12 spd_kp_min: "N m s/rad", 0.0, 50.0, 2.0;
+    12 spd_kp_min SPD_KP_MIN: "N m s/rad", 0.0, 50.0, 2.0;
     /// Speed loop P gain at zero error.
-    13 spd_kp_max: "N m s/rad", 0.0, 50.0, 4.0;
+    13 spd_kp_max SPD_KP_MAX: "N m s/rad", 0.0, 50.0, 4.0;
     /// Speed loop I gain at large error.
-    14 spd_ki_min: "N m/rad", 0.0, 500.0, 10.0;
+    14 spd_ki_min SPD_KI_MIN: "N m/rad", 0.0, 500.0, 10.0;
     /// Speed loop I gain at zero error.
-    15 spd_ki_max: "N m/rad", 0.0, 500.0, 40.0;
+    15 spd_ki_max SPD_KI_MAX: "N m/rad", 0.0, 500.0, 40.0;
     /// Speed schedule sensitivity K.
-    16 spd_sched_k: "s/rad", 0.0, 1000.0, 4.0;
+    16 spd_sched_k SPD_SCHED_K: "s/rad", 0.0, 1000.0, 4.0;
     /// Speed schedule saturation c.
-    17 spd_sched_c: "", 0.0, 20.0, 2.0;
+    17 spd_sched_c SPD_SCHED_C: "", 0.0, 20.0, 2.0;
     /// Speed loop D gain on the filtered acceleration (small, unscheduled).
-    18 spd_kd: "N m s^2/rad", 0.0, 1.0, 0.002;
+    18 spd_kd SPD_KD: "N m s^2/rad", 0.0, 1.0, 0.002;
     /// Cutoff of the low-pass on the differentiated speed.
-    19 accel_lpf_hz: "Hz", 1.0, 1000.0, 30.0;
+    19 accel_lpf_hz ACCEL_LPF_HZ: "Hz", 1.0, 1000.0, 30.0;
     /// Notch centre frequency; 0 turns the notch off.
-    20 notch_hz: "Hz", 0.0, 5000.0, 0.0;
+    20 notch_hz NOTCH_HZ: "Hz", 0.0, 5000.0, 0.0;
     /// Notch -3 dB bandwidth.
-    21 notch_width_hz: "Hz", 0.1, 5000.0, 10.0;
+    21 notch_width_hz NOTCH_WIDTH_HZ: "Hz", 0.1, 5000.0, 10.0;
     /// Command watchdog: no valid command for this long while enabled turns torque off; 0 = off.
-    22 watchdog_s: "s", 0.0, 10.0, 0.03;
+    22 watchdog_s WATCHDOG_S: "s", 0.0, 10.0, 0.03;
     /// Stuck detection: torque above this, with the joint slower than `stuck_speed` ...
-    23 stuck_torque: "N m", 0.0, 10.0, 1.0;
+    23 stuck_torque STUCK_TORQUE: "N m", 0.0, 10.0, 1.0;
     /// ... and, in Position mode, the reference travelling more than this during the push ...
-    24 stuck_travel: "rad", 0.0, 0.2, 0.5 * DEG;
+    24 stuck_travel STUCK_TRAVEL: "rad", 0.0, 0.2, 0.5 * DEG;
     /// ... or the Position-mode error above this ...
-    25 stuck_error: "rad", 0.0, 1.0, 2.0 * DEG;
+    25 stuck_error STUCK_ERROR: "rad", 0.0, 1.0, 2.0 * DEG;
     /// ... for this long.
-    26 stuck_s: "s", 0.001, 5.0, 0.04;
+    26 stuck_s STUCK_S: "s", 0.001, 5.0, 0.04;
     /// Unpowered detection: commanded torque above this ...
-    27 unpowered_torque: "N m", 0.0, 10.0, 0.5;
+    27 unpowered_torque UNPOWERED_TORQUE: "N m", 0.0, 10.0, 0.5;
     /// ... with current below this fraction of the expected current ...
-    28 unpowered_ratio: "", 0.0, 1.0, 0.2;
+    28 unpowered_ratio UNPOWERED_RATIO: "", 0.0, 1.0, 0.2;
     /// ... for this long.
-    29 unpowered_s: "s", 0.001, 5.0, 0.04;
+    29 unpowered_s UNPOWERED_S: "s", 0.001, 5.0, 0.04;
     /// Motor torque constant, for the expected current.
-    30 torque_constant: "N m/A", 0.001, 100.0, 0.5;
+    30 torque_constant TORQUE_CONSTANT: "N m/A", 0.001, 100.0, 0.5;
     /// Over-speed fault above this multiple of the speed limit.
-    31 overspeed_factor: "", 1.0, 10.0, 1.5;
+    31 overspeed_factor OVERSPEED_FACTOR: "", 1.0, 10.0, 1.5;
     /// Out-of-range fault this far beyond the range end.
-    32 range_margin: "rad", 0.0, 0.5, 3.0 * DEG;
+    32 range_margin RANGE_MARGIN: "rad", 0.0, 0.5, 3.0 * DEG;
     /// Consecutive invalid sensor readings that raise a sensor fault.
-    33 sensor_invalid_ticks: "", 1.0, 1000.0, 3.0;
+    33 sensor_invalid_ticks SENSOR_INVALID_TICKS: "", 1.0, 1000.0, 3.0;
     /// Feed-forward of the shaped speed: the joint's own viscous damping (thesis table 3.2).
-    34 damping_ff: "N m s/rad", 0.0, 20.0, 1.1;
+    34 damping_ff DAMPING_FF: "N m s/rad", 0.0, 20.0, 1.1;
     /// Feed-forward of the shaped acceleration: the inertia the joint moves (posture dependent).
-    35 inertia_ff: "kg m^2", 0.0, 10.0, 0.0;
+    35 inertia_ff INERTIA_FF: "kg m^2", 0.0, 10.0, 0.0;
     /// Gain of the limiter's speed governor: the torque available falls by this much per rad/s
     /// of speed towards the ceiling (like a motor's torque-speed line). Keep it below J/dt for a
     /// smooth limit: the default suits J >= 0.05 kg m² at 200 Hz.
-    36 governor_gain: "N m s/rad", 0.1, 1000.0, 10.0;
+    36 governor_gain GOVERNOR_GAIN: "N m s/rad", 0.1, 1000.0, 10.0;
     /// Stuck detection: the measured speed below which the joint counts as not moving.
-    37 stuck_speed: "rad/s", 0.0, 1.0, 0.02;
+    37 stuck_speed STUCK_SPEED: "rad/s", 0.0, 1.0, 0.02;
 }
 
 const DEG: f32 = core::f32::consts::PI / 180.0;

@@ -47,7 +47,7 @@ pub mod shaper;
 #[cfg(test)]
 mod tests;
 
-pub use config::{JointConfig, PARAMS, ParamError, ParamInfo};
+pub use config::{JointConfig, PARAMS, ParamError, ParamInfo, param};
 pub use joint::{Command, CommandError, Joint, Output, Sensor};
 pub use limiter::{Limited, Limits};
 pub use node::{Counters, Node, NodeConfig, PARAM_SET_BYTES, STATE_LEAD_TICKS, TX_QUEUE};
