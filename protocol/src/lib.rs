@@ -66,6 +66,7 @@ pub mod layout;
 pub mod limits;
 mod message;
 pub mod plant;
+mod queue;
 mod signals;
 pub mod transfer;
 pub mod units;
@@ -83,4 +84,5 @@ pub use message::{
     BodyState, Command, EStop, FaultReport, GROUP_SIZE, GroupIndex, GroupTorque, Heartbeat, JointState,
     Message, NodeCommand, ParamId, ParamOp, ParamRequest, ParamResponse, ParamStatus, Setpoint, Sync,
 };
+pub use queue::TxQueue;
 pub use signals::{SignalValue, Signals};

@@ -1,13 +1,13 @@
 //! The brain's state machine.
 
-use heapless::{Deque, Vec};
+use heapless::Vec;
 use snake_policy::{Policy, PolicyKey, Scratch};
 use snake_protocol::auth::RobotSecret;
 use snake_protocol::transfer::{Reassembler, TransferKind};
 use snake_protocol::units::{Fixed16, Torque};
 use snake_protocol::{
     Axis, AxisMask, ClassicFrame, Command, Destination, Fault, FaultSet, Heartbeat, Message, Mode, ModuleId,
-    NodeCommand, NodeState, Setpoint, Source, Sync,
+    NodeCommand, NodeState, Setpoint, Source, Sync, TxQueue,
 };
 
 use crate::body::BodyGeometry;
@@ -100,7 +100,7 @@ pub struct Brain<const BLOB: usize = POLICY_BLOB_BYTES> {
     pub(crate) bodies: Vec<BodyView, { MAX_JOINTS + 1 }>,
     pub(crate) period: u32,
     pub(crate) observed: Observed,
-    tx: Deque<ClassicFrame, TX_QUEUE>,
+    tx: TxQueue<TX_QUEUE>,
     /// The torques the policy commanded last period (in the upright robot's sense), its
     /// previous-torque input (zero after a serpenoid period: the brain then sent no torque).
     pub(crate) sent: Vec<Torque, { snake_policy::MAX_ACTIONS }>,
@@ -148,7 +148,7 @@ impl<const BLOB: usize> Brain<BLOB> {
             bodies,
             period: 0,
             observed: Observed::default(),
-            tx: Deque::new(),
+            tx: TxQueue::new(),
             sent: Vec::new(),
             torque_mode: false,
             scratch: Scratch::new(),
@@ -171,7 +171,7 @@ impl<const BLOB: usize> Brain<BLOB> {
 
     /// What went wrong so far.
     pub fn observed(&self) -> Observed {
-        Observed { sessions: self.sessions.counts, ..self.observed }
+        Observed { sessions: self.sessions.counts, tx_dropped: self.tx.dropped(), ..self.observed }
     }
 
     /// Handles one robot-bus frame.
@@ -215,8 +215,8 @@ impl<const BLOB: usize> Brain<BLOB> {
             }
             Message::ParamResponse(r) => self.planner.on_param_response(&r),
             Message::Auth(a) => {
-                let Self { sessions, tx, observed, now_s, .. } = self;
-                sessions.on_auth(&a, *now_s, &mut |msg| push(tx, observed, msg));
+                let Self { sessions, tx, now_s, .. } = self;
+                sessions.on_auth(&a, *now_s, &mut |msg| tx.push(&msg));
             }
             Message::TransferControl(c) if c.dest() == Destination::All => self.on_transfer_control(&c),
             Message::TransferData(d) if d.dest == Destination::All => self.on_transfer_data(&d),
@@ -280,9 +280,9 @@ impl<const BLOB: usize> Brain<BLOB> {
             }
         }
         self.observed.lost = self.observed.lost.saturating_add(lost);
-        let Self { planner, joints, tx, observed, sessions, .. } = self;
-        planner.on_period(t, joints, &mut |msg| route(sessions, tx, observed, t, msg));
-        sessions.on_period(t, &mut |msg| push(tx, observed, msg));
+        let Self { planner, joints, tx, sessions, .. } = self;
+        planner.on_period(t, joints, &mut |msg| route(sessions, tx, t, msg));
+        sessions.on_period(t, &mut |msg| tx.push(&msg));
         self.period = self.period.wrapping_add(1);
     }
 
@@ -455,19 +455,19 @@ impl<const BLOB: usize> Brain<BLOB> {
                     .saturating_add(self.observed.policy_refused)
                     .saturating_add(self.observed.transfers_failed),
             ),
-            bus_errors: saturate(self.observed.tx_dropped),
+            bus_errors: saturate(self.tx.dropped()),
         }));
     }
 
     /// The next frame to send.
     #[must_use]
     pub fn poll_transmit(&mut self) -> Option<ClassicFrame> {
-        self.tx.pop_front()
+        self.tx.pop()
     }
 
     pub(crate) fn send(&mut self, msg: Message) {
         let now_s = self.now_s;
-        route(&mut self.sessions, &mut self.tx, &mut self.observed, now_s, msg);
+        route(&mut self.sessions, &mut self.tx, now_s, msg);
     }
 
     /// Runs `posture` on the posture axis (pitch, upright) from the next period on (the planner's
@@ -497,23 +497,11 @@ impl<const BLOB: usize> Brain<BLOB> {
 }
 
 /// Queues `msg`, through its modules' configuration sessions if a node takes it only inside one.
-fn route(
-    sessions: &mut Sessions,
-    tx: &mut Deque<ClassicFrame, TX_QUEUE>,
-    observed: &mut Observed,
-    now_s: f32,
-    msg: Message,
-) {
+fn route(sessions: &mut Sessions, tx: &mut TxQueue<TX_QUEUE>, now_s: f32, msg: Message) {
     if gated(&msg) {
-        sessions.submit(msg, now_s, &mut |m| push(tx, observed, m));
+        sessions.submit(msg, now_s, &mut |m| tx.push(&m));
     } else {
-        push(tx, observed, msg);
-    }
-}
-
-fn push(tx: &mut Deque<ClassicFrame, TX_QUEUE>, observed: &mut Observed, msg: Message) {
-    if tx.push_back(msg.encode()).is_err() {
-        observed.tx_dropped = observed.tx_dropped.saturating_add(1);
+        tx.push(&msg);
     }
 }
 

@@ -8,14 +8,13 @@
 //! the brain just before its next sync, a heartbeat on a timer, and a fault frame whenever a joint's
 //! latched faults change.
 
-use heapless::Deque;
 use snake_protocol::auth::{Auth, ModuleSecret};
 use snake_protocol::transfer::{self, ParamSet, Reassembler, TransferKind};
 use snake_protocol::units::Fixed16;
 use snake_protocol::{
     Axis, CanId, ClassicFrame, Command as BusCommand, Destination, EStop, Fault, FaultReport, FaultSet,
     Function, GroupIndex, GroupTorque, Heartbeat, JointState, Message, Mode, ModuleId, NodeCommand,
-    NodeState, ParamOp, ParamRequest, ParamResponse, ParamStatus, Setpoint, Source,
+    NodeState, ParamOp, ParamRequest, ParamResponse, ParamStatus, Setpoint, Source, TxQueue,
 };
 
 use crate::config::{JointConfig, ParamError};
@@ -55,7 +54,7 @@ pub struct NodeConfig {
 pub struct Counters {
     /// Frames for this node that failed to decode or carried values it cannot take.
     pub rejected: u16,
-    /// Frames it could not queue for sending.
+    /// Frames it could not queue for sending (saturating at `u16::MAX`).
     pub tx_dropped: u16,
 }
 
@@ -84,7 +83,7 @@ pub struct Node {
     ticks: u32,
     heartbeat_elapsed: f32,
     counters: Counters,
-    tx: Deque<ClassicFrame, TX_QUEUE>,
+    tx: TxQueue<TX_QUEUE>,
     transfer: Reassembler<PARAM_SET_BYTES>,
     session: Session,
 }
@@ -107,7 +106,7 @@ impl Node {
             ticks: 0,
             heartbeat_elapsed: 0.0,
             counters: Counters::default(),
-            tx: Deque::new(),
+            tx: TxQueue::new(),
             transfer: Reassembler::new(Source::Module(config.id), &[TransferKind::ParamSet]),
             session: Session::new(config.id, config.secret, config.boot_salt),
         }
@@ -152,13 +151,13 @@ impl Node {
 
     /// What the node refused or lost.
     pub fn counters(&self) -> Counters {
-        self.counters
+        Counters { tx_dropped: u16::try_from(self.tx.dropped()).unwrap_or(u16::MAX), ..self.counters }
     }
 
     /// The next frame to send, oldest first.
     #[must_use]
     pub fn poll_transmit(&mut self) -> Option<ClassicFrame> {
-        self.tx.pop_front()
+        self.tx.pop()
     }
 
     /// Handles one frame from the robot bus.
@@ -452,14 +451,12 @@ impl Node {
             modes: [self.yaw.joint.mode(), self.pitch.joint.mode()],
             uptime_s: (self.ticks as f32 * self.config.dt) as u32 as u16,
             rejected: self.counters.rejected,
-            bus_errors: self.counters.tx_dropped,
+            bus_errors: self.counters().tx_dropped,
         }
     }
 
     fn send(&mut self, msg: Message) {
-        if self.tx.push_back(msg.encode()).is_err() {
-            self.counters.tx_dropped = self.counters.tx_dropped.saturating_add(1);
-        }
+        self.tx.push(&msg);
     }
 }
 
