@@ -11,8 +11,9 @@ if ! command -v qemu-system-arm >/dev/null; then
 fi
 
 # The x86 side: the host builds reproduce firmware/policy/golden/expected.txt and
-# firmware/joint/golden/tick.txt.
-cargo test --quiet -p snake-tests --test goldens golden_bits
+# firmware/joint/golden/tick.txt (release: the test step's build, where a debug one would build the
+# simulator again).
+cargo test --release --quiet -p snake-tests --test goldens golden_bits
 
 out=$(mktemp)
 trap 'rm -f "$out"' EXIT
