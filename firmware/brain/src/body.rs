@@ -155,9 +155,9 @@ impl BodyGeometry {
             poses = next;
             // The joint pushed the moved side into the ground, which lifts the body on it: the
             // first turn, if there is one, is the joint's doing; any after it is the body falling.
-            let mut pushed = self.shape(&head, &poses).lowest() < -TOUCH;
-            let mut fall = 0.0;
             let mut shape = self.shape(&head, &poses);
+            let mut pushed = shape.lowest() < -TOUCH;
+            let mut fall = 0.0;
             for _ in 0..2 * MAX_BODY {
                 head = Isometry3::translation(0.0, 0.0, -shape.lowest()) * head;
                 shape = self.shape(&head, &poses);
@@ -215,11 +215,7 @@ impl Shape {
     /// on the end of those wheels nearer it, towards it, until another axle touches, and its angle.
     fn tip(&self) -> Option<(Isometry3<f32>, f32)> {
         let lowest = self.lowest();
-        let (first, last) = self
-            .axles
-            .iter()
-            .filter(|a| a[1] - lowest < TOUCH)
-            .fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), a| (lo.min(a[0]), hi.max(a[0])));
+        let (first, last) = self.support();
         let (toward, end) = if self.com > last {
             (1.0, last)
         } else if self.com < first {
@@ -244,12 +240,16 @@ impl Shape {
         Some((pivot * turn * pivot.inverse(), turn.angle()))
     }
 
-    /// How far inside the span of the wheels on the ground (the lowest) the centre of mass lies, m.
-    fn margin(&self) -> f32 {
+    /// The span along x of the wheels on the ground (the lowest): its two ends.
+    fn support(&self) -> (f32, f32) {
         let low = self.lowest();
         let touching = self.axles.iter().filter(|a| a[1] - low < TOUCH).map(|a| a[0]);
-        let (lo, hi) =
-            touching.fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), x| (lo.min(x), hi.max(x)));
+        touching.fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), x| (lo.min(x), hi.max(x)))
+    }
+
+    /// How far inside the span of the wheels on the ground the centre of mass lies, m.
+    fn margin(&self) -> f32 {
+        let (lo, hi) = self.support();
         (self.com - lo).min(hi - self.com)
     }
 }
