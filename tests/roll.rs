@@ -59,7 +59,7 @@ fn knock_over(at_s: f64) -> Knocked {
     assert_eq!(sil.brain().lie(), Lie::Upright);
     let rolled_at = sil.sim().time();
 
-    let gait = snake_sil::lockstep::brain_gait(&sil.config().gait);
+    let gait = sil.config().gait;
     let joints = sil.sim().spec().joints();
     let (mut peak_torque, mut peak_rate) = ([0.0f32; 2], [0.0f32; 2]);
     // The last 10 ms of angles: the rate is the change over them, as the posture figures take it.
@@ -114,7 +114,7 @@ fn knock_over(at_s: f64) -> Knocked {
         upright_speed,
         side_speed,
         correlation: fit.iter().map(|f| f.0 / (f.1 * f.2).sqrt()).collect(),
-        swing: fit.iter().map(|f| (f.4 - f.3) / (2.0 * gait.amplitude)).collect(),
+        swing: fit.iter().map(|f| (f.4 - f.3) / (2.0 * gait.amplitude_deg.to_radians())).collect(),
         straight,
         rolls,
         peak_torque,

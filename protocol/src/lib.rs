@@ -61,6 +61,7 @@ mod enums;
 mod error;
 pub mod fault;
 mod frame;
+pub mod gait;
 mod id;
 pub mod layout;
 pub mod limits;

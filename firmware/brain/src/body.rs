@@ -20,7 +20,7 @@
 use heapless::Vec;
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 
-use crate::brain::MAX_JOINTS;
+use crate::MAX_JOINTS;
 use crate::posture::Move;
 
 /// Most modules: one more than joints.

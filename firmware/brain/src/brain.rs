@@ -1,27 +1,26 @@
 //! The brain's state machine.
 
 use heapless::Vec;
-use snake_policy::{Policy, PolicyKey, Scratch};
+use snake_policy::{BlobError, Policy, PolicyKey};
 use snake_protocol::auth::RobotSecret;
-use snake_protocol::transfer::{Reassembler, TransferKind};
-use snake_protocol::units::{Fixed16, Torque};
+use snake_protocol::gait::Serpenoid;
 use snake_protocol::{
-    Axis, AxisMask, ClassicFrame, Command, Destination, Fault, FaultSet, Heartbeat, Message, Mode, ModuleId,
-    NodeCommand, NodeState, Setpoint, Source, Sync, TxQueue,
+    AxisMask, ClassicFrame, Command, Destination, Fault, FaultSet, Heartbeat, Message, Mode, ModuleId,
+    NodeState, Source, Sync, TxQueue,
 };
 
+use crate::MAX_JOINTS;
 use crate::body::BodyGeometry;
+use crate::loader::Loader;
+use crate::messages::{position, to_all, to_module};
 use crate::planner::Planner;
-use crate::policy_gait::{Fallback, POLICY_BLOB_BYTES};
+use crate::policy_gait::{Fallback, POLICY_BLOB_BYTES, PolicyGait};
 use crate::posture::{Posture, PostureError};
 use crate::roles::{Lie, mean_roll};
-use crate::serpenoid::Serpenoid;
 use crate::sessions::{SessionCounts, Sessions, gated};
 use crate::steering::{Steerer, Steering};
-use crate::view::{BodyView, Heard, JointView};
+use crate::view::{BodyView, Heard, JointView, Readings};
 
-/// Most joint modules a brain drives (a 63-module robot).
-pub const MAX_JOINTS: usize = 62;
 /// Control periods between the brain's heartbeats (10 Hz at a 100 Hz control rate).
 const HEARTBEAT_PERIODS: u32 = 10;
 /// Frames the brain can hold for sending: a full period of setpoints and more.
@@ -95,21 +94,16 @@ pub struct Observed {
 /// loads one from flash: every transfer is then refused as too large).
 #[derive(Debug)]
 pub struct Brain<const BLOB: usize = POLICY_BLOB_BYTES> {
-    pub(crate) config: BrainConfig,
-    pub(crate) joints: Vec<JointView, MAX_JOINTS>,
-    pub(crate) bodies: Vec<BodyView, { MAX_JOINTS + 1 }>,
-    pub(crate) period: u32,
-    pub(crate) observed: Observed,
+    config: BrainConfig,
+    joints: Vec<JointView, MAX_JOINTS>,
+    bodies: Vec<BodyView, { MAX_JOINTS + 1 }>,
+    period: u32,
+    observed: Observed,
     tx: TxQueue<TX_QUEUE>,
-    /// The torques the policy commanded last period (in the upright robot's sense), its
-    /// previous-torque input (zero after a serpenoid period: the brain then sent no torque).
-    pub(crate) sent: Vec<Torque, { snake_policy::MAX_ACTIONS }>,
-    /// Whether the last period's gait commands were the policy's (the gait axis is in Torque mode).
-    pub(crate) torque_mode: bool,
-    pub(crate) scratch: Scratch,
-    pub(crate) inbox: Reassembler<BLOB>,
-    /// A policy blob arrived complete and waits for [`Brain::load_received`].
-    pub(crate) received: bool,
+    /// The learned gait source's memory.
+    policy: PolicyGait,
+    /// Where its policy comes from.
+    loader: Loader<BLOB>,
     /// The posture axis's planner.
     planner: Planner,
     /// Which face is down, so which axis takes the gait.
@@ -149,11 +143,8 @@ impl<const BLOB: usize> Brain<BLOB> {
             period: 0,
             observed: Observed::default(),
             tx: TxQueue::new(),
-            sent: Vec::new(),
-            torque_mode: false,
-            scratch: Scratch::new(),
-            inbox: Reassembler::new(Source::Brain, &[TransferKind::PolicyBlob]),
-            received: false,
+            policy: PolicyGait::new(),
+            loader: Loader::new(config.policy_key, config.modules),
             planner: Planner::new(),
             lie: Lie::Upright,
             ramp: None,
@@ -164,6 +155,17 @@ impl<const BLOB: usize> Brain<BLOB> {
         }
     }
 
+    /// How it runs.
+    pub fn config(&self) -> &BrainConfig {
+        &self.config
+    }
+
+    /// The torques the policy commanded last period, in the upright robot's sense.
+    #[cfg(test)]
+    pub(crate) fn previous_torques(&self) -> &[snake_protocol::units::Torque] {
+        self.policy.sent()
+    }
+
     /// What the brain knows of each joint module, module 1 first.
     pub fn joints(&self) -> &[JointView] {
         &self.joints
@@ -171,7 +173,15 @@ impl<const BLOB: usize> Brain<BLOB> {
 
     /// What went wrong so far.
     pub fn observed(&self) -> Observed {
-        Observed { sessions: self.sessions.counts, tx_dropped: self.tx.dropped(), ..self.observed }
+        let loader = &self.loader;
+        Observed {
+            sessions: self.sessions.counts,
+            tx_dropped: self.tx.dropped(),
+            policy_refused: loader.refused,
+            last_refusal: loader.last_refusal,
+            transfers_failed: loader.transfers_failed,
+            ..self.observed
+        }
     }
 
     /// Handles one robot-bus frame.
@@ -218,8 +228,14 @@ impl<const BLOB: usize> Brain<BLOB> {
                 let Self { sessions, tx, now_s, .. } = self;
                 sessions.on_auth(&a, *now_s, &mut |msg| tx.push(&msg));
             }
-            Message::TransferControl(c) if c.dest() == Destination::All => self.on_transfer_control(&c),
-            Message::TransferData(d) if d.dest == Destination::All => self.on_transfer_data(&d),
+            Message::TransferControl(c) if c.dest() == Destination::All => {
+                let Self { loader, sessions, tx, now_s, .. } = self;
+                loader.on_control(&c, &mut |msg| route(sessions, tx, *now_s, msg));
+            }
+            Message::TransferData(d) if d.dest == Destination::All => {
+                let Self { loader, sessions, tx, now_s, .. } = self;
+                loader.on_data(&d, &mut |msg| route(sessions, tx, *now_s, msg));
+            }
             _ => {}
         }
     }
@@ -243,10 +259,7 @@ impl<const BLOB: usize> Brain<BLOB> {
         self.now_s = t;
         let rolled = self.update_lie(t);
         if self.period == 0 {
-            self.send(Message::NodeCommand(NodeCommand {
-                dest: Destination::All,
-                command: Command::ClearFaults(AxisMask::BOTH),
-            }));
+            self.send(to_all(Command::ClearFaults(AxisMask::BOTH)));
             // Always: the nodes may have kept another gait axis from before the brain's restart.
             self.send_gait_axis();
             self.hold_straight();
@@ -262,8 +275,18 @@ impl<const BLOB: usize> Brain<BLOB> {
         if self.period.is_multiple_of(HEARTBEAT_PERIODS) {
             self.heartbeat();
         }
-        match policy.map(|p| self.policy_torques(p)) {
-            Some(Ok(torques)) => self.send_torques(&torques, rolled),
+        let readings = Readings {
+            modules: self.config.modules,
+            joints: &self.joints,
+            bodies: &self.bodies,
+            period: self.period,
+            lie: self.lie,
+        };
+        match policy.map(|p| self.policy.torques(p, &readings)) {
+            Some(Ok(torques)) => {
+                let Self { policy, sessions, tx, .. } = self;
+                policy.send(&torques, &readings, rolled, &mut |msg| route(sessions, tx, t, msg));
+            }
             Some(Err(why)) => {
                 self.observed.fallbacks = self.observed.fallbacks.saturating_add(1);
                 self.observed.last_fallback = Some(why);
@@ -316,15 +339,14 @@ impl<const BLOB: usize> Brain<BLOB> {
                 self.send(position(m, axis, sign * target, 0.0));
             }
         }
-        self.sent.clear();
-        self.torque_mode = false;
+        self.policy.stand_down();
     }
 
     /// The steering's joint offset for this period, from the mean of the fresh body states (the
     /// centre of mass: the modules weigh the same); without fresh ones the offset holds. A gait
     /// that does not undulate does not steer: its offset would only bend the standing body.
     fn steer(&mut self, t: f32) -> f32 {
-        let Some(steering) = self.config.steering.filter(|_| self.config.gait.amplitude != 0.0) else {
+        let Some(steering) = self.config.steering.filter(|_| self.config.gait.undulates()) else {
             return 0.0;
         };
         let period = self.period;
@@ -360,17 +382,13 @@ impl<const BLOB: usize> Brain<BLOB> {
         } else {
             self.observed.swaps = self.observed.swaps.saturating_add(1);
             if let Some(axes) = self.planner.on_roll() {
-                self.send(Message::NodeCommand(NodeCommand {
-                    dest: Destination::All,
-                    command: Command::LoadDefaults(axes),
-                }));
+                self.send(to_all(Command::LoadDefaults(axes)));
             }
         }
         self.start_ramp(t, RAMP_S);
         // The policy's switch setpoints go to the new gait axis; its previous torques were the
         // old axis's.
-        self.torque_mode = false;
-        self.sent.clear();
+        self.policy.stand_down();
         true
     }
 
@@ -391,25 +409,19 @@ impl<const BLOB: usize> Brain<BLOB> {
                 }
             }
             if let Some(axes) = AxisMask::of(whipped[0], whipped[1]) {
-                self.send(Message::NodeCommand(NodeCommand {
-                    dest: Destination::Module(m),
-                    command: Command::ClearFaults(axes),
-                }));
+                self.send(to_module(m, Command::ClearFaults(axes)));
             }
         }
         if cleared > 0 {
             self.observed.fall_clears = self.observed.fall_clears.saturating_add(cleared);
             self.hold_straight();
             // Re-enables the gait axis in Torque mode with the policy's switch setpoints.
-            self.torque_mode = false;
+            self.policy.reenable();
         }
     }
 
     fn send_gait_axis(&mut self) {
-        self.send(Message::NodeCommand(NodeCommand {
-            dest: Destination::All,
-            command: Command::SetGaitAxis(self.lie.gait_axis()),
-        }));
+        self.send(to_all(Command::SetGaitAxis(self.lie.gait_axis())));
     }
 
     /// Puts every joint of the posture axis in Position mode at 0: each joint plans its shaped
@@ -423,11 +435,9 @@ impl<const BLOB: usize> Brain<BLOB> {
         }
     }
 
-    /// Whether joint `j`'s `axis` takes commands: not while it reports a latched fault. A faulted
-    /// joint refuses every setpoint until its faults are cleared; sending them anyway only loads
-    /// the bus (two unpowered joints of an 11-module robot took it from 48 % to 51 %).
-    pub(crate) fn commandable(&self, j: usize, axis: Axis) -> bool {
-        self.joints.get(j).and_then(|v| v.faults.get(axis.index())).is_none_or(|f| f.is_empty())
+    /// Whether joint `j`'s `axis` takes commands ([`JointView::commandable`]).
+    fn commandable(&self, j: usize, axis: snake_protocol::Axis) -> bool {
+        self.joints.get(j).is_none_or(|v| v.commandable(axis))
     }
 
     /// Which face of the robot is down.
@@ -435,7 +445,7 @@ impl<const BLOB: usize> Brain<BLOB> {
         self.lie
     }
 
-    pub(crate) fn modules(&self) -> impl Iterator<Item = ModuleId> + use<BLOB> {
+    fn modules(&self) -> impl Iterator<Item = ModuleId> + use<BLOB> {
         (1..=self.joints.len() as u8).filter_map(ModuleId::new)
     }
 
@@ -452,8 +462,8 @@ impl<const BLOB: usize> Brain<BLOB> {
             rejected: saturate(
                 self.observed
                     .undecodable
-                    .saturating_add(self.observed.policy_refused)
-                    .saturating_add(self.observed.transfers_failed),
+                    .saturating_add(self.loader.refused)
+                    .saturating_add(self.loader.transfers_failed),
             ),
             bus_errors: saturate(self.tx.dropped()),
         }));
@@ -465,7 +475,7 @@ impl<const BLOB: usize> Brain<BLOB> {
         self.tx.pop()
     }
 
-    pub(crate) fn send(&mut self, msg: Message) {
+    fn send(&mut self, msg: Message) {
         let now_s = self.now_s;
         route(&mut self.sessions, &mut self.tx, now_s, msg);
     }
@@ -494,6 +504,45 @@ impl<const BLOB: usize> Brain<BLOB> {
     pub fn planner(&self) -> &Planner {
         &self.planner
     }
+
+    /// The policy's observation this period, from the robot-bus integers
+    /// (`snake_policy::Layout::observe`), or why there is none.
+    pub fn observation(&self) -> Result<snake_policy::Observation, Fallback> {
+        self.policy.observation(&Readings {
+            modules: self.config.modules,
+            joints: &self.joints,
+            bodies: &self.bodies,
+            period: self.period,
+            lie: self.lie,
+        })
+    }
+
+    /// Checks `blob` (in flash, or anywhere the caller has it): its signature by the brain's
+    /// `policy_key` first, then its format and module count; then unpacks it into `store`
+    /// (`snake_policy::MAX_WEIGHTS` entries always do). A refusal is counted, and leaves `store`
+    /// untouched when the signature is what fails.
+    pub fn load_policy<'w>(&mut self, blob: &[u8], store: &'w mut [i16]) -> Result<Policy<'w>, BlobError> {
+        self.loader.load(blob, store)
+    }
+
+    /// Whether a policy blob arrived complete over the bus and waits for [`Brain::load_received`].
+    pub fn policy_received(&self) -> bool {
+        self.loader.received()
+    }
+
+    /// Loads the blob that arrived over the bus, as [`Brain::load_policy`] does; `None` when none
+    /// waits. Each arrival is loaded once.
+    pub fn load_received<'w>(&mut self, store: &'w mut [i16]) -> Option<Result<Policy<'w>, BlobError>> {
+        self.loader.load_received(store)
+    }
+
+    /// Checks the signature of the blob that arrived over the bus, without loading it, so that a
+    /// caller with a single weight store gives up its running policy only for a blob its key
+    /// signed (then [`Brain::load_received`]); `None` when none waits. A refused blob is counted,
+    /// as [`Brain::load_received`] counts one, and dropped.
+    pub fn check_received(&mut self) -> Option<Result<(), BlobError>> {
+        self.loader.check_received()
+    }
 }
 
 /// Queues `msg`, through its modules' configuration sessions if a node takes it only inside one.
@@ -510,22 +559,10 @@ fn only_overspeed(f: FaultSet) -> bool {
     !f.is_empty() && f.iter().all(|f| f == Fault::OverSpeed)
 }
 
-/// A Position-mode setpoint with a shaper speed limit (0: the joint's own); the target is within
-/// ±3.27 rad by the gait's and the joints' limits, and a larger one saturates (the joint then
-/// refuses it as out of range, and counts it).
-pub(crate) fn position(module: ModuleId, axis: Axis, target: f32, speed: f32) -> Message {
-    Message::Setpoint(Setpoint {
-        dest: Destination::Module(module),
-        axis,
-        mode: Mode::Position,
-        position: Fixed16::saturating_from_si(target).value,
-        speed: Fixed16::saturating_from_si(speed).value,
-        torque: Fixed16::ZERO,
-    })
-}
-
 #[cfg(test)]
 mod tests {
+    use snake_protocol::{Axis, NodeCommand};
+
     use super::*;
 
     fn brain() -> Brain {

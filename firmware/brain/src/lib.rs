@@ -19,11 +19,12 @@
 
 mod body;
 mod brain;
+mod loader;
+mod messages;
 mod planner;
 mod policy_gait;
 mod posture;
 mod roles;
-mod serpenoid;
 mod sessions;
 mod steering;
 mod view;
@@ -31,13 +32,16 @@ mod view;
 #[cfg(test)]
 mod tests;
 
+/// Most joint modules a brain drives (a 63-module robot).
+pub const MAX_JOINTS: usize = 62;
+
 pub use body::{BodyGeometry, Stability};
-pub use brain::{Brain, BrainConfig, FALL_SETTLE_S, MAX_JOINTS, Observed, RAMP_S, START_RAMP_S};
+pub use brain::{Brain, BrainConfig, FALL_SETTLE_S, Observed, RAMP_S, START_RAMP_S};
 pub use planner::{Abort, LAG_GRACE_S, MoveLog, Planner, SETTLE_BAND, Status};
 pub use policy_gait::{Fallback, POLICY_BLOB_BYTES};
 pub use posture::{MAX_MOVES, MAX_PARAMS, Move, Posture, PostureError};
 pub use roles::{CAPTURE, Lie};
-pub use serpenoid::Serpenoid;
 pub use sessions::SessionCounts;
+pub use snake_protocol::gait::Serpenoid;
 pub use steering::{Path, PathError, Steerer, Steering};
 pub use view::{BodyView, Heard, JointView, MAX_AGE};

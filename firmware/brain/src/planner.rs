@@ -20,13 +20,17 @@
 //! already commanded hold their targets (the brain's Sync keeps them alive), and the reason is kept
 //! in [`Status::Aborted`].
 
+mod tuning;
+
 use heapless::Vec;
 use micromath::F32Ext;
-use snake_joint::{JointConfig, Shaper, param};
-use snake_protocol::{Axis, AxisMask, FaultSet, Message, ModuleId, ParamOp, ParamResponse, ParamStatus};
-use snake_protocol::{Command, Destination, NodeCommand, ParamRequest};
+use snake_joint::{JointConfig, Shaper};
+use snake_protocol::{Axis, AxisMask, Command, FaultSet, Message, ModuleId, ParamResponse, ParamStatus};
 
-use crate::brain::{MAX_JOINTS, position};
+use self::tuning::{Confirmed, Round, Tuning};
+
+use crate::MAX_JOINTS;
+use crate::messages::{position, to_all};
 use crate::posture::{MAX_MOVES, Move, Posture};
 use crate::roles::Lie;
 use crate::view::JointView;
@@ -35,14 +39,6 @@ use crate::view::JointView;
 pub const SETTLE_BAND: f32 = core::f32::consts::PI / 180.0;
 /// How long after its predicted settle time the last joint may still be outside the band, s.
 pub const LAG_GRACE_S: f32 = 1.0;
-/// Periods after a complete round of parameter requests before the unanswered ones go again.
-const RESEND_PERIODS: u32 = 10;
-/// Rounds of parameter requests sent before a silent joint stops the planner.
-const TRIES: u32 = 3;
-/// Parameter requests sent per control period at most: about 1 ms of the robot bus, so the
-/// configuration never crowds out a period's states and commands (all at once, an 11-module
-/// posture's 68 requests held a joint state back 18 ms).
-const REQUESTS_PER_PERIOD: usize = 8;
 
 /// Why the planner stopped a sequence.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -110,11 +106,6 @@ pub struct MoveLog {
     pub settled_at: Option<f32>,
 }
 
-/// Bits of a joint's pending requests: one per posture parameter from bit 0, then the moving
-/// joints' own two.
-const ACCEL_BIT: u8 = 1 << 6;
-const SPEED_BIT: u8 = 1 << 7;
-
 /// What the planner keeps of one move's joint.
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct Track {
@@ -144,8 +135,8 @@ pub struct Planner {
     /// How the robot lay when the posture started: which axis holds it (pitch, or yaw on a side)
     /// and in which sense.
     lie: Lie,
-    /// Each joint module's unanswered requests, module 1's first.
-    pending: Vec<u8, MAX_JOINTS>,
+    /// The parameter rounds before the moves.
+    tuning: Tuning,
     /// Each posture-axis joint's last target from the planner, in the joint's sense (0: the brain's
     /// first setpoint, or its straightening after a roll).
     held: Vec<f32, MAX_JOINTS>,
@@ -157,11 +148,6 @@ pub struct Planner {
     ready_at: f32,
     /// The time the mirrors stand at, s.
     mirrored_at: Option<f32>,
-    /// Each joint module's requests sent in this round.
-    asked: Vec<u8, MAX_JOINTS>,
-    /// Periods since the round of parameter requests was complete.
-    since_asked: u32,
-    tries: u32,
     /// The axes whose boot parameters the joints reload once this posture is done: set for a
     /// release.
     restore: Option<AxisMask>,
@@ -179,16 +165,13 @@ impl Planner {
         Self {
             posture: Posture::new(),
             lie: Lie::Upright,
-            pending: Vec::new(),
+            tuning: Tuning::new(),
             held: Vec::new(),
             tracks: Vec::new(),
             log: Vec::new(),
             status: Status::Idle,
             ready_at: 0.0,
             mirrored_at: None,
-            asked: Vec::new(),
-            since_asked: 0,
-            tries: 0,
             restore: None,
         }
     }
@@ -199,13 +182,7 @@ impl Planner {
         let joints = joints.min(MAX_JOINTS);
         self.lie = lie;
         while self.held.len() < joints && self.held.push(0.0).is_ok() {}
-        let params = (1u8 << posture.params().len()) - 1;
-        self.pending = (1..=joints)
-            .map(|j| {
-                let moves = posture.moves().iter().any(|m| usize::from(m.module.get()) == j);
-                if moves { params | ACCEL_BIT | SPEED_BIT } else { params }
-            })
-            .collect();
+        self.tuning = Tuning::of(&posture, joints);
         // A joint a previous posture left moving is taken as at rest on its target.
         let held = &self.held;
         self.tracks = posture
@@ -221,9 +198,6 @@ impl Planner {
         self.posture = posture;
         self.status = Status::Configuring;
         self.ready_at = 0.0;
-        self.asked = core::iter::repeat_n(0, joints).collect();
-        self.since_asked = 0;
-        self.tries = 1;
         self.restore = None;
     }
 
@@ -303,30 +277,17 @@ impl Planner {
         if self.status != Status::Configuring {
             return;
         }
-        let axis = self.axis();
-        let posture_param = self
-            .posture
-            .params()
-            .iter()
-            .position(|(a, id, _)| (physical(axis, *a), *id) == (r.axis, r.param));
-        let Some(pending) = self.pending.get_mut(r.source.index()) else { return };
-        if r.status != ParamStatus::Ok {
-            self.status = Status::Aborted(Abort::Refused { module: r.source, status: r.status });
-            return;
-        }
-        let moving = self.posture.moves().iter().position(|m| m.module == r.source);
-        let track = moving.and_then(|i| self.tracks.get_mut(i)).filter(|_| r.axis == axis);
-        match (track, posture_param) {
-            (Some(t), _) if r.write && r.param == param::ACCEL_LIMIT => {
-                *pending &= !ACCEL_BIT;
-                t.accel = Some(r.value);
+        match self.tuning.on_response(&self.posture, self.axis(), r) {
+            Err(abort) => self.status = Status::Aborted(abort),
+            Ok(Some((i, confirmed))) => {
+                if let Some(t) = self.tracks.get_mut(i) {
+                    match confirmed {
+                        Confirmed::Accel(a) => t.accel = Some(a),
+                        Confirmed::SpeedLimit(v) => t.speed_limit = Some(v),
+                    }
+                }
             }
-            (Some(t), _) if !r.write && r.param == param::SPEED_LIMIT => {
-                *pending &= !SPEED_BIT;
-                t.speed_limit = Some(r.value);
-            }
-            (_, Some(i)) if r.write => *pending &= !(1 << i),
-            _ => {}
+            Ok(None) => {}
         }
     }
 
@@ -342,7 +303,11 @@ impl Planner {
             return;
         }
         if self.status == Status::Configuring {
-            self.configure(send);
+            match self.tuning.poll(&self.posture, self.axis(), send) {
+                Round::Done => self.status = Status::Moving { next: 0 },
+                Round::Going => {}
+                Round::NoAnswer(module) => self.status = Status::Aborted(Abort::NoAnswer { module }),
+            }
         }
         if let Status::Moving { next } = self.status
             && now >= self.ready_at
@@ -351,10 +316,7 @@ impl Planner {
         }
         self.watch(now, joints);
         if let (Status::Done, Some(axes)) = (self.status, self.restore) {
-            send(Message::NodeCommand(NodeCommand {
-                dest: Destination::All,
-                command: Command::LoadDefaults(axes),
-            }));
+            send(to_all(Command::LoadDefaults(axes)));
             self.status = Status::Released;
         }
     }
@@ -368,48 +330,6 @@ impl Planner {
             }
         }
         self.mirrored_at = Some(now);
-    }
-
-    fn configure(&mut self, send: &mut impl FnMut(Message)) {
-        let axis = self.axis();
-        let mut budget = REQUESTS_PER_PERIOD;
-        let mut first_waiting = None;
-        let mut round_done = true;
-        for (j, &pending) in self.pending.iter().enumerate().filter(|(_, p)| **p != 0) {
-            let Some(module) = u8::try_from(j + 1).ok().and_then(ModuleId::new) else { continue };
-            first_waiting = first_waiting.or(Some(module));
-            let Some(asked) = self.asked.get_mut(j) else { continue };
-            let fresh = pending & !*asked;
-            for bit in (0..8).map(|b| 1u8 << b).filter(|b| fresh & b != 0) {
-                if budget == 0 {
-                    round_done = false;
-                    break;
-                }
-                if let Some(msg) = request(&self.posture, axis, module, bit) {
-                    send(msg);
-                }
-                budget -= 1;
-                *asked |= bit;
-            }
-        }
-        match first_waiting {
-            None => self.status = Status::Moving { next: 0 },
-            // The round goes on next period.
-            Some(_) if !round_done => {}
-            Some(module) => {
-                self.since_asked += 1;
-                if self.since_asked < RESEND_PERIODS {
-                    return;
-                }
-                if self.tries >= TRIES {
-                    self.status = Status::Aborted(Abort::NoAnswer { module });
-                    return;
-                }
-                self.tries += 1;
-                self.since_asked = 0;
-                self.asked.iter_mut().for_each(|a| *a = 0);
-            }
-        }
     }
 
     fn send_move(&mut self, next: usize, now: f32, send: &mut impl FnMut(Message)) {
@@ -468,28 +388,6 @@ impl Planner {
     }
 }
 
-/// The joint axis of posture role `role` while postures run on `posture_axis`: a posture's pitch
-/// parameters are for the axis that holds it, its yaw ones for the gait axis.
-fn physical(posture_axis: Axis, role: Axis) -> Axis {
-    if posture_axis == Axis::Pitch { role } else { role.other() }
-}
-
-/// The request of `posture`'s configuration (run on `axis`) that `bit` stands for, to `module`.
-fn request(posture: &Posture, axis: Axis, module: ModuleId, bit: u8) -> Option<Message> {
-    let (axis, param, op) = match bit {
-        ACCEL_BIT => {
-            let m = posture.moves().iter().find(|m| m.module == module)?;
-            (axis, param::ACCEL_LIMIT, ParamOp::Write(m.accel))
-        }
-        SPEED_BIT => (axis, param::SPEED_LIMIT, ParamOp::Read),
-        _ => {
-            let &(role, id, value) = posture.params().get(usize::try_from(bit.trailing_zeros()).ok()?)?;
-            (physical(axis, role), id, ParamOp::Write(value))
-        }
-    };
-    Some(Message::ParamRequest(ParamRequest { dest: Destination::Module(module), axis, param, op }))
-}
-
 /// The first joint of `axis` that reports a fault.
 fn faulted(joints: &[JointView], axis: Axis) -> Option<Abort> {
     joints.iter().enumerate().find_map(|(i, v)| {
@@ -504,6 +402,10 @@ mod tests {
     use snake_protocol::units::Fixed16;
     use snake_protocol::{Fault, Setpoint};
 
+    use snake_joint::param;
+    use snake_protocol::Destination;
+
+    use super::tuning::TRIES;
     use super::*;
     use crate::posture::Move;
 

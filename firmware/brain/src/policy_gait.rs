@@ -8,25 +8,19 @@
 //! the policy: the period runs the serpenoid instead (the safe source, followed by the joints with
 //! their own sensors) and counts a [`Fallback`].
 //!
-//! The caller owns the weight store and the [`Policy`] that borrows it, so the brain holds no
-//! borrow and outlives any policy: to replace one, the caller drops it and loads the next into the
-//! same store ([`Brain::load_policy`] for a blob in flash, [`Brain::load_received`] for one that
-//! arrived over the bus as a `TransferKind::PolicyBlob` transfer). Either must be signed by the key
-//! in the brain's configuration (`snake_policy::signed`). A blob that fails any check is
-//! refused, counted and reported in the brain's heartbeat (`rejected`), and the caller has no policy
-//! to pass: the brain stays on the serpenoid.
+//! Where the policy comes from is `loader.rs`'s part.
 
 use heapless::Vec;
-use snake_policy::{BlobError, Layout, MAX_ACTIONS, Observation, Policy, Signal, action, signed};
-use snake_protocol::transfer::{AckStatus, TransferAck, TransferControl, TransferData, TransferKind};
-use snake_protocol::units::{Angle, Speed, Torque};
-use snake_protocol::{Destination, GROUP_SIZE, GroupIndex, GroupTorque, Message, Mode, ModuleId, Setpoint};
+use snake_policy::{Layout, MAX_ACTIONS, Observation, Policy, Scratch, Signal, action};
+use snake_protocol::units::Torque;
+use snake_protocol::{GROUP_SIZE, GroupIndex, GroupTorque, Message, Mode, ModuleId};
 
-use crate::brain::Brain;
+use crate::messages;
 use crate::roles::Lie;
+use crate::view::{Heard, JointView, Readings};
 
-/// Bus inbox of [`Brain::new`]: the largest blob (16 modules, 64x64 hidden layers, every varint at
-/// its longest) is 23,903 bytes (test).
+/// Bus inbox of [`Brain::new`](crate::Brain::new): the largest blob (16 modules, 64x64 hidden
+/// layers, every varint at its longest) is 23,903 bytes (test).
 pub const POLICY_BLOB_BYTES: usize = 24 * 1024;
 
 /// Why a period with a policy ran the serpenoid.
@@ -40,30 +34,45 @@ pub enum Fallback {
     StaleBody(ModuleId),
 }
 
-impl<const BLOB: usize> Brain<BLOB> {
+/// The policy gait's memory between periods.
+#[derive(Debug)]
+pub(crate) struct PolicyGait {
+    /// The torques the policy commanded last period (in the upright robot's sense), its
+    /// previous-torque input (zero after a serpenoid period: the brain then sent no torque).
+    sent: Vec<Torque, MAX_ACTIONS>,
+    /// Whether the last period's gait commands were the policy's (the gait axis is in Torque mode).
+    torque_mode: bool,
+    scratch: Scratch,
+}
+
+impl PolicyGait {
+    pub(crate) fn new() -> Self {
+        Self { sent: Vec::new(), torque_mode: false, scratch: Scratch::new() }
+    }
+
     /// The policy's observation this period, from the robot-bus integers
     /// (`snake_policy::Layout::observe`), or why there is none.
-    pub fn observation(&self) -> Result<Observation, Fallback> {
-        let layout = Layout::new(self.config.modules).map_err(|_| Fallback::WrongModules)?;
-        let stale = |heard: crate::Heard| !heard.fresh(self.period);
-        let gait = self.lie().gait_axis().index();
-        let gait_stale = |v: &crate::JointView| v.heard.get(gait).is_none_or(|h| stale(*h));
-        if let Some(m) = self.joints.iter().position(gait_stale).and_then(ModuleId::at_index) {
+    pub(crate) fn observation(&self, r: &Readings<'_>) -> Result<Observation, Fallback> {
+        let layout = Layout::new(r.modules).map_err(|_| Fallback::WrongModules)?;
+        let stale = |heard: Heard| !heard.fresh(r.period);
+        let gait = r.lie.gait_axis().index();
+        let gait_stale = |v: &JointView| v.heard.get(gait).is_none_or(|h| stale(*h));
+        if let Some(m) = r.joints.iter().position(gait_stale).and_then(ModuleId::at_index) {
             return Err(Fallback::StaleJoint(m));
         }
-        if let Some(m) = self.bodies.iter().position(|v| stale(v.heard)).and_then(ModuleId::at_index) {
+        if let Some(m) = r.bodies.iter().position(|v| stale(v.heard)).and_then(ModuleId::at_index) {
             return Err(Fallback::StaleBody(m));
         }
-        Ok(layout.observe(|signal, i| self.counts(signal, i).unwrap_or(0)))
+        Ok(layout.observe(|signal, i| self.counts(r, signal, i).unwrap_or(0)))
     }
 
     /// The policy's inputs in the upright robot's terms: the gait axis's, in the sense of an
     /// upright yaw joint (`Lie::sign`).
-    fn counts(&self, signal: Signal, i: usize) -> Option<i16> {
-        let body = self.bodies.get(i);
-        let joint = self.joints.get(i);
-        let gait = self.lie().gait_axis().index();
-        let signed = |raw: i16| in_sense(self.lie(), raw);
+    fn counts(&self, r: &Readings<'_>, signal: Signal, i: usize) -> Option<i16> {
+        let body = r.bodies.get(i);
+        let joint = r.joints.get(i);
+        let gait = r.lie.gait_axis().index();
+        let signed = |raw: i16| in_sense(r.lie, raw);
         match signal {
             Signal::VelocityX => body.map(|b| b.vx.raw()),
             Signal::VelocityY => body.map(|b| b.vy.raw()),
@@ -75,37 +84,36 @@ impl<const BLOB: usize> Brain<BLOB> {
     }
 
     /// The yaw torques `policy` commands this period.
-    pub(crate) fn policy_torques(
+    pub(crate) fn torques(
         &mut self,
         policy: &Policy<'_>,
+        r: &Readings<'_>,
     ) -> Result<Vec<Torque, MAX_ACTIONS>, Fallback> {
-        if policy.layout().modules() != self.config.modules {
+        if policy.layout().modules() != r.modules {
             return Err(Fallback::WrongModules);
         }
-        let observation = self.observation()?;
+        let observation = self.observation(r)?;
         // The observation has the policy's length: both come from the same module count.
         let actions = policy.act(&observation, &mut self.scratch).map_err(|_| Fallback::WrongModules)?;
         Ok(actions.iter().map(|&a| action::torque(snake_policy::Q15::from_bits(a))).collect())
     }
 
-    /// Queues the policy's torques on the gait axis (in its sense, `Lie::sign`): Torque-mode
+    /// Hands `send` the policy's torques on the gait axis (in its sense, `Lie::sign`): Torque-mode
     /// setpoints for the joints to enable, then the group frames, except while `swapping` axes.
-    pub(crate) fn send_torques(&mut self, policy: &[Torque], swapping: bool) {
-        let axis = self.lie().gait_axis();
+    pub(crate) fn send(
+        &mut self,
+        policy: &[Torque],
+        r: &Readings<'_>,
+        swapping: bool,
+        send: &mut impl FnMut(Message),
+    ) {
+        let axis = r.lie.gait_axis();
         let torques: Vec<Torque, MAX_ACTIONS> =
-            policy.iter().map(|t| Torque::from_raw(in_sense(self.lie(), t.raw()))).collect();
-        let enable_all = !self.torque_mode;
-        for (j, (m, &torque)) in self.modules().zip(&torques).enumerate() {
-            let off = self.joints.get(j).and_then(|v| v.modes.get(axis.index())) == Some(&Mode::Off);
-            if (enable_all || off) && self.commandable(j, axis) {
-                self.send(Message::Setpoint(Setpoint {
-                    dest: Destination::Module(m),
-                    axis,
-                    mode: Mode::Torque,
-                    position: Angle::ZERO,
-                    speed: Speed::ZERO,
-                    torque,
-                }));
+            policy.iter().map(|t| Torque::from_raw(in_sense(r.lie, t.raw()))).collect();
+        for (j, (m, &torque)) in r.modules().zip(&torques).enumerate() {
+            let off = r.joints.get(j).and_then(|v| v.modes.get(axis.index())) == Some(&Mode::Off);
+            if (!self.torque_mode || off) && r.commandable(j, axis) {
+                send(messages::torque(m, axis, torque));
             }
         }
         // In the period the axes swap, the setpoints carry all the torques. Group frames outrank
@@ -116,88 +124,29 @@ impl<const BLOB: usize> Brain<BLOB> {
             let Some(group) = u8::try_from(g).ok().and_then(GroupIndex::new) else { break };
             let mut slots = [None; GROUP_SIZE];
             slots.iter_mut().zip(chunk).for_each(|(slot, &t)| *slot = Some(t));
-            self.send(Message::GroupTorque(GroupTorque { group, torques: slots }));
+            send(Message::GroupTorque(GroupTorque { group, torques: slots }));
         }
         self.sent = policy.iter().copied().collect();
         self.torque_mode = true;
     }
 
-    /// Checks `blob` (in flash, or anywhere the caller has it): its signature by the brain's
-    /// `policy_key` first, then its format and module count; then unpacks it into `store`
-    /// (`snake_policy::MAX_WEIGHTS` entries always do). A refusal is counted, and leaves `store`
-    /// untouched when the signature is what fails.
-    pub fn load_policy<'w>(&mut self, blob: &[u8], store: &'w mut [i16]) -> Result<Policy<'w>, BlobError> {
-        let loaded = Policy::load_signed(blob, &self.config.policy_key, self.config.modules, store);
-        self.count_refusal(loaded)
+    /// The torques the policy commanded last period, in the upright robot's sense.
+    #[cfg(test)]
+    pub(crate) fn sent(&self) -> &[Torque] {
+        &self.sent
     }
 
-    /// Whether a policy blob arrived complete over the bus and waits for [`Brain::load_received`].
-    pub fn policy_received(&self) -> bool {
-        self.received
+    /// The period ran another gait source: the policy's next period starts from no torque, and
+    /// switches the gait axis into Torque mode again.
+    pub(crate) fn stand_down(&mut self) {
+        self.sent.clear();
+        self.torque_mode = false;
     }
 
-    /// Loads the blob that arrived over the bus, as [`Brain::load_policy`] does; `None` when none
-    /// waits. Each arrival is loaded once.
-    pub fn load_received<'w>(&mut self, store: &'w mut [i16]) -> Option<Result<Policy<'w>, BlobError>> {
-        if !core::mem::take(&mut self.received) {
-            return None;
-        }
-        let Some((TransferKind::PolicyBlob, blob)) = self.inbox.completed() else { return None };
-        let loaded = Policy::load_signed(blob, &self.config.policy_key, self.config.modules, store);
-        Some(self.count_refusal(loaded))
-    }
-
-    /// Checks the signature of the blob that arrived over the bus, without loading it, so that a
-    /// caller with a single weight store gives up its running policy only for a blob its key
-    /// signed (then [`Brain::load_received`]); `None` when none waits. A refused blob is counted,
-    /// as [`Brain::load_received`] counts one, and dropped.
-    pub fn check_received(&mut self) -> Option<Result<(), BlobError>> {
-        if !self.received {
-            return None;
-        }
-        let Some((TransferKind::PolicyBlob, blob)) = self.inbox.completed() else { return None };
-        let checked = signed::open(blob, &self.config.policy_key).map(|_| ());
-        if let Err(e) = checked {
-            self.received = false;
-            self.refuse(e);
-        }
-        Some(checked)
-    }
-
-    fn count_refusal<'w>(&mut self, loaded: Result<Policy<'w>, BlobError>) -> Result<Policy<'w>, BlobError> {
-        if let Err(e) = loaded {
-            self.refuse(e);
-        }
-        loaded
-    }
-
-    fn refuse(&mut self, e: BlobError) {
-        self.observed.policy_refused = self.observed.policy_refused.saturating_add(1);
-        self.observed.last_refusal = Some(e);
-    }
-
-    pub(crate) fn on_transfer_control(&mut self, c: &TransferControl) {
-        if matches!(c, TransferControl::Start { .. }) {
-            // A new transfer replaces the reassembler's last payload.
-            self.received = false;
-        }
-        if let Some(ack) = self.inbox.on_control(c) {
-            self.received = ack.status == AckStatus::Complete;
-            self.acknowledge(ack);
-        }
-    }
-
-    pub(crate) fn on_transfer_data(&mut self, d: &TransferData) {
-        if let Some(ack) = self.inbox.on_data(d) {
-            self.acknowledge(ack);
-        }
-    }
-
-    fn acknowledge(&mut self, ack: TransferAck) {
-        if !matches!(ack.status, AckStatus::Ready | AckStatus::Complete) {
-            self.observed.transfers_failed = self.observed.transfers_failed.saturating_add(1);
-        }
-        self.send(Message::TransferAck(ack));
+    /// Switches the gait axis into Torque mode again next period (joints a fall whipped were
+    /// re-armed), keeping the previous torques.
+    pub(crate) fn reenable(&mut self) {
+        self.torque_mode = false;
     }
 }
 

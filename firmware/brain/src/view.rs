@@ -3,7 +3,9 @@
 //! from stale ones.
 
 use snake_protocol::units::{Angle, Position, Roll, Speed, Velocity};
-use snake_protocol::{BodyState, FaultSet, Mode, NodeState};
+use snake_protocol::{Axis, BodyState, FaultSet, Mode, ModuleId, NodeState};
+
+use crate::roles::Lie;
 
 /// Inputs older than this many periods are stale: the policy does not run on them. One period of
 /// slack lets a single lost frame pass (at 100 Hz the value is then 10 ms old, about 3 mm of a
@@ -57,8 +59,42 @@ impl JointView {
     };
 
     /// The last angle of `axis`, rad.
-    pub fn angle_of(&self, axis: snake_protocol::Axis) -> f32 {
+    pub fn angle_of(&self, axis: Axis) -> f32 {
         self.angle.get(axis.index()).map_or(0.0, |a| a.to_si())
+    }
+
+    /// Whether its `axis` takes commands: not while it reports a latched fault. A faulted joint
+    /// refuses every setpoint until its faults are cleared; sending them anyway only loads the bus
+    /// (two unpowered joints of an 11-module robot took it from 48 % to 51 %).
+    pub fn commandable(&self, axis: Axis) -> bool {
+        self.faults.get(axis.index()).is_none_or(|f| f.is_empty())
+    }
+}
+
+/// What the brain knows of the robot in one control period, as its gait sources read it.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Readings<'a> {
+    /// Modules in the robot.
+    pub modules: u8,
+    /// Each joint module, module 1 first.
+    pub joints: &'a [JointView],
+    /// Each module's body state, the head's first.
+    pub bodies: &'a [BodyView],
+    /// The control period.
+    pub period: u32,
+    /// Which face is down.
+    pub lie: Lie,
+}
+
+impl Readings<'_> {
+    /// The joint modules, module 1 first.
+    pub fn modules(&self) -> impl Iterator<Item = ModuleId> + use<> {
+        (1..=self.joints.len() as u8).filter_map(ModuleId::new)
+    }
+
+    /// Whether joint `j`'s `axis` takes commands ([`JointView::commandable`]).
+    pub fn commandable(&self, j: usize, axis: Axis) -> bool {
+        self.joints.get(j).is_none_or(|v| v.commandable(axis))
     }
 }
 

@@ -20,7 +20,7 @@ fn gait_action(env: &SnakeEnv, gait: &Serpenoid, t: f64) -> Vec<f32> {
     (0..env.layout().action_len())
         .map(|j| {
             let (angle, speed) = env.sim().joint_state(j);
-            let (target, target_speed) = gait.reference(j, t);
+            let (target, target_speed) = gait.reference(j, t as f32);
             (KP * (target - angle[0]) + KD * (target_speed - speed[0])) / 6.5
         })
         .collect()

@@ -40,7 +40,7 @@ fn trial(env: &mut SnakeEnv, gait: Serpenoid) -> Result<Trial, String> {
     let pd = GaitDriver::new(gait).pd;
     loop {
         let step = env.step_with(|j, angle, speed, t| {
-            let (target, target_speed) = gait.reference(j, t);
+            let (target, target_speed) = gait.reference(j, t as f32);
             pd.torque(target, target_speed, angle, speed)
         });
         if step.end.is_some() {

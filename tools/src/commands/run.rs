@@ -175,7 +175,11 @@ pub fn exec(args: &Args) -> Result<(), crate::error::Error> {
     let sockets = match (args.bus.as_str(), args.plant.as_str()) {
         ("inproc", "inproc") => false,
         (bus, plant) if bus != "inproc" && plant != "inproc" => true,
-        _ => return Err("--bus and --plant: both in-process or both SocketCAN interfaces".into()),
+        _ => {
+            return Err(crate::error::Error::input(
+                "--bus and --plant: both in-process or both SocketCAN interfaces",
+            ));
+        }
     };
     if !(args.seconds.is_finite() && args.seconds > 0.0) {
         return Err(crate::error::Error::input(format!("--seconds {}: must be positive", args.seconds)));
@@ -222,7 +226,9 @@ pub fn exec(args: &Args) -> Result<(), crate::error::Error> {
     if args.course != Path::Line {
         let serpenoid = cfg.policy.is_none();
         let Some(steering) = cfg.steering.as_mut().filter(|_| serpenoid) else {
-            return Err("--course arc: only the steered serpenoid follows an arc (--gait serpenoid, without --no-steering)".into());
+            return Err(crate::error::Error::input(
+                "--course arc: only the steered serpenoid follows an arc (--gait serpenoid, without --no-steering)",
+            ));
         };
         steering.path = args.course;
     }
@@ -409,7 +415,8 @@ mod tests {
     use snake_sim::{GroundModel, SurfaceChoice};
 
     use super::super::parse;
-    use super::{Args, robot_spec};
+    use super::{Args, exec, robot_spec};
+    use crate::error::Failure;
 
     const DEFECTIVE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../host-sim/scenarios/defective-11.toml");
 
@@ -422,5 +429,19 @@ mod tests {
         assert_eq!((spec.modules, spec.seed, spec.ground), (13, 7, GroundModel::Wheels));
         assert_eq!(spec.surface, SurfaceChoice::Named("unseen-2".into()));
         assert_eq!(robot_spec(&parse::<Args>("")).unwrap().modules, 9, "the thesis robot");
+    }
+
+    #[test]
+    fn flags_that_do_not_go_together_are_refused_as_input_before_anything_runs() {
+        for line in [
+            "--bus vcan0",
+            "--plant vcan1",
+            "--gait policy --course arc:4",
+            "--gait serpenoid --no-steering --course arc:-4",
+            "--seconds 0",
+        ] {
+            let e = exec(&parse::<Args>(line)).expect_err(line);
+            assert_eq!(e.kind, Failure::BadInput, "{line}: {e}");
+        }
     }
 }

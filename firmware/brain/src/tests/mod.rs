@@ -16,7 +16,13 @@ use crate::{Brain, BrainConfig, Serpenoid};
 pub(crate) fn config(modules: u8) -> BrainConfig {
     BrainConfig {
         modules,
-        gait: Serpenoid { amplitude: 0.5, omega: 2.0, phase_lag: 1.0, offset: 0.0 },
+        // 0.5 rad, 2 rad/s and 1 rad of lag: `0.5 sin(2 t - j)`.
+        gait: Serpenoid {
+            amplitude_deg: 0.5f32.to_degrees(),
+            frequency_hz: 2.0 / core::f32::consts::TAU,
+            phase_lag_deg: 1.0f32.to_degrees(),
+            offset_deg: 0.0,
+        },
         lost_after: 3,
         steering: None,
         policy_key: snake_policy::PolicyKey::DEVELOPMENT,

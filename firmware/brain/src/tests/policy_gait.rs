@@ -152,7 +152,7 @@ fn the_observation_from_frames_is_the_trainers_within_one_unit() {
     for k in 0..50 {
         let x = Inputs::nth(k);
         feed(&mut b, &x, None, None);
-        let previous: Vec<f32> = b.sent.iter().map(|t| t.to_si()).collect();
+        let previous: Vec<f32> = b.previous_torques().iter().map(|t| t.to_si()).collect();
         let si = layout.observe_si(|signal, i| {
             use snake_policy::Signal::*;
             let [lateral, vx, vy] = x.bodies[i.min(JOINTS)];
@@ -177,7 +177,7 @@ fn the_observation_from_frames_is_the_trainers_within_one_unit() {
         b.on_period_with(k as f32 * 0.01, Some(&policy));
         drain(&mut b);
     }
-    assert!(b.sent.iter().any(|t| *t != Torque::ZERO), "previous torques were fed back");
+    assert!(b.previous_torques().iter().any(|t| *t != Torque::ZERO), "previous torques were fed back");
 }
 
 #[test]
@@ -342,7 +342,7 @@ fn stale_inputs_fall_back_to_the_serpenoid_and_are_counted() {
     let msgs = period(&mut b, 3, Some(1), None);
     assert!(serpenoid(&msgs) && yaw_setpoints(&msgs).len() == JOINTS);
     assert_eq!(b.observed().last_fallback, Some(Fallback::StaleJoint(module(1))));
-    assert!(b.sent.is_empty(), "a serpenoid period sent no torque");
+    assert!(b.previous_torques().is_empty(), "a serpenoid period sent no torque");
 
     // Back on fresh data, the policy takes over again, re-enabling Torque mode.
     let msgs = period(&mut b, 4, None, None);

@@ -78,7 +78,7 @@ fn gait_axis_commands(msgs: &[Message]) -> Vec<Axis> {
 #[test]
 fn rolled_onto_its_side_the_pitch_joints_take_the_gait_without_a_jump() {
     let mut b = brain();
-    let gait = b.config.gait;
+    let gait = b.config().gait;
     // Upright and crawling: the yaw joints follow the serpenoid, the pitch joints sit at 0.
     let mut angles = [[0.0f32; 2]; JOINTS];
     let mut k = 0;
@@ -111,7 +111,8 @@ fn rolled_onto_its_side_the_pitch_joints_take_the_gait_without_a_jump() {
     }
     // The ramp: no target steps more than the gait itself moves in a period, plus the ramp's share.
     let mut last = first;
-    let peak_step = gait.amplitude * gait.omega * DT + (gait.amplitude + 0.2) * DT / RAMP_S;
+    let amplitude = gait.amplitude_deg.to_radians();
+    let peak_step = gait.peak_speed_deg_s().to_radians() * DT + (amplitude + 0.2) * DT / RAMP_S;
     let mut worst = 0.0f32;
     for n in 1..=(2.0 * RAMP_S / DT) as usize {
         let t = rolled_at + n as f32 * DT;

@@ -138,7 +138,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 );
             }
             if !policy && t > seconds / 2.0 && k % 10 == 0 {
-                sq += f64::from((gait.reference(j, t).0 - angle[0]).powi(2));
+                sq += f64::from((gait.angle(j, t as f32) - angle[0]).powi(2));
                 count += 1;
             }
         }

@@ -256,7 +256,7 @@ impl Sil {
     pub fn new(cfg: SilConfig) -> Result<Self, SilError> {
         cfg.gait
             .validate(cfg.spec.joint_range_deg, cfg.spec.speed_limit_deg_s)
-            .map_err(|e| SilError::Spec(SpecError::Invalid(e)))?;
+            .map_err(|e| SilError::Spec(SpecError::Invalid(e.to_string())))?;
         if cfg.knock_over.is_some() && cfg.spec.ground != GroundModel::Wheels {
             let why = "knocking the robot over needs the wheeled ground model (its modules' shells)";
             return Err(SilError::Spec(SpecError::Invalid(why.into())));
@@ -289,7 +289,7 @@ impl Sil {
             .collect();
         let brain = Brain::new(BrainConfig {
             modules: cfg.spec.modules as u8,
-            gait: brain_gait(&cfg.gait),
+            gait: cfg.gait,
             lost_after: 5,
             steering: cfg.steering,
             policy_key: cfg.policy_key,
@@ -524,16 +524,6 @@ pub fn body_geometry(spec: &RobotSpec) -> BodyGeometry {
         module_mass: spec.module_mass,
         wheel_mass: spec.wheel_mass,
         ..BodyGeometry::default()
-    }
-}
-
-/// The brain's form of a gait: SI units, angular frequency.
-pub fn brain_gait(g: &Serpenoid) -> snake_brain::Serpenoid {
-    snake_brain::Serpenoid {
-        amplitude: g.amplitude_deg.to_radians(),
-        omega: std::f32::consts::TAU * g.frequency_hz,
-        phase_lag: g.phase_lag_deg.to_radians(),
-        offset: g.offset_deg.to_radians(),
     }
 }
 

@@ -89,7 +89,7 @@ fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
         None => None,
     };
     let cfg = file.map_or_else(|| snake_sil::SilConfig::new(modules), |f| f.sil_config());
-    let gait = snake_sil::lockstep::brain_gait(&cfg.gait);
+    let gait = cfg.gait;
     let brain = Brain::new(BrainConfig {
         modules: args.modules,
         gait,

@@ -33,12 +33,8 @@ const POLICY_KEY: PolicyKey = PolicyKey::DEVELOPMENT;
 const STORE: usize =
     64 * (6 * MODULES as usize - 3).next_multiple_of(8) + 64 * 64 + 64 * (MODULES as usize - 1);
 /// The safe gait: host-sim's default serpenoid (30 deg, 0.33 Hz, 60 deg lag).
-const GAIT: Serpenoid = Serpenoid {
-    amplitude: 30.0 * core::f32::consts::PI / 180.0,
-    omega: 0.33 * core::f32::consts::TAU,
-    phase_lag: 60.0 * core::f32::consts::PI / 180.0,
-    offset: 0.0,
-};
+const GAIT: Serpenoid =
+    Serpenoid { amplitude_deg: 30.0, frequency_hz: 0.33, phase_lag_deg: 60.0, offset_deg: 0.0 };
 /// Periods without a joint state after which a module counts as lost.
 const LOST_AFTER: u32 = 5;
 /// Longest wait for a CAN mailbox before a frame is dropped: a fraction of the period.
