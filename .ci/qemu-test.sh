@@ -13,7 +13,7 @@ fi
 # The x86 side: the host builds reproduce firmware/policy/golden/expected.txt and
 # firmware/joint/golden/tick.txt (release: the test step's build, where a debug one would build the
 # simulator again).
-cargo test --release --quiet -p snake-tests --test goldens golden_bits
+cargo test --release --quiet -p snake-tests --test system goldens::golden_bits
 
 out=$(mktemp)
 trap 'rm -f "$out"' EXIT
