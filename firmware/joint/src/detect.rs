@@ -26,6 +26,8 @@ pub struct Evidence {
     pub current: f32,
     /// Torque applied in the previous period, N m.
     pub applied: f32,
+    /// Torque the limiter gives for this period, N m.
+    pub limited: f32,
     /// Position error in Position mode, rad (0 otherwise).
     pub position_error: f32,
     /// Shaped reference speed in Position mode, rad/s (0 otherwise).
@@ -120,8 +122,11 @@ impl Detector {
             faults.insert(Fault::OutOfRange);
         }
         // Over-speed says the drive has lost the speed: only while its torque still drives the
-        // motion. A joint the world whips (a robot knocked over) while the governor brakes it
-        // would lose that braking to the fault's torque off.
+        // motion, in the period that produced this speed and in the governor's answer to it. A
+        // joint the world whips (a robot knocked over, a crawling body) while the governor brakes
+        // it would lose that braking to the fault's torque off. Judged on the last period's
+        // torque alone, a whip from under the governor's zero-torque speed to over the bound in
+        // one period latched it: the shipped policy's yaw joints, 7 of 8 in 1,000 s.
         if speed > at.overspeed && driving(e) {
             faults.insert(Fault::OverSpeed);
         }
@@ -172,7 +177,7 @@ impl Detector {
 #[cold]
 #[inline(never)]
 fn driving(e: &Evidence) -> bool {
-    e.speed * e.applied > 0.0
+    e.speed * e.applied > 0.0 && e.speed * e.limited > 0.0
 }
 
 #[cfg(test)]
@@ -183,7 +188,16 @@ mod tests {
 
     /// A joint pushing 4 N m without moving, in `mode`, with this reference speed and error.
     fn push(mode: Mode, reference_speed: f32, position_error: f32) -> Evidence {
-        Evidence { mode, angle: 0.1, speed: 0.0, current: 8.0, applied: 4.0, position_error, reference_speed }
+        Evidence {
+            mode,
+            angle: 0.1,
+            speed: 0.0,
+            current: 8.0,
+            applied: 4.0,
+            limited: 4.0,
+            position_error,
+            reference_speed,
+        }
     }
 
     /// The time the detector takes to flag Stuck on `evidence(tick)`, up to a second.
@@ -244,14 +258,13 @@ mod tests {
     fn over_speed_latches_while_the_drive_pushes_on_not_while_it_brakes() {
         let config = JointConfig::robot();
         let fast = 1.6 * config.speed_limit;
-        let spinning = |applied| Evidence { speed: -fast, applied, ..push(Mode::Torque, 0.0, 0.0) };
-        let mut d = Detector::new(&config, DT);
-        assert!(d.check(&spinning(-1.0)).contains(Fault::OverSpeed));
-        let mut d = Detector::new(&config, DT);
-        assert!(!d.check(&spinning(3.0)).contains(Fault::OverSpeed));
-        assert!(
-            !d.check(&Evidence { speed: -1.4 * config.speed_limit, ..spinning(-1.0) })
-                .contains(Fault::OverSpeed)
-        );
+        let spinning =
+            |applied, limited| Evidence { speed: -fast, applied, limited, ..push(Mode::Torque, 0.0, 0.0) };
+        let over = |e| Detector::new(&config, DT).check(&e).contains(Fault::OverSpeed);
+        assert!(over(spinning(-1.0, -1.0)), "pushed that way, and still pushed");
+        assert!(!over(spinning(3.0, 3.0)), "braked");
+        assert!(!over(spinning(-1.0, 2.0)), "whipped past the bound: the governor brakes it now");
+        assert!(!over(spinning(2.0, -1.0)), "braked in the period that made the speed");
+        assert!(!over(Evidence { speed: -1.4 * config.speed_limit, ..spinning(-1.0, -1.0) }));
     }
 }

@@ -305,6 +305,7 @@ impl Joint {
             speed: s.speed,
             current: s.current,
             applied: self.applied,
+            limited: limited.torque,
             position_error,
             reference_speed,
         };
