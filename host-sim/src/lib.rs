@@ -17,6 +17,9 @@ pub mod spec;
 mod surface;
 
 pub use ground::FastGround;
+/// The math types the sim's states are in.
+pub use rapier3d::math::{Rotation, Vector};
+pub use robot::wheel_contacts;
 pub use sim::{CommandedFrame, JointReading, ModuleState, Sim};
 pub use spec::{FaultSpec, GroundModel, RobotSpec, SensorSpec, SpecError, SurfaceChoice};
 pub use surface::Surface;

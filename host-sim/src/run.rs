@@ -46,20 +46,31 @@ pub fn run_gait(
     sample_every: f64,
     mut progress: impl FnMut(f64),
 ) -> (Summary, Vec<Sample>) {
+    run_gait_watched(sim, driver, seconds, sample_every, |_, done| progress(done))
+}
+
+/// [`run_gait`], calling `watch` with the sim and the fraction done at every sample (the first
+/// before the first step): what a recording of the run reads.
+pub fn run_gait_watched(
+    sim: &mut Sim,
+    driver: &GaitDriver,
+    seconds: f64,
+    sample_every: f64,
+    mut watch: impl FnMut(&Sim, f64),
+) -> (Summary, Vec<Sample>) {
     let dt = f64::from(sim.dt());
     let steps = (seconds / dt).round() as u64;
     let every = ((sample_every / dt).round() as u64).max(1);
     let start = sim.centre_of_mass();
     let mut samples = vec![sample(sim)];
+    watch(sim, 0.0);
     for i in 1..=steps {
         let states: Vec<_> = (0..sim.spec().joints()).map(|j| sim.joint_state(j)).collect();
         let torques = driver.torques(sim.time(), &states);
         sim.step(&torques);
         if i % every == 0 {
             samples.push(sample(sim));
-        }
-        if i % 1000 == 0 {
-            progress(i as f64 / steps as f64);
+            watch(sim, i as f64 / steps as f64);
         }
     }
     (summarise(sim, start), samples)

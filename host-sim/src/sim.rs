@@ -26,6 +26,8 @@ pub struct JointReading {
 pub struct ModuleState {
     /// Position, m.
     pub position: Vector,
+    /// Orientation: the module's x along its axis, head-wards; y its pitch joints' axis.
+    pub rotation: Rotation,
     /// Velocity, m/s.
     pub velocity: Vector,
     /// Whether any of its wheels (or, rolled over, its shell) touches the ground.
@@ -509,6 +511,7 @@ impl Sim {
                 let (side, up) = (*b.rotation() * Vector::Y, *b.rotation() * Vector::Z);
                 Some(ModuleState {
                     position: self.frame.to_local(b.translation() - self.frame.origin),
+                    rotation: Rotation::from_rotation_z(-self.frame.heading) * *b.rotation(),
                     velocity: self.frame.to_local(b.linvel()),
                     contact: *contact,
                     roll: side.z.atan2(up.z),

@@ -8,6 +8,7 @@ use serde::Serialize;
 use snake_env::{Episode, SnakeEnv};
 
 use crate::keys::TrustArgs;
+use snake_record::RecordArgs;
 use snake_sim::{report, run};
 
 use crate::train::actor::Actor;
@@ -38,6 +39,9 @@ pub struct Args {
     /// The key a blob must be signed with, as the brain checks it.
     #[command(flatten)]
     trust: TrustArgs,
+    /// The first episode's recording.
+    #[command(flatten)]
+    record: RecordArgs,
 }
 
 fn fraction(s: &str) -> Result<f64, String> {
@@ -95,6 +99,8 @@ pub fn evaluate(args: &Args) -> Result<Report, String> {
     std::fs::create_dir_all(&args.out).map_err(|e| format!("{}: {e}", args.out.display()))?;
     let mut env = SnakeEnv::new(args.task.config()?).map_err(|e| e.to_string())?;
     let actor = Actor::load(&args.policy, &args.trust.key()?.0)?;
+    // In the commanded frame, which follows an arc: its course is the frame's x axis.
+    let mut recorder = args.record.recorder(env.sim().spec(), snake_brain::Path::Line)?;
     let mut samples = Vec::new();
     let episodes = actor.with(env.layout(), |act| {
         (0..args.episodes)
@@ -103,6 +109,9 @@ pub fn evaluate(args: &Args) -> Result<Report, String> {
                 let (e, _) = rollout(&mut env, args.seed + k, act, |env| {
                     if record {
                         samples.push(run::sample(env.sim()));
+                        if let Some(r) = recorder.as_mut() {
+                            r.plant(env.sim());
+                        }
                     }
                 })?;
                 Ok(e)
@@ -122,6 +131,13 @@ pub fn evaluate(args: &Args) -> Result<Report, String> {
     };
     let json = serde_json::to_string_pretty(&report).map_err(|e| e.to_string())?;
     std::fs::write(args.out.join("eval.json"), json).map_err(|e| e.to_string())?;
+    if let (Some(r), Some(first)) = (recorder.as_mut(), report.episodes.first()) {
+        r.fact("policy", &report.policy);
+        r.fact("episode", format!("the first of {}, seed {}: {:?}", args.episodes, args.seed, first.end));
+        r.fact("forward speed", format!("{:.3} m/s", first.forward_speed));
+        r.fact("energy", format!("{:.1} J", first.energy));
+        args.record.write(r, &args.out)?;
+    }
     Ok(report)
 }
 

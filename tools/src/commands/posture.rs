@@ -5,8 +5,11 @@ use std::path::{Path, PathBuf};
 
 use crate::error::Error;
 use plotters::prelude::*;
+use snake_record::{FirmwareWatch, Level, RecordArgs, Recorder};
 use snake_sil::lockstep::body_geometry;
-use snake_sil::posture::{PostureFigures, PostureFile, PostureSample, postures_dir, report, run_posture};
+use snake_sil::posture::{
+    PostureFigures, PostureFile, PostureSample, postures_dir, report, run_posture_watched,
+};
 use snake_sil::{Sil, SilConfig};
 
 /// What the yaw axis does while the posture runs.
@@ -31,6 +34,8 @@ pub struct Args {
     /// Where the plots go.
     #[arg(long, default_value = "target/snake-posture")]
     out: PathBuf,
+    #[command(flatten)]
+    record: RecordArgs,
 }
 
 pub fn exec(args: &Args) -> Result<(), crate::error::Error> {
@@ -52,8 +57,22 @@ pub fn exec(args: &Args) -> Result<(), crate::error::Error> {
         body.max_fall.to_degrees()
     );
     let mut sil = Sil::new(cfg)?;
-    let samples = run_posture(&mut sil, &file, args.seconds, 1)?;
+    let mut recorder =
+        args.record.recorder(sil.sim().spec(), snake_brain::Path::Line).map_err(Error::input)?;
+    let mut watch = FirmwareWatch::default();
+    let samples = run_posture_watched(&mut sil, &file, args.seconds, 1, |sil| {
+        if let Some(r) = recorder.as_mut() {
+            watch.sample(r, sil);
+        }
+    })?;
     let planner = sil.brain().planner();
+    if let Some(r) = recorder.as_mut() {
+        record_moves(r, planner);
+        r.fact("posture", format!("{}: {} -> {:?}", file.name, file.description, planner.status()));
+        for path in args.record.write(r, &args.out)? {
+            println!("  wrote {}", path.display());
+        }
+    }
     println!("{}: {} ({} modules) -> {:?}", file.name, file.description, file.modules, planner.status());
     let after = file.after_start(&samples);
     let f = PostureFigures::measure(&file, &after);
@@ -89,6 +108,21 @@ pub fn exec(args: &Args) -> Result<(), crate::error::Error> {
 }
 
 type Plot = Result<(), Box<dyn std::error::Error>>;
+
+/// The planner's moves as events: each setpoint sent, its predicted settle and its settle.
+fn record_moves(r: &mut Recorder, planner: &snake_brain::Planner) {
+    for (k, (m, log)) in planner.posture().moves().iter().zip(planner.log()).enumerate() {
+        let what =
+            format!("move {} (module {} pitch to {:.1} deg)", k + 1, m.module.get(), m.target.to_degrees());
+        let moments =
+            [(log.sent_at, "sent"), (log.settle_at, "predicted to settle"), (log.settled_at, "settled")];
+        for (at, how) in moments {
+            if let Some(t) = at {
+                r.event(f64::from(t), "planner", Level::Info, format!("{what}: {how}"));
+            }
+        }
+    }
+}
 
 fn range(values: impl Iterator<Item = f32>, pad: f32) -> std::ops::Range<f32> {
     let (lo, hi) = values.fold((0.0f32, 0.0f32), |(lo, hi), v| (lo.min(v), hi.max(v)));

@@ -8,6 +8,7 @@ use crate::keys::TrustArgs;
 
 use indicatif::{ProgressBar, ProgressStyle};
 use snake_brain::Path;
+use snake_record::{FirmwareWatch, RecordArgs};
 use snake_sil::faulty::FaultArgs;
 use snake_sil::record::{write_candump, write_pcap};
 use snake_sil::{Babbler, Crash, KnockOver, Sil, SilConfig};
@@ -93,6 +94,8 @@ pub struct Args {
     /// The key the brain trusts to sign its policy.
     #[command(flatten)]
     trust: TrustArgs,
+    #[command(flatten)]
+    record: RecordArgs,
 }
 
 /// What drives the yaw joints.
@@ -124,6 +127,12 @@ fn widest_off(path: &Path, samples: &[snake_sim::run::Sample]) -> f32 {
 /// randomised starts, seed 1 (docs/EXPERIMENTS.md, experiment 6).
 const SHIPPED_POLICY: &[u8] = include_bytes!("../../../experiments/fast-n9-s1/policy.blob");
 const SHIPPED_MODULES: usize = 9;
+
+/// The main job as `snake run` with no flags runs it: the shipped policy on the thesis robot,
+/// trusting the development key, the robot bus recorded for its logs.
+pub(super) fn main_job() -> SilConfig {
+    SilConfig { record: true, ..SilConfig::with_policy(SHIPPED_MODULES, SHIPPED_POLICY.to_vec()) }
+}
 
 impl Args {
     /// The robot-bus fault options, as the hub and the node processes both take them, seeded
@@ -249,11 +258,31 @@ pub fn exec(args: &Args) -> Result<(), crate::error::Error> {
     {
         bar.set_style(style);
     }
+    let course = sil.config().steering.map_or(Path::Line, |s| s.path);
+    let mut recorder = args.record.recorder(sil.sim().spec(), course).map_err(crate::error::Error::input)?;
+    let mut watch = FirmwareWatch::default();
     let wall = std::time::Instant::now();
-    let report = sil.run(args.seconds, |f| bar.set_position((f * 1000.0) as u64))?;
+    let report = sil.run_watched(args.seconds, |sil, f| {
+        bar.set_position((f * 1000.0) as u64);
+        if let Some(r) = recorder.as_mut() {
+            watch.sample(r, sil);
+        }
+    })?;
     bar.finish_and_clear();
     let realtime = args.seconds / wall.elapsed().as_secs_f64();
     write_outputs(args, &sil, &report).map_err(|e| format!("writing {}: {e}", args.out.display()))?;
+    let recorded = match recorder.as_mut() {
+        Some(r) => {
+            r.fact(
+                "gait",
+                if sil.has_policy() { "policy (Torque mode)" } else { "serpenoid (Position mode)" },
+            );
+            r.summary(&report.summary);
+            r.fact("robot-bus load", format!("{:.1} %", report.robot_load * 100.0));
+            args.record.write(r, &args.out)?
+        }
+        None => Vec::new(),
+    };
 
     println!(
         "{} modules, joint firmware at {:.0} Hz, brain at {} Hz running {}, in lockstep",
@@ -319,6 +348,9 @@ pub fn exec(args: &Args) -> Result<(), crate::error::Error> {
         if args.plant_log { ", plant-link.log" } else { "" },
         args.out.display()
     );
+    for path in recorded {
+        println!("wrote {}", path.display());
+    }
     Ok(())
 }
 

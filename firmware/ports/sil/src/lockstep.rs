@@ -484,18 +484,27 @@ impl Sil {
 
     /// Runs for `seconds`, sampling every 20 ms and calling `progress` with the fraction done.
     pub fn run(&mut self, seconds: f64, mut progress: impl FnMut(f64)) -> Result<SilReport, SilError> {
+        self.run_watched(seconds, |_, done| progress(done))
+    }
+
+    /// [`Sil::run`], calling `watch` with the run and the fraction done before the first step
+    /// and after every step: what a recording of the run reads.
+    pub fn run_watched(
+        &mut self,
+        seconds: f64,
+        mut watch: impl FnMut(&Sil, f64),
+    ) -> Result<SilReport, SilError> {
         let dt = f64::from(self.sim.dt());
         let steps = (seconds / dt).round() as u64;
         let every = ((0.02 / dt).round() as u64).max(1);
         let mut samples = vec![self.sample()];
+        watch(self, 0.0);
         for i in 1..=steps {
             self.step()?;
             if i % every == 0 {
                 samples.push(self.sample());
             }
-            if i % 500 == 0 {
-                progress(i as f64 / steps as f64);
-            }
+            watch(self, i as f64 / steps as f64);
         }
         let robot = self.robot.borrow().stats();
         let elapsed = self.sim.time().max(1e-9);

@@ -258,6 +258,17 @@ pub fn run_posture(
     seconds: f64,
     every: u64,
 ) -> Result<Vec<PostureSample>, SilError> {
+    run_posture_watched(sil, file, seconds, every, |_| {})
+}
+
+/// [`run_posture`], calling `watch` with the run before every step, as [`Sil::run_watched`] does.
+pub fn run_posture_watched(
+    sil: &mut Sil,
+    file: &PostureFile,
+    seconds: f64,
+    every: u64,
+    mut watch: impl FnMut(&Sil),
+) -> Result<Vec<PostureSample>, SilError> {
     let posture = file.posture().map_err(SilError::Posture)?;
     let dt = f64::from(sil.sim().dt());
     let start = (file.start_s / dt).round() as u64;
@@ -274,6 +285,7 @@ pub fn run_posture(
         if release == Some(k) {
             sil.brain_mut().release_posture().map_err(|e| SilError::Posture(PostureFileError::Posture(e)))?;
         }
+        watch(sil);
         sil.step()?;
         if k % every.max(1) == 0 {
             samples.push(sample(sil));

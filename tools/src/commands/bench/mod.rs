@@ -1,5 +1,6 @@
 //! `snake bench`: speed figures measured side by side in one run.
 
+mod record;
 mod sil;
 mod train;
 
@@ -11,6 +12,9 @@ pub struct Args {
 
 #[derive(Debug, clap::Subcommand)]
 enum What {
+    /// What `--rerun` and `--animate` cost a 20 s run of the main job, measured against the run
+    /// without them.
+    Record(record::Args),
     /// Realtime factor of the firmware in the loop against host-sim alone, and the robot-bus load.
     Sil(sil::Args),
     /// The trainer's transitions and updates per second, the thesis's settings against the fast
@@ -20,6 +24,7 @@ enum What {
 
 pub fn exec(args: &Args) -> Result<(), crate::error::Error> {
     match &args.what {
+        What::Record(a) => record::exec(a),
         What::Sil(a) => sil::exec(a),
         What::Train(a) => train::exec(a),
     }

@@ -5,6 +5,7 @@ use std::process::ExitCode;
 
 use clap::Parser;
 use indicatif::{ProgressBar, ProgressStyle};
+use snake_record::RecordArgs;
 use snake_sim::gait::{GaitDriver, Serpenoid};
 use snake_sim::{GroundModel, RobotSpec, Sim, SurfaceChoice, report, run};
 
@@ -74,6 +75,8 @@ struct Args {
     /// Length of one soak episode, s.
     #[arg(long, default_value_t = 2.0)]
     episode_seconds: f64,
+    #[command(flatten)]
+    record: RecordArgs,
 }
 
 fn main() -> ExitCode {
@@ -116,15 +119,20 @@ fn run_main(args: Args) -> Result<(), Box<dyn std::error::Error>> {
         return soak(&spec, episodes, args.episode_seconds);
     }
     gait.validate(spec.joint_range_deg, spec.speed_limit_deg_s)?;
+    let mut recorder = args.record.recorder(&spec, snake_brain::Path::Line)?;
     let mut sim = Sim::new(spec)?;
     let bar = ProgressBar::new(1000);
     bar.set_style(ProgressStyle::with_template(
         "{bar:40} {percent:>3}% simulated, {elapsed} elapsed, eta {eta}",
     )?);
     let wall = std::time::Instant::now();
-    let (summary, samples) = run::run_gait(&mut sim, &GaitDriver::new(gait), args.seconds, 0.02, |f| {
-        bar.set_position((f * 1000.0) as u64)
-    });
+    let (summary, samples) =
+        run::run_gait_watched(&mut sim, &GaitDriver::new(gait), args.seconds, 0.02, |sim, f| {
+            bar.set_position((f * 1000.0) as u64);
+            if let Some(r) = recorder.as_mut() {
+                r.plant(sim);
+            }
+        });
     bar.finish_and_clear();
     let realtime = args.seconds / wall.elapsed().as_secs_f64();
     std::fs::create_dir_all(&args.out)?;
@@ -141,5 +149,12 @@ fn run_main(args: Args) -> Result<(), Box<dyn std::error::Error>> {
     println!("{summary}");
     println!("realtime factor  {realtime:.1}x");
     println!("wrote {}, positions.svg, velocities.svg, paths.svg in {}", csv.display(), args.out.display());
+    if let Some(r) = recorder.as_mut() {
+        r.fact("gait", format!("serpenoid under host-sim's PD: {gait:?}"));
+        r.summary(&summary);
+        for path in args.record.write(r, &args.out)? {
+            println!("wrote {}", path.display());
+        }
+    }
     Ok(())
 }
