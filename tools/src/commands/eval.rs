@@ -136,7 +136,9 @@ pub fn evaluate(args: &Args) -> Result<Report, String> {
         r.fact("episode", format!("the first of {}, seed {}: {:?}", args.episodes, args.seed, first.end));
         r.fact("forward speed", format!("{:.3} m/s", first.forward_speed));
         r.fact("energy", format!("{:.1} J", first.energy));
-        args.record.write(r, &args.out)?;
+        for path in args.record.write(r, &args.out)? {
+            println!("wrote {} (the first episode)", path.display());
+        }
     }
     Ok(report)
 }
