@@ -22,6 +22,12 @@ enum What {
     Train(train::Args),
 }
 
+/// The middle of `v` (the upper one of an even count): what a noisy machine's runs report.
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v.get(v.len() / 2).copied().unwrap_or(f64::NAN)
+}
+
 pub fn exec(args: &Args) -> Result<(), crate::error::Error> {
     match &args.what {
         What::Record(a) => record::exec(a),

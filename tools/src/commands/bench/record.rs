@@ -7,6 +7,8 @@ use snake_brain::Path;
 use snake_record::{FirmwareWatch, RecordArgs};
 use snake_sil::{Sil, SilConfig};
 
+use super::median;
+
 #[derive(Debug, clap::Args)]
 pub struct Args {
     /// Simulated seconds per run.
@@ -15,11 +17,6 @@ pub struct Args {
     /// Runs of each, the median is reported.
     #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..=21))]
     runs: u32,
-}
-
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v.get(v.len() / 2).copied().unwrap_or(f64::NAN)
 }
 
 /// One run of the main job's robot, recorded as `record` asks; its wall time, s.

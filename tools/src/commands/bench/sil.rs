@@ -7,6 +7,8 @@ use snake_sim::Sim;
 use snake_sim::gait::GaitDriver;
 use snake_sim::run::run_gait;
 
+use super::median;
+
 #[derive(Debug, clap::Args)]
 pub struct Args {
     /// Modules in the robot.
@@ -18,11 +20,6 @@ pub struct Args {
     /// Runs of each, the median is reported.
     #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..=21))]
     runs: u32,
-}
-
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v.get(v.len() / 2).copied().unwrap_or(f64::NAN)
 }
 
 pub fn exec(args: &Args) -> Result<(), crate::error::Error> {
