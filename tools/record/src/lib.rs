@@ -79,7 +79,7 @@ pub enum Level {
 
 /// Something that happened at one moment.
 #[derive(Clone, Debug, PartialEq)]
-pub struct Event {
+pub(crate) struct Event {
     /// Sim time, s.
     pub time: f64,
     /// Entity path it belongs to (`joints/3/yaw`, `brain`, `planner`).
@@ -92,7 +92,7 @@ pub struct Event {
 
 /// One joint axis at one sample.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct AxisSample {
+pub(crate) struct AxisSample {
     /// True angle, rad.
     pub angle: f32,
     /// True rate, rad/s.
@@ -103,7 +103,7 @@ pub struct AxisSample {
 
 /// One sample of the plant.
 #[derive(Clone, Debug, PartialEq)]
-pub struct Frame {
+pub(crate) struct Frame {
     /// Sim time, s.
     pub time: f64,
     /// Every module, head first, in the commanded frame.
@@ -114,7 +114,7 @@ pub struct Frame {
 
 /// A scalar series of its own times: a command sent only in some modes, the bus load.
 #[derive(Clone, Debug, Default, PartialEq)]
-pub struct Series {
+pub(crate) struct Series {
     /// Sim times, s.
     pub times: Vec<f64>,
     /// Values.
@@ -182,16 +182,6 @@ impl Recorder {
         self.fact("lateral drift", format!("{:.3} m", s.lateral_drift));
         self.fact("energy", format!("{:.1} J", s.energy));
         self.fact("cost of transport", format!("{:.3}", s.cost_of_transport));
-    }
-
-    /// The samples kept.
-    pub fn frames(&self) -> &[Frame] {
-        &self.frames
-    }
-
-    /// The events kept.
-    pub fn events(&self) -> &[Event] {
-        &self.events
     }
 
     /// Where the centre of mass started, m (the course starts there).
