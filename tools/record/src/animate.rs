@@ -111,10 +111,7 @@ pub fn write(
     let course = recorder.course_points();
     let mut rgb = vec![0u8; (w * h * 3) as usize];
     for frame in frames {
-        let n = frame.modules.len().max(1) as f32;
-        let centre =
-            frame.modules.iter().fold((0.0, 0.0), |(x, y), m| (x + m.position.x / n, y + m.position.y / n));
-        let camera = Camera { view, centre, px_per_m };
+        let camera = Camera { view, centre: frame.centre(), px_per_m };
         draw(&mut rgb, recorder, frame, &camera, &course, frame.time / end)?;
         let indexed: Vec<u8> = rgb.chunks_exact(3).map(nearest).collect();
         let mut out = gif::Frame::from_indexed_pixels(w as u16, h as u16, indexed, None);

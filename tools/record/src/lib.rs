@@ -112,6 +112,14 @@ pub(crate) struct Frame {
     pub joints: Vec<[AxisSample; 2]>,
 }
 
+impl Frame {
+    /// The centre of mass in the ground plane, m (the modules weigh the same).
+    pub(crate) fn centre(&self) -> (f32, f32) {
+        let n = self.modules.len().max(1) as f32;
+        self.modules.iter().fold((0.0, 0.0), |(x, y), m| (x + m.position.x / n, y + m.position.y / n))
+    }
+}
+
 /// A scalar series of its own times: a command sent only in some modes, the bus load.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub(crate) struct Series {
@@ -186,10 +194,7 @@ impl Recorder {
 
     /// Where the centre of mass started, m (the course starts there).
     fn start(&self) -> (f32, f32) {
-        self.frames.first().map_or((0.0, 0.0), |f| {
-            let n = f.modules.len().max(1) as f32;
-            f.modules.iter().fold((0.0, 0.0), |(x, y), m| (x + m.position.x / n, y + m.position.y / n))
-        })
+        self.frames.first().map_or((0.0, 0.0), Frame::centre)
     }
 
     /// Points along the commanded course, from 1 m behind the start to 1 m past the farthest a

@@ -261,7 +261,8 @@ pub fn run_posture(
     run_posture_watched(sil, file, seconds, every, |_| {})
 }
 
-/// [`run_posture`], calling `watch` with the run before every step, as [`Sil::run_watched`] does.
+/// [`run_posture`], calling `watch` with the run before the first step and after every step, as
+/// [`Sil::run_watched`] does.
 pub fn run_posture_watched(
     sil: &mut Sil,
     file: &PostureFile,
@@ -276,6 +277,7 @@ pub fn run_posture_watched(
     let steps = (seconds / dt).round() as u64;
     let mut posture = Some(posture);
     let mut samples = Vec::new();
+    watch(sil);
     for k in 0..steps {
         if k >= start
             && let Some(p) = posture.take()
@@ -285,8 +287,8 @@ pub fn run_posture_watched(
         if release == Some(k) {
             sil.brain_mut().release_posture().map_err(|e| SilError::Posture(PostureFileError::Posture(e)))?;
         }
-        watch(sil);
         sil.step()?;
+        watch(sil);
         if k % every.max(1) == 0 {
             samples.push(sample(sil));
         }
