@@ -11,9 +11,9 @@ if ! command -v qemu-system-arm >/dev/null; then
 fi
 
 # The x86 side: the host builds reproduce firmware/policy/golden/expected.txt and
-# firmware/joint/golden/tick.txt (release: the test step's build, where a debug one would build the
-# simulator again).
-cargo test --release --quiet -p snake-tests --test system goldens::golden_bits
+# firmware/joint/golden/tick.txt (the test step's build: release and the whole workspace, whose features
+# a `-p` selection would change, and build much of it again).
+cargo test --release --quiet --workspace -- goldens:: the_tick_gives_the_golden_bits
 
 out=$(mktemp)
 trap 'rm -f "$out"' EXIT

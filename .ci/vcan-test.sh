@@ -5,8 +5,10 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-cargo build --quiet --release -p snake-sil
-test_bin=$(cargo test --release -p snake-sil --test vcan --no-run 2>&1 | grep -o 'target/release/deps/vcan-[0-9a-f]*' | head -n 1)
+# The workspace's builds, which the steps before made: a `-p snake-sil` selection resolves other
+# features and would compile much of the simulator again.
+cargo build --quiet --release --workspace --bins
+test_bin=$(cargo test --release --workspace --no-run 2>&1 | grep -o 'target/release/deps/vcan-[0-9a-f]*' | head -n 1)
 [[ -x $test_bin ]] || { echo "vcan test binary not found" >&2; exit 1; }
 
 run_in_vm() {

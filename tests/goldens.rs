@@ -1,9 +1,9 @@
-//! Bit-exact: the same seed gives the same robot-bus log, and the x86 build of the firmware gives the
+//! Bit-exact: the same seed gives the same robot-bus log, and the x86 build of the policy gives the
 //! golden bits that the Cortex-M4 image must print under QEMU (`.ci/qemu-test.sh` runs this file
-//! first, then the image, and compares both with the same files). `SNAKE_BLESS=1` rewrites the golden
-//! files after a deliberate change of the arithmetic.
+//! first, then the image, and compares both with the same files; the joint tick's goldens are checked
+//! beside it, in `snake-joint`). `SNAKE_BLESS=1` rewrites the golden files after a deliberate change
+//! of the arithmetic.
 
-use snake_joint::golden::GoldenRun;
 use snake_policy::{MAX_WEIGHTS, Policy, Scratch};
 use snake_sil::hub::LinkFaults;
 use snake_sil::record::write_candump;
@@ -57,11 +57,4 @@ fn the_policy_goldens_give_the_expected_bits() {
         }
     }
     check_golden("firmware/policy/golden/expected.txt", &lines);
-}
-
-#[test]
-fn the_joint_tick_gives_the_golden_bits() {
-    let mut lines = Vec::new();
-    GoldenRun::default().run(|i, bits| lines.push(format!("joint {i} {bits:08x}")));
-    check_golden("firmware/joint/golden/tick.txt", &lines);
 }

@@ -86,8 +86,23 @@ impl GoldenRun {
 mod tests {
     use super::*;
 
-    /// The bits themselves are checked against `golden/tick.txt` in `tests/goldens.rs`; this checks
-    /// that the scenario exercises the controller: it reaches the target and comes back.
+    /// The x86 build's bits are the ones the Cortex-M4 image must print under QEMU
+    /// (`.ci/qemu-test.sh` compares both with this file). `SNAKE_BLESS=1` rewrites it after a
+    /// deliberate change of the arithmetic.
+    #[test]
+    fn the_tick_gives_the_golden_bits() {
+        let mut lines = Vec::new();
+        GoldenRun::default().run(|i, bits| lines.push(format!("joint {i} {bits:08x}")));
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/golden/tick.txt");
+        if std::env::var_os("SNAKE_BLESS").is_some() {
+            std::fs::write(path, lines.join("\n") + "\n").unwrap();
+            return;
+        }
+        let expected = std::fs::read_to_string(path).unwrap();
+        assert_eq!(lines, expected.lines().collect::<Vec<_>>(), "{path}");
+    }
+
+    /// The scenario exercises the controller: it reaches the target and comes back.
     #[test]
     fn the_scenario_reaches_the_target() {
         let mut run = GoldenRun::default();

@@ -13,8 +13,12 @@ mod faults;
 mod reward;
 #[cfg(feature = "rl")]
 mod rl;
+mod task;
+mod vector;
 
 pub use course::Course;
 pub use crawl::{End, EnvConfig, EnvError, EnvStep, Episode, SnakeEnv};
 pub use faults::RandomFaults;
 pub use reward::{CrossingCounter, StepInputs, Terms, Weights};
+pub use task::{MODULES, Task, surfaces, thesis_faults};
+pub use vector::{StepInfo, StepOut, VecEnv, next_seed};

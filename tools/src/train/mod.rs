@@ -4,12 +4,7 @@ pub mod actor;
 pub mod log;
 pub mod preset;
 
-use std::path::PathBuf;
-
-use snake_brain::Path;
-use snake_env::{Course, EnvConfig, Episode, RandomFaults, SnakeEnv};
-use snake_protocol::Axis;
-use snake_sim::{FaultSpec, RobotSpec, SurfaceChoice};
+use snake_env::{EnvConfig, Episode, SnakeEnv};
 
 use crate::quantize::actor::FloatActor;
 use crate::quantize::quantizer::{MAX_ACTION_ERROR, quantize_checked};
@@ -44,61 +39,23 @@ pub struct Task {
     pub physics_ms: Option<f32>,
 }
 
-/// The thesis's defective robot (section 5.1.5), on the yaw joints of modules 3, 5 and 7.
-pub fn thesis_faults() -> Vec<FaultSpec> {
-    vec![
-        FaultSpec::Stuck { module: 3, axis: Axis::Yaw, angle_deg: 0.0, tolerance_deg: 0.05 },
-        FaultSpec::Unpowered { module: 5, axis: Axis::Yaw },
-        FaultSpec::Stuck { module: 7, axis: Axis::Yaw, angle_deg: 6.8, tolerance_deg: 0.02 },
-    ]
-}
-
-/// The draw of `--faults random` or `random:K` (K the most faulty joints in an episode); `None` for
-/// any other `--faults`.
-fn random_faults(arg: &str) -> Result<Option<RandomFaults>, String> {
-    let max_faults = match (arg, arg.strip_prefix("random:")) {
-        ("random", _) => RandomFaults::default().max_faults,
-        (_, Some(k)) => {
-            k.parse().map_err(|_| format!("--faults {arg}: K in `random:K` is a count of joints"))?
-        }
-        _ => return Ok(None),
-    };
-    Ok(Some(RandomFaults { max_faults, ..RandomFaults::default() }))
-}
-
 impl Task {
+    /// The task in the environment crate's words, which the Python binding shares.
+    pub fn spec(&self) -> snake_env::Task {
+        snake_env::Task {
+            modules: self.modules,
+            faults: self.faults.clone(),
+            surface: self.surface.clone(),
+            randomise: self.randomise,
+            course: self.course.clone(),
+            episode_seconds: self.episode_seconds,
+            physics_ms: self.physics_ms,
+        }
+    }
+
     /// The environment configuration, validated by building one environment.
     pub fn config(&self) -> Result<EnvConfig, String> {
-        let mut robot = RobotSpec {
-            modules: usize::from(self.modules),
-            dt: self.physics_ms.unwrap_or(1.0) * 1e-3,
-            ..RobotSpec::default()
-        };
-        robot.surface = SurfaceChoice::Named(self.surface.clone());
-        let random_faults = random_faults(&self.faults)?;
-        robot.faults = match self.faults.as_str() {
-            "none" => Vec::new(),
-            "thesis" => thesis_faults(),
-            _ if random_faults.is_some() => Vec::new(),
-            path => {
-                RobotSpec::load(&PathBuf::from(path)).map_err(|e| format!("--faults {path}: {e}"))?.faults
-            }
-        };
-        // One syntax for the courses of `snake train` and the paths of `snake run`.
-        let course = match self.course.parse().map_err(|e| format!("--course {}: {e}", self.course))? {
-            Path::Line => Course::Straight { heading_deg: 0.0 },
-            Path::Arc { radius } => Course::Arc { radius_m: radius },
-        };
-        let config = EnvConfig {
-            robot,
-            random_faults,
-            randomise: self.randomise,
-            course,
-            max_seconds: self.episode_seconds,
-            ..EnvConfig::default()
-        };
-        SnakeEnv::new(config.clone()).map_err(|e| e.to_string())?;
-        Ok(config)
+        self.spec().config().map_err(|e| e.0)
     }
 
     /// The observation and action sizes of this task's robot.
@@ -187,18 +144,4 @@ pub fn export(
         q.error.max,
         signer.name
     ))
-}
-
-#[cfg(test)]
-mod tests {
-    use super::random_faults;
-
-    #[test]
-    fn random_faults_take_a_count_or_the_default_and_leave_paths_alone() {
-        assert_eq!(random_faults("random").unwrap().map(|f| f.max_faults), Some(3));
-        assert_eq!(random_faults("random:5").unwrap().map(|f| f.max_faults), Some(5));
-        assert!(random_faults("random:many").unwrap_err().contains("random:many"));
-        assert_eq!(random_faults("random-robot.toml").unwrap(), None);
-        assert_eq!(random_faults("thesis").unwrap(), None);
-    }
 }

@@ -1,0 +1,167 @@
+//! The task as its users name it, in the words of `snake train`'s flags and of the Python
+//! environment's keyword arguments: one parser, so the CLI and the binding cannot drift apart.
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+use snake_protocol::Axis;
+use snake_sim::{FaultSpec, RobotSpec, Surface, SurfaceChoice};
+
+use crate::{Course, EnvConfig, EnvError, RandomFaults, SnakeEnv};
+
+/// Robot, faults, surface, initial states and path, each as text or a number a user types.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Task {
+    /// Modules in the robot.
+    pub modules: u8,
+    /// `none`, `thesis`, `random`, `random:K`, or the path of a robot spec TOML whose faults are taken.
+    pub faults: String,
+    /// A surface of thesis table 3.3 ([`Surface::NAMED`]).
+    pub surface: String,
+    /// Probability of a randomised initial state.
+    pub randomise: f32,
+    /// `straight`, or `arc:R` (a radius in m; negative turns right).
+    pub course: String,
+    /// Episode time limit, simulated s.
+    pub episode_seconds: f32,
+    /// Physics step, ms (1 when `None`).
+    pub physics_ms: Option<f32>,
+}
+
+impl Default for Task {
+    fn default() -> Self {
+        Self {
+            modules: 9,
+            faults: "none".into(),
+            surface: "training".into(),
+            randomise: 0.5,
+            course: "straight".into(),
+            episode_seconds: 20.0,
+            physics_ms: None,
+        }
+    }
+}
+
+/// Fewest and most modules a task takes: the joint firmware's module ids and the policy layout.
+pub const MODULES: std::ops::RangeInclusive<u8> = 4..=16;
+
+/// The names of the surfaces a task takes.
+pub fn surfaces() -> Vec<&'static str> {
+    Surface::NAMED.iter().map(|(n, _)| *n).collect()
+}
+
+/// The thesis's defective robot (section 5.1.5), on the yaw joints of modules 3, 5 and 7.
+pub fn thesis_faults() -> Vec<FaultSpec> {
+    vec![
+        FaultSpec::Stuck { module: 3, axis: Axis::Yaw, angle_deg: 0.0, tolerance_deg: 0.05 },
+        FaultSpec::Unpowered { module: 5, axis: Axis::Yaw },
+        FaultSpec::Stuck { module: 7, axis: Axis::Yaw, angle_deg: 6.8, tolerance_deg: 0.02 },
+    ]
+}
+
+/// The draw of `random` or `random:K` (K the most faulty joints in an episode); `None` for any
+/// other `faults`.
+fn random_faults(arg: &str) -> Result<Option<RandomFaults>, String> {
+    let max_faults = match (arg, arg.strip_prefix("random:")) {
+        ("random", _) => RandomFaults::default().max_faults,
+        (_, Some(k)) => {
+            k.parse().map_err(|_| format!("faults {arg}: K in `random:K` is a count of joints"))?
+        }
+        _ => return Ok(None),
+    };
+    Ok(Some(RandomFaults { max_faults, ..RandomFaults::default() }))
+}
+
+impl Task {
+    /// The environment configuration, validated by building one environment: a fault on a module
+    /// the robot does not have, an unknown surface or course, or numbers out of range are refused
+    /// here with what was wrong.
+    pub fn config(&self) -> Result<EnvConfig, EnvError> {
+        if !MODULES.contains(&self.modules) {
+            return Err(EnvError(format!(
+                "{} modules: a robot has {} to {}",
+                self.modules,
+                MODULES.start(),
+                MODULES.end()
+            )));
+        }
+        if Surface::named(&self.surface).is_none() {
+            return Err(EnvError(format!("surface {:?}: one of {}", self.surface, surfaces().join(", "))));
+        }
+        let physics_ms = self.physics_ms.unwrap_or(1.0);
+        if !(physics_ms.is_finite() && physics_ms > 0.0) {
+            return Err(EnvError(format!("physics step {physics_ms} ms: a positive number of ms")));
+        }
+        let mut robot =
+            RobotSpec { modules: usize::from(self.modules), dt: physics_ms * 1e-3, ..RobotSpec::default() };
+        robot.surface = SurfaceChoice::Named(self.surface.clone());
+        let random_faults = random_faults(&self.faults).map_err(EnvError)?;
+        robot.faults = match self.faults.as_str() {
+            "none" => Vec::new(),
+            "thesis" => thesis_faults(),
+            _ if random_faults.is_some() => Vec::new(),
+            path => {
+                RobotSpec::load(Path::new(path)).map_err(|e| EnvError(format!("faults {path}: {e}")))?.faults
+            }
+        };
+        // One syntax for the courses of `snake train` and the paths of `snake run`.
+        let course =
+            match self.course.parse().map_err(|e| EnvError(format!("course {}: {e}", self.course)))? {
+                snake_brain::Path::Line => Course::Straight { heading_deg: 0.0 },
+                snake_brain::Path::Arc { radius } => Course::Arc { radius_m: radius },
+            };
+        if !self.episode_seconds.is_finite() {
+            return Err(EnvError(format!("episode of {} s", self.episode_seconds)));
+        }
+        let config = EnvConfig {
+            robot,
+            random_faults,
+            randomise: self.randomise,
+            course,
+            max_seconds: self.episode_seconds,
+            ..EnvConfig::default()
+        };
+        SnakeEnv::new(config.clone())?;
+        Ok(config)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn random_faults_take_a_count_or_the_default_and_leave_paths_alone() {
+        assert_eq!(random_faults("random").unwrap().map(|f| f.max_faults), Some(3));
+        assert_eq!(random_faults("random:5").unwrap().map(|f| f.max_faults), Some(5));
+        assert!(random_faults("random:many").unwrap_err().contains("random:many"));
+        assert_eq!(random_faults("thesis").unwrap(), None);
+        assert_eq!(random_faults("faults/random.toml").unwrap(), None);
+    }
+
+    #[test]
+    fn what_a_user_can_get_wrong_is_refused_with_what_was_wrong() {
+        let refused = |task: Task| task.config().unwrap_err().0;
+        assert!(refused(Task { modules: 3, ..Task::default() }).contains("3 modules"));
+        assert!(refused(Task { surface: "ice".into(), ..Task::default() }).contains("\"ice\""));
+        assert!(refused(Task { course: "zigzag".into(), ..Task::default() }).contains("zigzag"));
+        assert!(refused(Task { randomise: 1.5, ..Task::default() }).contains("probability"));
+        assert!(refused(Task { physics_ms: Some(f32::NAN), ..Task::default() }).contains("physics step"));
+        // The thesis's faults reach module 7: a 6-module robot has joints on modules 1..=5.
+        assert!(refused(Task { modules: 6, faults: "thesis".into(), ..Task::default() }).contains("module"));
+        assert!(refused(Task { faults: "no/such/spec.toml".into(), ..Task::default() }).contains("no/such"));
+    }
+
+    #[test]
+    fn the_defaults_are_the_thesis_task() {
+        let config = Task::default().config().unwrap();
+        assert_eq!(config.robot.modules, 9);
+        assert_eq!(config.randomise, 0.5);
+        assert!(config.robot.faults.is_empty() && config.random_faults.is_none());
+        assert_eq!(
+            Task { faults: "thesis".into(), ..Task::default() }.config().unwrap().robot.faults,
+            thesis_faults()
+        );
+    }
+}
