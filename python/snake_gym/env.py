@@ -16,7 +16,7 @@ class CrawlEnv(gymnasium.Env):
     episode the Rust ``SnakeEnv`` starts from ``s``; ``reset()`` goes on to the next seed.
 
     ``info`` holds each reward term of the step (``TERMS``), ``end`` (the termination cause or
-    ``""``), ``clipped``, and at the episode's end ``episode``, its summary.
+    ``""``), ``clipped``, and at the episode's end ``summary`` (the fields of a line of ``episodes.jsonl``).
     """
 
     metadata = {"render_modes": []}
@@ -68,5 +68,5 @@ class CrawlEnv(gymnasium.Env):
         info["end"] = ENDS[c.end[0]] if c.end[0] >= 0 else ""
         info["clipped"] = int(c.clipped[0])
         for _, summary in c.finished_episodes():
-            info["episode"] = json.loads(summary)
+            info["summary"] = json.loads(summary)
         return c.observations[0].copy(), float(c.rewards[0]), terminated, truncated, info

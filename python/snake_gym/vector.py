@@ -66,7 +66,8 @@ class SnakeVecEnv(VectorEnv):
     step); pass ``copy=True`` to get fresh ones. ``info`` holds each reward term under the names
     ``snake train`` logs (``TERMS``), ``end`` (the termination cause, ``""`` while the episode goes
     on), ``autoreset`` and ``clipped`` (action components clamped into [-1, 1]), each an array with
-    its ``_name`` mask, and ``episode`` (the summaries of the episodes that ended) when any did.
+    its ``_name`` mask, and ``summary`` (the summaries of the episodes that ended, the fields of a line of
+    ``episodes.jsonl``) when any did. (``episode`` is left to the wrappers that record episode statistics.)
     """
 
     metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
@@ -154,6 +155,6 @@ class SnakeVecEnv(VectorEnv):
             episodes = np.full(self.num_envs, None, dtype=object)
             for i, summary in finished:
                 episodes[i] = json.loads(summary)
-            info["episode"] = episodes
-            info["_episode"] = np.array([e is not None for e in episodes])
+            info["summary"] = episodes
+            info["_summary"] = np.array([e is not None for e in episodes])
         return info

@@ -61,7 +61,7 @@ def test_next_step_autoreset_resets_without_applying_the_action(sine_actions):
     # 0.2 s at 50 Hz: the tenth step reaches the time limit, which truncates.
     assert truncated.all() and not terminated.any()
     assert list(info["end"]) == ["time-limit", "time-limit"] and info["_end"].all()
-    assert info["episode"][0]["steps"] == 10 and info["_episode"].all()
+    assert info["summary"][0]["steps"] == 10 and info["_summary"].all()
     seeds = env.seeds
     observation, reward, terminated, truncated, info = env.step(actions[10])
     assert info["autoreset"].all() and (reward == 0).all() and not (terminated | truncated).any()

@@ -1,0 +1,59 @@
+"""A policy from Python goes to the firmware: the actor's layers written by `snake_gym.export`, then
+`snake quantize` and `snake run --policy`, the way a user of SB3 or RLlib takes theirs."""
+
+import os
+import pathlib
+import re
+import subprocess
+
+import numpy as np
+import pytest
+from safetensors.numpy import load_file
+
+from snake_gym.export import save_actor
+
+REPO = pathlib.Path(__file__).resolve().parents[2]
+
+
+@pytest.fixture
+def snake():
+    """The `snake` CLI: $SNAKE_BIN, or the workspace's release build. CI builds it before this runs;
+    elsewhere a missing build skips the test rather than building the workspace."""
+    path = pathlib.Path(os.environ.get("SNAKE_BIN", REPO / "target/release/snake"))
+    if not path.exists():
+        if os.environ.get("CI"):
+            pytest.fail(f"{path} is missing: CI builds it before the Python tests")
+        pytest.skip(f"{path} is not built (cargo build --release -p snake-tools)")
+    return str(path)
+
+
+def test_save_actor_refuses_layers_that_do_not_chain(tmp_path):
+    w = lambda o, i: (np.zeros((o, i), np.float32), np.zeros(o, np.float32))  # noqa: E731
+    with pytest.raises(ValueError, match="3 layers"):
+        save_actor([w(64, 51), w(8, 64)], str(tmp_path / "a"))
+    with pytest.raises(ValueError, match="l2: takes 32 inputs, l1 gives 64"):
+        save_actor([w(64, 51), w(64, 32), w(8, 64)], str(tmp_path / "a"))
+    bad = w(8, 64)
+    bad[0][0, 0] = np.nan
+    with pytest.raises(ValueError, match="finite"):
+        save_actor([w(64, 51), w(64, 64), bad], str(tmp_path / "a"))
+
+
+def test_an_actor_written_from_python_crawls_through_the_firmware(tmp_path, snake):
+    # The shipped 9-module actor's layers, as a Python trainer would hold them (numpy arrays).
+    shipped = load_file(str(REPO / "experiments/fast-n9-s1/policy.safetensors"))
+    layers = [(shipped[f"l{k}.weight"], shipped[f"l{k}.bias"]) for k in (1, 2, 3)]
+    weights, blob = tmp_path / "actor.safetensors", tmp_path / "policy.blob"
+    save_actor(layers, str(weights))
+    quantized = subprocess.run(
+        [snake, "quantize", "--weights", str(weights), "--modules", "9", "--rollouts", "2", "--out", str(blob)],
+        capture_output=True, text=True,
+    )
+    assert quantized.returncode == 0, quantized.stderr
+    run = subprocess.run(
+        [snake, "run", "--policy", str(blob), "--seconds", "5", "--out", str(tmp_path / "run")],
+        capture_output=True, text=True,
+    )
+    assert run.returncode == 0, run.stderr
+    speed = float(re.search(r"mean speed\s+([0-9.]+) m/s", run.stdout).group(1))
+    assert speed >= 0.3, run.stdout
