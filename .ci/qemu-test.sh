@@ -13,7 +13,7 @@ fi
 # The x86 side: the host builds reproduce firmware/policy/golden/expected.txt and
 # firmware/joint/golden/tick.txt (the test step's build: release and the whole workspace, whose features
 # a `-p` selection would change, and build much of it again).
-cargo test --release --quiet --workspace -- goldens:: the_tick_gives_the_golden_bits
+cargo test --release --quiet --workspace --tests -- goldens:: the_tick_gives_the_golden_bits
 
 out=$(mktemp)
 trap 'rm -f "$out"' EXIT

@@ -10,7 +10,7 @@
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
-use snake_env::{End, EnvError, SnakeEnv, StepInfo, StepOut, Task, Terms, VecEnv};
+use snake_env::{Buffers, End, EnvError, SnakeEnv, StepInfo, StepOut, Task, Terms, VecEnv};
 
 fn value_error(e: EnvError) -> PyErr {
     PyValueError::new_err(e.0)
@@ -312,26 +312,17 @@ fn rust_throughput(
     if let Some(t) = threads {
         env.set_threads(count("threads", t, 1)?);
     }
-    let (obs_len, act_len) = (env.observation_len(), env.action_len());
+    let act_len = env.action_len();
     py.detach(|| {
-        let mut obs = vec![0.0; n * obs_len];
-        let (mut rewards, mut terminated, mut truncated) = (vec![0.0; n], vec![false; n], vec![false; n]);
-        let mut infos = vec![StepInfo::default(); n];
-        env.reset(Some(0), &mut obs)?;
+        let mut buffers = Buffers::new(&env);
+        env.reset(Some(0), &mut buffers.observations)?;
         let start = std::time::Instant::now();
         for k in 0..steps {
             let t = k as f32 * 0.02;
             let actions: Vec<f32> = (0..n * act_len)
                 .map(|i| (std::f32::consts::TAU * 0.8 * t + (i % act_len) as f32).sin())
                 .collect();
-            let out = StepOut {
-                observations: &mut obs,
-                rewards: &mut rewards,
-                terminated: &mut terminated,
-                truncated: &mut truncated,
-                infos: &mut infos,
-            };
-            env.step(&actions, out)?;
+            env.step(&actions, buffers.out())?;
         }
         Ok((steps * n) as f64 / start.elapsed().as_secs_f64())
     })

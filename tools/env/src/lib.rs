@@ -21,4 +21,4 @@ pub use crawl::{End, EnvConfig, EnvError, EnvStep, Episode, SnakeEnv};
 pub use faults::RandomFaults;
 pub use reward::{CrossingCounter, StepInputs, Terms, Weights};
 pub use task::{MODULES, Task, surfaces, thesis_faults};
-pub use vector::{StepInfo, StepOut, VecEnv, next_seed};
+pub use vector::{Buffers, StepInfo, StepOut, VecEnv, next_seed};

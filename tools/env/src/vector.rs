@@ -47,6 +47,41 @@ pub struct StepOut<'a> {
     pub infos: &'a mut [StepInfo],
 }
 
+/// Buffers of one step that own their memory, for callers in Rust.
+#[derive(Debug, Clone, Default)]
+pub struct Buffers {
+    pub observations: Vec<f32>,
+    pub rewards: Vec<f64>,
+    pub terminated: Vec<bool>,
+    pub truncated: Vec<bool>,
+    pub infos: Vec<StepInfo>,
+}
+
+impl Buffers {
+    /// Buffers sized for `env`.
+    pub fn new(env: &VecEnv) -> Self {
+        let n = env.num_envs();
+        Self {
+            observations: vec![0.0; n * env.observation_len()],
+            rewards: vec![0.0; n],
+            terminated: vec![false; n],
+            truncated: vec![false; n],
+            infos: vec![StepInfo::default(); n],
+        }
+    }
+
+    /// The buffers as one step's output.
+    pub fn out(&mut self) -> StepOut<'_> {
+        StepOut {
+            observations: &mut self.observations,
+            rewards: &mut self.rewards,
+            terminated: &mut self.terminated,
+            truncated: &mut self.truncated,
+            infos: &mut self.infos,
+        }
+    }
+}
+
 /// Environments of one configuration, stepped on worker threads.
 #[derive(Debug)]
 pub struct VecEnv {
@@ -252,25 +287,16 @@ mod tests {
     fn run(threads: usize, steps: usize) -> (Vec<f32>, Vec<StepInfo>) {
         let mut v = VecEnv::new(&config(), 3).unwrap();
         v.set_threads(threads);
-        let (n, obs_len, act_len) = (v.num_envs(), v.observation_len(), v.action_len());
-        let mut obs = vec![0.0; n * obs_len];
-        v.reset(Some(9), &mut obs).unwrap();
-        let mut seen = obs.clone();
+        let mut b = Buffers::new(&v);
+        v.reset(Some(9), &mut b.observations).unwrap();
+        let mut seen = b.observations.clone();
         let mut infos_seen = Vec::new();
-        let (mut r, mut te, mut tr, mut infos) =
-            (vec![0.0; n], vec![false; n], vec![false; n], vec![StepInfo::default(); n]);
         for k in 0..steps {
-            let actions: Vec<f32> = (0..n * act_len).map(|i| ((k + i) as f32 * 0.7).sin()).collect();
-            let out = StepOut {
-                observations: &mut obs,
-                rewards: &mut r,
-                terminated: &mut te,
-                truncated: &mut tr,
-                infos: &mut infos,
-            };
-            v.step(&actions, out).unwrap();
-            seen.extend_from_slice(&obs);
-            infos_seen.extend(infos.iter().cloned());
+            let actions: Vec<f32> =
+                (0..v.num_envs() * v.action_len()).map(|i| ((k + i) as f32 * 0.7).sin()).collect();
+            v.step(&actions, b.out()).unwrap();
+            seen.extend_from_slice(&b.observations);
+            infos_seen.extend(b.infos.iter().cloned());
         }
         (seen, infos_seen)
     }
@@ -302,20 +328,9 @@ mod tests {
     #[test]
     fn wrong_lengths_and_non_finite_actions_are_refused() {
         let mut v = VecEnv::new(&config(), 2).unwrap();
-        let mut obs = vec![0.0; 2 * 27];
-        assert!(v.reset(None, &mut obs[1..]).unwrap_err().0.contains("observations: 53 values"));
-        let (mut r, mut te, mut tr, mut infos) =
-            (vec![0.0; 2], vec![false; 2], vec![false; 2], vec![StepInfo::default(); 2]);
-        let mut step = |actions: &[f32]| {
-            let out = StepOut {
-                observations: &mut obs,
-                rewards: &mut r,
-                terminated: &mut te,
-                truncated: &mut tr,
-                infos: &mut infos,
-            };
-            v.step(actions, out).map_err(|e| e.0)
-        };
+        let mut b = Buffers::new(&v);
+        assert!(v.reset(None, &mut b.observations[1..]).unwrap_err().0.contains("observations: 53 values"));
+        let mut step = |actions: &[f32]| v.step(actions, b.out()).map_err(|e| e.0);
         assert!(step(&[0.0; 7]).unwrap_err().contains("actions: 7 values for 2 environments of 4 each (8)"));
         let mut nan = [0.0; 8];
         nan[6] = f32::NAN;
