@@ -23,4 +23,6 @@ cp -r python/snake_gym "$pkg/"
 cp target/release/lib_core.so "$pkg/snake_gym/_core.abi3.so"
 
 CI=${CI:-true} SNAKE_BIN=$PWD/target/release/snake PYTHONPATH=$pkg "$venv/bin/python" -m pytest -q -p no:cacheprovider python/tests
-PYTHONPATH=$pkg "$venv/bin/python" python/bench.py --repeats 1 --steps 100
+# From the copy: a script's own folder comes first on Python's path, and python/ has no extension module.
+cp python/bench.py "$pkg/"
+"$venv/bin/python" "$pkg/bench.py" --repeats 1 --steps 100
