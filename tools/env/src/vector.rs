@@ -104,12 +104,12 @@ struct Outcome {
 impl VecEnv {
     /// `num_envs` environments of `config` on the machine's cores, each reset from seed `i`.
     pub fn new(config: &EnvConfig, num_envs: usize) -> Result<Self, EnvError> {
-        if num_envs == 0 {
-            return Err(EnvError("a vector environment needs at least one environment".into()));
-        }
         let envs = (0..num_envs).map(|_| SnakeEnv::new(config.clone())).collect::<Result<Vec<_>, _>>()?;
         let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
-        let layout = envs.first().map(SnakeEnv::layout).ok_or_else(|| EnvError("no environment".into()))?;
+        let layout = envs
+            .first()
+            .map(SnakeEnv::layout)
+            .ok_or_else(|| EnvError("a vector environment needs at least one environment".into()))?;
         let mut v = Self { envs, layout, seeds: vec![0; num_envs], ended: vec![false; num_envs], threads: 1 };
         v.set_threads(threads);
         Ok(v)
@@ -125,20 +125,11 @@ impl VecEnv {
     }
 
     pub fn observation_len(&self) -> usize {
-        self.layout().observation_len()
+        self.layout.observation_len()
     }
 
     pub fn action_len(&self) -> usize {
-        self.layout().action_len()
-    }
-
-    fn layout(&self) -> snake_policy::Layout {
-        self.layout
-    }
-
-    /// The environments, for summaries and checks.
-    pub fn envs(&self) -> &[SnakeEnv] {
-        &self.envs
+        self.layout.action_len()
     }
 
     /// Each environment's current episode's seed.
