@@ -12,8 +12,9 @@ test_bin=$(cargo test --release --workspace --no-run 2>&1 | grep -o 'target/rele
 [[ -x $test_bin ]] || { echo "vcan test binary not found" >&2; exit 1; }
 
 run_in_vm() {
-  # The tests take about 480 s under TCG; the VM's default 600 s would leave little for a slower machine.
-  VM_TEST_TIMEOUT=${VM_TEST_TIMEOUT:-900} bash .ci/vm-test.sh -- sh -c "
+  # The tests take about 400 s under TCG on a core of their own, more beside CI's other steps (.ci/run runs
+  # them in the background); the VM's default 600 s would leave little for a slower machine.
+  VM_TEST_TIMEOUT=${VM_TEST_TIMEOUT:-1200} bash .ci/vm-test.sh -- sh -c "
   candump -L vcan0 > /tmp/robot-bus.log & dump=\$!
   $test_bin --ignored --test-threads 1 --nocapture; status=\$?
   kill \$dump

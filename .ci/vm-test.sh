@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Runs a command inside a small Linux VM that has SocketCAN: for hosts whose kernel lacks CAN (AF_CAN fails
-# with errno 97). Usage: bash .ci/vm-test.sh [--] COMMAND...
+# with errno 97). Usage: bash .ci/vm-test.sh [--] COMMAND..., or --prepare alone to install and cache only.
 #
 # The guest is Debian's stock kernel (linux-image-amd64's version, downloaded, never installed) with a busybox
 # initramfs, under qemu-system-x86_64 -accel tcg. It mounts the host's / read-only over 9p under an overlay
@@ -14,9 +14,13 @@
 set -euo pipefail
 
 repo=$(cd "$(dirname "$0")/.." && pwd)
+# --prepare: install the host packages and cache the guest, and run nothing (so that a run in the background
+# does not meet another script's apt-get).
+prepare=
+[[ ${1:-} == --prepare ]] && prepare=1 && shift
 [[ ${1:-} == -- ]] && shift
-if [[ $# -eq 0 ]]; then
-  echo "usage: bash .ci/vm-test.sh [--] COMMAND..." >&2
+if [[ $# -eq 0 && -z $prepare ]]; then
+  echo "usage: bash .ci/vm-test.sh --prepare | [--] COMMAND..." >&2
   exit 2
 fi
 timeout_s=${VM_TEST_TIMEOUT:-600}
@@ -166,6 +170,7 @@ if [[ ! -s $initrd ]]; then
   rm -rf "$ir"
 fi
 flock -u 9
+[[ -z $prepare ]] || exit 0
 
 # --- run -----------------------------------------------------------------------------------------------------
 # The command goes to the guest as a script on the host's disk, which the guest sees through the 9p share.
