@@ -50,11 +50,10 @@ for name in fast-n11-defective-s1 fast-n11-defective-s2 fast-n11-defective-s3; d
   queue "$name" 0.8 0.15 --modules 11 --faults thesis
 done
 
-# The 7-module policies on the unseen surfaces: at least 80 % success. Not on unseen-2, the slippery
-# one, where they fail (docs/EXPERIMENTS.md, experiment 6); not seed 3, to keep CI under 30 minutes
-# (its table rows come from `bash experiments/run.sh 6`).
+# The 7-module policies on the unseen surfaces: at least 80 % success. Not seed 3, to keep CI under
+# 30 minutes (its table rows come from `bash experiments/run.sh 6`).
 for name in fast-n7-s1 fast-n7-s2; do
-  for surface in unseen-1 unseen-3; do
+  for surface in unseen-1 unseen-2 unseen-3; do
     queue "$name" 0.8 0 --modules 7 --surface "$surface"
   done
 done

@@ -256,6 +256,12 @@ impl Sim {
         self.clamped
     }
 
+    /// Whether each module touched the ground in the last step, head first ([`ModuleState::contact`]
+    /// without the rest of the state).
+    pub fn contacts(&self) -> &[bool] {
+        &self.contacts
+    }
+
     /// Deepest wheel penetration seen so far, m.
     pub fn max_penetration(&self) -> f32 {
         self.max_depth

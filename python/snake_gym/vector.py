@@ -56,7 +56,8 @@ def task_kwargs(**kwargs) -> dict:
 class SnakeVecEnv(VectorEnv):
     """``num_envs`` environments of one task, stepped in Rust threads with the GIL released.
 
-    Arguments are ``snake train``'s flags: ``modules`` (4 to 16), ``surface`` (``SURFACES``),
+    Arguments are ``snake train``'s flags: ``modules`` (4 to 16), ``surface`` (``SURFACES``,
+    ``"random"`` or ``"random:LO-HI"``: one drawn for each episode),
     ``faults`` (None, ``"thesis"``, ``"random"``, ``"random:K"`` or a robot spec TOML's path),
     ``randomise`` (probability of a randomised initial state), ``course`` (``"straight"`` or
     ``"arc:R"``), ``episode_seconds``, ``physics_ms``. ``seed`` seeds the first reset when

@@ -16,6 +16,11 @@ fn value_error(e: EnvError) -> PyErr {
     PyValueError::new_err(e.0)
 }
 
+/// A buffer numpy cannot lend as one slice (not contiguous, say).
+fn slice_error(e: numpy::AsSliceError) -> PyErr {
+    PyValueError::new_err(e.to_string())
+}
+
 /// The names of [`End`] as `snake train`'s episode log writes them, in the order of the codes in
 /// `VecCore.end` (-1: the episode goes on).
 const ENDS: [End; 5] = [End::Lateral, End::LostContact, End::TooSlow, End::NonFinite, End::TimeLimit];
@@ -173,7 +178,6 @@ impl VecCore {
         let mut rewards = self.rewards.bind(py).readwrite();
         let mut terminated = self.terminated.bind(py).readwrite();
         let mut truncated = self.truncated.bind(py).readwrite();
-        let slice_error = |e: numpy::AsSliceError| PyValueError::new_err(e.to_string());
         let out = StepOut {
             observations: obs.as_slice_mut().map_err(slice_error)?,
             rewards: rewards.as_slice_mut().map_err(slice_error)?,
@@ -200,7 +204,6 @@ impl VecCore {
 
 impl VecCore {
     fn publish_infos(&self, py: Python<'_>) -> PyResult<()> {
-        let slice_error = |e: numpy::AsSliceError| PyValueError::new_err(e.to_string());
         let mut terms = self.terms.bind(py).readwrite();
         let mut end = self.end.bind(py).readwrite();
         let mut autoreset = self.autoreset.bind(py).readwrite();

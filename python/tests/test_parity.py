@@ -7,7 +7,14 @@ import pytest
 import snake_gym
 
 
-@pytest.mark.parametrize("kwargs", [{"randomise": 1.0}, {"modules": 11, "faults": "thesis", "surface": "unseen-3"}])
+@pytest.mark.parametrize(
+    "kwargs",
+    [
+        {"randomise": 1.0},
+        {"modules": 11, "faults": "thesis", "surface": "unseen-3"},
+        {"modules": 7, "faults": "random", "surface": "random:0.5-2"},
+    ],
+)
 def test_the_single_environment_is_the_rust_environment(sine_actions, kwargs):
     env = gymnasium.make("snake_gym/Crawl-v0", **kwargs).unwrapped
     steps = 60

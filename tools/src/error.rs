@@ -101,6 +101,13 @@ impl From<SpecError> for Error {
     }
 }
 
+/// A task the environment refused: the flags that named it were wrong.
+impl From<snake_env::EnvError> for Error {
+    fn from(e: snake_env::EnvError) -> Self {
+        Self::input(e.0)
+    }
+}
+
 impl From<SilError> for Error {
     fn from(e: SilError) -> Self {
         match e {

@@ -9,11 +9,12 @@ use snake_joint::{JointConfig, Limits};
 use snake_policy::{Layout, Signal};
 
 use snake_sim::gait::Pd;
-use snake_sim::{FaultSpec, RobotSpec, Sim};
+use snake_sim::{FaultSpec, RobotSpec, Sim, Surface, SurfaceChoice};
 
 use crate::course::Course;
 use crate::faults::RandomFaults;
 use crate::reward::{CrossingCounter, StepInputs, Terms, Weights};
+use crate::surfaces::RandomSurface;
 
 /// How an episode is set up and when it ends.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -23,6 +24,8 @@ pub struct EnvConfig {
     pub robot: RobotSpec,
     /// Yaw-joint faults drawn anew for each episode, besides the robot's own.
     pub random_faults: Option<RandomFaults>,
+    /// A surface drawn anew for each episode, in place of the robot's own.
+    pub random_surface: Option<RandomSurface>,
     /// Policy rate, Hz: one action per period. The thesis gives no sample time; 50 Hz is DESIGN
     /// section 3's choice for the policy and the robot-bus state.
     pub control_hz: f32,
@@ -59,6 +62,7 @@ impl Default for EnvConfig {
         Self {
             robot: RobotSpec::default(),
             random_faults: None,
+            random_surface: None,
             control_hz: snake_policy::CONTROL_HZ as f32,
             max_seconds: 20.0,
             randomise: 0.5,
@@ -142,6 +146,9 @@ pub struct Episode {
     /// The faults drawn for this episode (`EnvConfig::random_faults`), besides the robot's own.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub faults: Vec<FaultSpec>,
+    /// The surface drawn for this episode (`EnvConfig::random_surface`), if one was.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub surface: Option<Surface>,
     /// Why it ended.
     pub end: Option<End>,
 }
@@ -157,6 +164,13 @@ impl std::fmt::Display for EnvError {
 }
 
 impl std::error::Error for EnvError {}
+
+/// For callers whose errors are messages (the CLI's).
+impl From<EnvError> for String {
+    fn from(e: EnvError) -> Self {
+        e.0
+    }
+}
 
 /// The crawling environment.
 #[derive(Debug)]
@@ -200,6 +214,9 @@ impl SnakeEnv {
         }
         if let Some(faults) = &config.random_faults {
             faults.validate().map_err(EnvError)?;
+        }
+        if let Some(surface) = &config.random_surface {
+            surface.validate().map_err(EnvError)?;
         }
         let sim = Sim::new(config.robot.clone()).map_err(|e| EnvError(e.to_string()))?;
         let joints = layout.action_len();
@@ -247,7 +264,7 @@ impl SnakeEnv {
         &self.episode
     }
 
-    /// Starts an episode: its random faults drawn, if the configuration has them; then with
+    /// Starts an episode: its random faults and surface drawn, if the configuration has them; then with
     /// probability `randomise` the yaw joints start at random angles and speeds (a stuck joint stays
     /// at its stuck angle; an unpowered one is randomised too).
     pub fn reset(&mut self, seed: u64) -> Result<Vec<f32>, EnvError> {
@@ -257,6 +274,10 @@ impl SnakeEnv {
         // Drawn first, and only when asked for: a robot without them keeps its episodes.
         let drawn = self.config.random_faults.map(|f| f.draw(&mut rng, joints)).unwrap_or_default();
         spec.faults.extend(drawn.iter().cloned());
+        let surface = self.config.random_surface.map(|s| s.draw(&mut rng));
+        if let Some(surface) = surface {
+            spec.surface = SurfaceChoice::Custom(surface);
+        }
         let randomised = rng.random::<f32>() < self.config.randomise;
         let stuck: Vec<bool> = (1..=joints)
             .map(|m| spec.faults.iter().any(|f| matches!(f, FaultSpec::Stuck { module, axis, .. } if *module == m && axis.index() == 0)))
@@ -288,7 +309,7 @@ impl SnakeEnv {
         self.crossings.update(lateral.into_iter());
         self.slow_for = 0.0;
         self.lateral2 = 0.0;
-        self.episode = Episode { randomised, faults: drawn, ..Episode::default() };
+        self.episode = Episode { randomised, faults: drawn, surface, ..Episode::default() };
         Ok(self.observe())
     }
 
@@ -312,6 +333,10 @@ impl SnakeEnv {
         let hold = self.config.pitch_hold;
         let energy0 = self.sim.energy();
         let t0 = self.episode.seconds;
+        // A module touches the ground in a period if it does in any of its physics steps: on a stiff
+        // ground a wheel skips for a millisecond or two as the body swings, which is not the loss of
+        // contact (a body lifted, or rolled over) that ends an episode.
+        let mut touched = vec![false; self.sim.contacts().len()];
         for k in 0..self.substeps {
             let t = t0 + f64::from(k) * f64::from(self.config.robot.dt);
             let torques: Vec<[f32; 2]> = (0..joints)
@@ -326,6 +351,7 @@ impl SnakeEnv {
                 })
                 .collect();
             self.sim.step(&torques);
+            touched.iter_mut().zip(self.sim.contacts()).for_each(|(t, c)| *t |= c);
         }
         self.update_frame();
         let ts = self.period();
@@ -354,7 +380,7 @@ impl SnakeEnv {
         let centre = modules.get(n / 2).copied();
         let (centre_y, centre_vx) = centre.map_or((0.0, 0.0), |m| (m.position.y, m.velocity.x));
         self.slow_for = if centre_vx.abs() < self.config.min_speed_m_s { self.slow_for + ts } else { 0.0 };
-        let touching = modules.iter().filter(|m| m.contact).count();
+        let touching = touched.iter().filter(|t| **t).count();
         let e = &mut self.episode;
         e.steps += 1;
         e.seconds = f64::from(e.steps) * f64::from(ts);

@@ -13,6 +13,7 @@ mod faults;
 mod reward;
 #[cfg(feature = "rl")]
 mod rl;
+mod surfaces;
 mod task;
 mod vector;
 
@@ -20,5 +21,6 @@ pub use course::Course;
 pub use crawl::{End, EnvConfig, EnvError, EnvStep, Episode, SnakeEnv};
 pub use faults::RandomFaults;
 pub use reward::{CrossingCounter, StepInputs, Terms, Weights};
+pub use surfaces::RandomSurface;
 pub use task::{MODULES, Task, surfaces, thesis_faults};
 pub use vector::{Buffers, StepInfo, StepOut, VecEnv, next_seed};

@@ -4,28 +4,45 @@
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
+use snake_policy::Layout;
 use snake_protocol::Axis;
 use snake_sim::{FaultSpec, RobotSpec, Surface, SurfaceChoice};
 
-use crate::{Course, EnvConfig, EnvError, RandomFaults, SnakeEnv};
+use crate::{Course, EnvConfig, EnvError, RandomFaults, RandomSurface, SnakeEnv};
 
-/// Robot, faults, surface, initial states and path, each as text or a number a user types.
+/// Robot, faults, surface, initial states and path, each as text or a number a user types. With the
+/// `clap` feature they are also command-line flags, the doc comments their help.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "clap", derive(clap::Args))]
 #[serde(deny_unknown_fields, default)]
 pub struct Task {
     /// Modules in the robot.
+    #[cfg_attr(feature = "clap", arg(long, default_value_t = 9,
+        value_parser = clap::value_parser!(u8).range(i64::from(*MODULES.start())..=i64::from(*MODULES.end()))))]
     pub modules: u8,
-    /// `none`, `thesis`, `random`, `random:K`, or the path of a robot spec TOML whose faults are taken.
+    /// Plant faults: `none`, `thesis` (section 5.1.5: module 3 stuck at 0 ± 0.05 deg, module 5
+    /// unpowered, module 7 stuck at 6.8 ± 0.02 deg; needs 8 or more modules), `random` or
+    /// `random:K` (each episode draws 0 to K yaw joints, 3 by default, each stuck at an angle within
+    /// ±30 deg or unpowered, half and half), or a robot spec TOML whose `faults` are taken.
+    #[cfg_attr(feature = "clap", arg(long, default_value = "none"))]
     pub faults: String,
-    /// A surface of thesis table 3.3 ([`Surface::NAMED`]).
+    /// Surface: `training`, `unseen-1`, `unseen-2`, `unseen-3` (thesis tables 3.3 and 5.1), or
+    /// `random` (each episode draws one: friction log-uniform in 0.5 to 6, stiffness 2e3 to 4e4 N/m,
+    /// damping 40 to 64 N s/m) or `random:LO-HI` (the friction within LO to HI).
+    #[cfg_attr(feature = "clap", arg(long, default_value = "training"))]
     pub surface: String,
-    /// Probability of a randomised initial state.
+    /// Probability of a randomised initial state (±15 deg, ±60 deg/s on the yaw joints).
+    #[cfg_attr(feature = "clap", arg(long, default_value_t = 0.5))]
     pub randomise: f32,
-    /// `straight`, or `arc:R` (a radius in m; negative turns right).
+    /// Commanded path: `straight`, or an arc's radius in metres (`arc:2.5`, `arc:-2.5` turns right).
+    #[cfg_attr(feature = "clap", arg(long, default_value = "straight"))]
     pub course: String,
-    /// Episode time limit, simulated s.
+    /// Episode time limit, simulated seconds.
+    #[cfg_attr(feature = "clap", arg(long, default_value_t = 20.0))]
     pub episode_seconds: f32,
-    /// Physics step, ms (1 when `None`).
+    /// Physics step, milliseconds (default 1; `snake train`'s preset may choose another); the
+    /// control period (20 ms) must be a whole number of them.
+    #[cfg_attr(feature = "clap", arg(long))]
     pub physics_ms: Option<f32>,
 }
 
@@ -86,8 +103,13 @@ impl Task {
                 MODULES.end()
             )));
         }
-        if Surface::named(&self.surface).is_none() {
-            return Err(EnvError(format!("surface {:?}: one of {}", self.surface, surfaces().join(", "))));
+        let random_surface = RandomSurface::parse(&self.surface).map_err(EnvError)?;
+        if random_surface.is_none() && Surface::named(&self.surface).is_none() {
+            return Err(EnvError(format!(
+                "surface {:?}: one of {}, or random or random:LO-HI (a friction range)",
+                self.surface,
+                surfaces().join(", ")
+            )));
         }
         let physics_ms = self.physics_ms.unwrap_or(1.0);
         if !(physics_ms.is_finite() && physics_ms > 0.0) {
@@ -95,7 +117,9 @@ impl Task {
         }
         let mut robot =
             RobotSpec { modules: usize::from(self.modules), dt: physics_ms * 1e-3, ..RobotSpec::default() };
-        robot.surface = SurfaceChoice::Named(self.surface.clone());
+        if random_surface.is_none() {
+            robot.surface = SurfaceChoice::Named(self.surface.clone());
+        }
         let random_faults = random_faults(&self.faults).map_err(EnvError)?;
         robot.faults = match self.faults.as_str() {
             "none" => Vec::new(),
@@ -117,6 +141,7 @@ impl Task {
         let config = EnvConfig {
             robot,
             random_faults,
+            random_surface,
             randomise: self.randomise,
             course,
             max_seconds: self.episode_seconds,
@@ -124,6 +149,17 @@ impl Task {
         };
         SnakeEnv::new(config.clone())?;
         Ok(config)
+    }
+
+    /// The observation and action sizes of this task's robot.
+    pub fn layout(&self) -> Result<Layout, EnvError> {
+        Layout::new(self.modules).map_err(|_| EnvError(format!("{} modules: out of range", self.modules)))
+    }
+
+    /// `count` environments of this task.
+    pub fn envs(&self, count: usize) -> Result<Vec<SnakeEnv>, EnvError> {
+        let config = self.config()?;
+        (0..count).map(|_| SnakeEnv::new(config.clone())).collect()
     }
 }
 

@@ -1,6 +1,6 @@
 //! The RL environment against what physics and the thesis say it must do.
 
-use snake_env::{Course, End, EnvConfig, RandomFaults, SnakeEnv};
+use snake_env::{Course, End, EnvConfig, RandomFaults, RandomSurface, SnakeEnv};
 use snake_sim::FaultSpec;
 use snake_sim::gait::Serpenoid;
 
@@ -158,6 +158,90 @@ fn random_faults_are_drawn_per_episode_from_its_seed_and_act_on_the_plant() {
     let mut other = SnakeEnv::new(c).unwrap();
     other.reset(5).unwrap();
     assert_eq!(other.episode().faults, sets[5]);
+}
+
+#[test]
+fn random_surfaces_are_drawn_per_episode_from_its_seed_and_the_plant_stands_on_them() {
+    let mut c = config(5);
+    c.random_surface = Some(RandomSurface::default());
+    let mut env = SnakeEnv::new(c.clone()).unwrap();
+    let mut drawn = Vec::new();
+    for seed in 0..6 {
+        env.reset(seed).unwrap();
+        let surface = env.episode().surface.expect("a drawn surface");
+        assert_eq!(*env.sim().surface(), surface);
+        drawn.push(surface);
+    }
+    assert!(drawn.windows(2).all(|w| w[0] != w[1]), "{drawn:?}");
+    let mut other = SnakeEnv::new(c).unwrap();
+    other.reset(3).unwrap();
+    assert_eq!(other.episode().surface, Some(drawn[3]));
+    // Without a draw the episode reports none, and the robot's own surface stays.
+    let mut plain = SnakeEnv::new(config(5)).unwrap();
+    plain.reset(3).unwrap();
+    assert_eq!(plain.episode().surface, None);
+    assert_eq!(*plain.sim().surface(), snake_sim::Surface::TRAINING);
+}
+
+/// The draw reaches the contact model, not only the report: on ice (μ 0.05) the serpenoid makes no
+/// headway. Above μ 0.5 the grip hardly matters to it: driven gently (the PD of `gait_action`) it
+/// made 0.341 m/s at μ 0.5 and 0.356 at 6; at the torque limit 0.556 and 0.588. The wheels roll
+/// without skidding sideways, and the crawl is kinematic.
+#[test]
+fn on_a_drawn_ice_the_serpenoid_makes_no_headway() {
+    let speed = |mu: f32| {
+        let mut c = config(5);
+        c.random_surface =
+            Some(RandomSurface { mu_dynamic: [mu, mu], stiffness: [1e4, 1e4], damping: [40.0, 40.0] });
+        c.max_seconds = 8.0;
+        let mut env = SnakeEnv::new(c).unwrap();
+        let gait = Serpenoid { frequency_hz: 1.0, ..Serpenoid::default() };
+        run(&mut env, |env, t| gait_action(env, &gait, t).iter().map(|a| a.signum()).collect());
+        env.episode().forward_speed
+    };
+    let (slippery, grippy) = (speed(0.05), speed(6.0));
+    println!("bang-bang serpenoid at mu 0.05: {slippery:.3} m/s, at mu 6: {grippy:.3} m/s");
+    assert!(slippery < 0.1 * grippy, "mu 0.05 {slippery:.3} m/s, mu 6 {grippy:.3} m/s");
+}
+
+/// On the thesis's stiff slippery set (unseen-2, 4e4 N/m) the whole body skips off the ground for a
+/// millisecond or two as a hard-driven gait swings it: wheels 0.1 mm up at most, every module at
+/// once. Sampled at one physics step that read as lost contact and ended most episodes of the
+/// shipped 7-module policies within half a second. Contact counts over the period's steps.
+#[test]
+fn a_skip_of_a_few_milliseconds_on_a_stiff_ground_is_not_lost_contact() {
+    let mut c = config(7);
+    c.robot.surface = snake_sim::SurfaceChoice::Named("unseen-2".into());
+    c.max_seconds = 6.0;
+    c.randomise = 1.0;
+    let (mut skips, mut ends) = (0, Vec::new());
+    let mut highest = 0.0f32;
+    let rest = SnakeEnv::new(c.clone()).unwrap().sim().modules()[0].position.z;
+    for seed in 0..4 {
+        let mut env = SnakeEnv::new(c.clone()).unwrap();
+        env.reset(seed).unwrap();
+        let gait = Serpenoid { frequency_hz: 1.0, ..Serpenoid::default() };
+        // A bang-bang serpenoid at the torque limit: the hardest a policy drives the joints.
+        loop {
+            let t = env.episode().seconds;
+            let action: Vec<f32> = gait_action(&env, &gait, t).iter().map(|a| a.signum()).collect();
+            let step = env.step(&action);
+            let airborne = env.sim().contacts().iter().filter(|c| !**c).count();
+            skips += usize::from(airborne == 7);
+            highest = env.sim().modules().iter().fold(highest, |h, m| h.max(m.position.z));
+            if let Some(end) = step.end {
+                ends.push(end);
+                break;
+            }
+        }
+    }
+    println!(
+        "{skips} periods ended with every wheel off the ground, the axes at most {:.2} mm above rest; episodes ended {ends:?}",
+        (highest - rest) * 1e3
+    );
+    assert!(skips > 0, "the gait never skipped: the test shows nothing");
+    assert!(highest - rest < 1e-3, "a module rose {:.2} mm: a lift, not a skip", (highest - rest) * 1e3);
+    assert!(!ends.contains(&End::LostContact), "{ends:?}");
 }
 
 #[test]

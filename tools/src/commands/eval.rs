@@ -144,22 +144,27 @@ pub fn evaluate(args: &Args) -> Result<Report, String> {
 }
 
 pub fn exec(args: &Args) -> Result<(), crate::error::Error> {
+    // A task the environment refuses is the user's input, not a failed run.
+    args.task.config()?;
     let r = evaluate(args)?;
     let drawn = r.episodes.iter().any(|e| !e.faults.is_empty());
+    let surfaces = r.episodes.iter().any(|e| e.surface.is_some());
     println!(
-        "episode  seconds  end          reward   speed m/s  lateral m  energy J{}",
+        "episode  seconds  end          reward   speed m/s  lateral m  energy J{}{}",
+        if surfaces { "  surface drawn (mu, N/m)" } else { "" },
         if drawn { "  faults drawn" } else { "" }
     );
     for (k, e) in r.episodes.iter().enumerate() {
         let faults = e.faults.iter().map(ToString::to_string).collect::<Vec<_>>().join(", ");
         println!(
-            "{k:>7}  {:>7.2}  {:<11}  {:>7.0}  {:>9.3}  {:>9.3}  {:>8.1}{}",
+            "{k:>7}  {:>7.2}  {:<11}  {:>7.0}  {:>9.3}  {:>9.3}  {:>8.1}{}{}",
             e.seconds,
             e.end.map_or("-".into(), |e| format!("{e:?}")),
             e.reward,
             e.forward_speed,
             e.lateral_rms,
             e.energy,
+            e.surface.map_or(String::new(), |s| format!("  {:>4.2} {:>7.0}", s.mu_dynamic, s.stiffness)),
             if drawn {
                 format!("  {}", if faults.is_empty() { "none" } else { &faults })
             } else {

@@ -4,72 +4,14 @@ pub mod actor;
 pub mod log;
 pub mod preset;
 
-use snake_env::{EnvConfig, Episode, SnakeEnv};
+use snake_env::{Episode, SnakeEnv};
 
 use crate::quantize::actor::FloatActor;
 use crate::quantize::quantizer::{MAX_ACTION_ERROR, quantize_checked};
 
-/// The task: robot, faults, surface, initial states and path.
-#[derive(Debug, Clone, clap::Args)]
-pub struct Task {
-    /// Modules in the robot.
-    #[arg(long, default_value_t = 9, value_parser = clap::value_parser!(u8).range(4..=16))]
-    pub modules: u8,
-    /// Plant faults: `none`, `thesis` (section 5.1.5: module 3 stuck at 0 ± 0.05 deg, module 5
-    /// unpowered, module 7 stuck at 6.8 ± 0.02 deg; needs 8 or more modules), `random` or
-    /// `random:K` (each episode draws 0 to K yaw joints, 3 by default, each stuck at an angle within
-    /// ±30 deg or unpowered, half and half), or a robot spec TOML whose `faults` are taken.
-    #[arg(long, default_value = "none")]
-    pub faults: String,
-    /// Surface (thesis table 3.3).
-    #[arg(long, default_value = "training", value_parser = snake_sim::Surface::names())]
-    pub surface: String,
-    /// Probability of a randomised initial state (±15 deg, ±60 deg/s on the yaw joints).
-    #[arg(long, default_value_t = 0.5)]
-    pub randomise: f32,
-    /// Commanded path: `straight`, or an arc's radius in metres (`arc:2.5`, `arc:-2.5` turns right).
-    #[arg(long, default_value = "straight")]
-    pub course: String,
-    /// Episode time limit, simulated seconds.
-    #[arg(long, default_value_t = 20.0)]
-    pub episode_seconds: f32,
-    /// Physics step, milliseconds (default 1; `snake train`'s preset may choose another); the
-    /// control period (20 ms) must be a whole number of them.
-    #[arg(long)]
-    pub physics_ms: Option<f32>,
-}
-
-impl Task {
-    /// The task in the environment crate's words, which the Python binding shares.
-    pub fn spec(&self) -> snake_env::Task {
-        snake_env::Task {
-            modules: self.modules,
-            faults: self.faults.clone(),
-            surface: self.surface.clone(),
-            randomise: self.randomise,
-            course: self.course.clone(),
-            episode_seconds: self.episode_seconds,
-            physics_ms: self.physics_ms,
-        }
-    }
-
-    /// The environment configuration, validated by building one environment.
-    pub fn config(&self) -> Result<EnvConfig, String> {
-        self.spec().config().map_err(|e| e.0)
-    }
-
-    /// The observation and action sizes of this task's robot.
-    pub fn layout(&self) -> Result<snake_policy::Layout, String> {
-        snake_policy::Layout::new(self.modules)
-            .map_err(|_| format!("--modules {}: out of range", self.modules))
-    }
-
-    /// `count` environments of this task.
-    pub fn envs(&self, count: usize) -> Result<Vec<SnakeEnv>, String> {
-        let config = self.config()?;
-        (0..count).map(|_| SnakeEnv::new(config.clone()).map_err(|e| e.to_string())).collect()
-    }
-}
+/// The task: robot, faults, surface, initial states and path; the environment crate's, which the
+/// Python binding shares, as clap flags.
+pub use snake_env::Task;
 
 /// Runs `act` on `env` for one episode from `seed`, calling `each` after every step; returns the
 /// episode and the observations it saw.
