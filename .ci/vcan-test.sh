@@ -6,9 +6,13 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 # The workspace's builds, which the steps before made: a `-p snake-sil` selection resolves other
-# features and would compile much of the simulator again.
-cargo build --quiet --release --workspace --bins
-test_bin=$(cargo test --release --workspace --no-run 2>&1 | grep -o 'target/release/deps/vcan-[0-9a-f]*' | head -n 1)
+# features and would compile much of the simulator again. VCAN_TEST_BIN names the test binary where the
+# caller built it already (.ci/run: its `cargo test` runs meanwhile and holds cargo's lock).
+test_bin=${VCAN_TEST_BIN:-}
+if [[ -z $test_bin ]]; then
+  cargo build --quiet --release --workspace --bins
+  test_bin=$(cargo test --release --workspace --no-run 2>&1 | grep -o 'target/release/deps/vcan-[0-9a-f]*' | head -n 1)
+fi
 [[ -x $test_bin ]] || { echo "vcan test binary not found" >&2; exit 1; }
 
 run_in_vm() {
