@@ -1,7 +1,6 @@
-//! Surfaces drawn at random for each episode (domain randomisation): a policy trained on one
-//! surface crawls on it and on grippier ones, but fails on the thesis's slippery set (unseen-2,
-//! μ 0.8: docs/EXPERIMENTS.md, experiment 6). Trained over a range of grip and stiffness it has to
-//! find a gait that works on whatever ground it meets (issue 15, point 4).
+//! Surfaces drawn at random for each episode (domain randomisation): trained over a range of grip and
+//! stiffness, a policy has to find a gait that works on whatever ground it meets, not on the one
+//! surface it learnt (docs/training.md, Surfaces).
 
 use rand::Rng;
 use serde::{Deserialize, Serialize};

@@ -94,8 +94,9 @@ fn mean(values: impl Iterator<Item = f64>) -> f64 {
     sum / n.max(1) as f64
 }
 
-/// Runs the evaluation and returns its report (also written to `out/eval.json`).
-pub fn evaluate(args: &Args) -> Result<Report, String> {
+/// Runs the evaluation and returns its report (also written to `out/eval.json`). A task the
+/// environment refuses is the user's input, not a failed run.
+pub fn evaluate(args: &Args) -> Result<Report, crate::error::Error> {
     std::fs::create_dir_all(&args.out).map_err(|e| format!("{}: {e}", args.out.display()))?;
     let mut env = SnakeEnv::new(args.task.config()?).map_err(|e| e.to_string())?;
     let actor = Actor::load(&args.policy, &args.trust.key()?.0)?;
@@ -144,8 +145,6 @@ pub fn evaluate(args: &Args) -> Result<Report, String> {
 }
 
 pub fn exec(args: &Args) -> Result<(), crate::error::Error> {
-    // A task the environment refuses is the user's input, not a failed run.
-    args.task.config()?;
     let r = evaluate(args)?;
     let drawn = r.episodes.iter().any(|e| !e.faults.is_empty());
     let surfaces = r.episodes.iter().any(|e| e.surface.is_some());
