@@ -24,6 +24,7 @@ pub mod action;
 pub mod blob;
 pub mod kernel;
 mod layer;
+pub mod modular;
 pub mod obs;
 mod policy;
 pub mod requant;
