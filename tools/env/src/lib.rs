@@ -5,11 +5,14 @@
 //!
 //! It sits above the plant: host-sim knows nothing of the firmware, and this crate brings the two
 //! together, as the SIL does for the firmware in the loop. With the `rl` feature, [`SnakeEnv`] is a
-//! `snake_rl::Env` for the trainer.
+//! `snake_rl::Env` for the trainer, and [`ModularEnv`] the same robot through the modular
+//! observation, for a shared actor trained on several lengths at once.
 
 mod course;
 mod crawl;
 mod faults;
+#[cfg(feature = "rl")]
+mod modular;
 mod reward;
 #[cfg(feature = "rl")]
 mod rl;
@@ -20,6 +23,8 @@ mod vector;
 pub use course::Course;
 pub use crawl::{End, EnvConfig, EnvError, EnvStep, Episode, SnakeEnv};
 pub use faults::RandomFaults;
+#[cfg(feature = "rl")]
+pub use modular::ModularEnv;
 pub use reward::{CrossingCounter, StepInputs, Terms, Weights};
 pub use surfaces::RandomSurface;
 pub use task::{MODULES, Task, surfaces, thesis_faults};

@@ -69,7 +69,7 @@ impl Agent {
     /// The deterministic actor, for export and evaluation.
     pub fn policy(&self) -> Policy {
         match self {
-            Self::Td3(a) => Policy::new(a.actor.clone()),
+            Self::Td3(a) => Policy::with_shape(a.actor.clone(), a.config.actor),
             Self::Sac(a) => Policy::mean_head(&a.actor, a.sizes.action),
         }
     }

@@ -9,6 +9,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::actor::ActorShape;
 use crate::noise::NoiseConfig;
 
 /// Everything a training run is configured by.
@@ -93,6 +94,9 @@ pub struct Td3Config {
     /// Exploration noise on the actions taken (thesis: Ornstein-Uhlenbeck; SB3's OU defaults θ 0.15,
     /// dt 0.01; σ 0.1, the TD3 paper's exploration σ).
     pub exploration: NoiseConfig,
+    /// The actor network: dense over the whole observation (the thesis's), or shared by every
+    /// joint over a modular observation.
+    pub actor: ActorShape,
 }
 
 impl Default for Td3Config {
@@ -103,6 +107,7 @@ impl Default for Td3Config {
             target_noise: 0.2,
             target_noise_clip: 0.5,
             exploration: NoiseConfig::OrnsteinUhlenbeck { sigma: 0.1, theta: 0.15, dt: 0.01 },
+            actor: ActorShape::Dense,
         }
     }
 }

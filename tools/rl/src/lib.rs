@@ -47,6 +47,7 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+mod actor;
 mod adam;
 mod agent;
 mod checkpoint;
@@ -64,6 +65,7 @@ mod sac;
 mod td3;
 mod trainer;
 
+pub use actor::{ActorShape, Window};
 pub use adam::Adam;
 pub use agent::Agent;
 pub use checkpoint::CheckpointError;

@@ -3,15 +3,24 @@
 //! Export layout (tools/src/quantize/actor.rs reads it): safetensors, f32 little-endian,
 //! `l1.weight` [H1, obs], `l1.bias` [H1], `l2.weight` [H2, H1], `l2.bias` [H2], `l3.weight`
 //! [act, H2], `l3.bias` [act]; ReLU after l1 and l2, tanh after l3. For SAC, l3 is the mean head.
+//!
+//! A shared actor ([`ActorShape::Shared`]) has the same tensors with `l1` over one joint's window
+//! and `l3` of one output, and says so in the file's metadata: `actor` = `shared`, and `row`,
+//! `reach`, `body` its window. A file without `actor` is dense.
+
+use std::collections::HashMap;
 
 use safetensors::{Dtype, SafeTensors, tensor::TensorView};
 
+use crate::actor::{ActorShape, Window};
 use crate::mlp::{LAYERS, Layer, Mlp};
 
-/// `action = tanh(l3(relu(l2(relu(l1(observation))))))`, in plain f32.
+/// `action = tanh(l3(relu(l2(relu(l1(observation))))))`, in plain f32, over the whole observation
+/// or, for a shared actor, over each joint's window.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Policy {
     pub mlp: Mlp,
+    pub shape: ActorShape,
 }
 
 /// Why a policy file was refused.
@@ -19,6 +28,8 @@ pub struct Policy {
 pub enum PolicyError {
     /// Not a safetensors file.
     Format(safetensors::SafeTensorError),
+    /// The metadata names an actor shape this crate does not know, or one its tensors do not fit.
+    Shape(String),
     /// A tensor is missing, not f32, or of a shape that does not chain with the others.
     Tensor { name: String, problem: String },
 }
@@ -27,6 +38,7 @@ impl std::fmt::Display for PolicyError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             Self::Format(e) => write!(f, "not a safetensors policy: {e}"),
+            Self::Shape(e) => write!(f, "policy shape: {e}"),
             Self::Tensor { name, problem } => write!(f, "policy tensor {name}: {problem}"),
         }
     }
@@ -43,8 +55,13 @@ fn le_bytes(v: &[f32]) -> Vec<u8> {
 }
 
 impl Policy {
+    /// A dense actor.
     pub fn new(mlp: Mlp) -> Self {
-        Self { mlp }
+        Self { mlp, shape: ActorShape::Dense }
+    }
+
+    pub fn with_shape(mlp: Mlp, shape: ActorShape) -> Self {
+        Self { mlp, shape }
     }
 
     /// The first `action` outputs of a two-headed actor (SAC's mean head).
@@ -56,20 +73,22 @@ impl Policy {
             last.bias.truncate(action);
             last.outputs = action;
         }
-        Self { mlp }
+        Self::new(mlp)
     }
 
+    /// The network's inputs: the observation's length for a dense actor, a window's for a shared.
     pub fn observation_len(&self) -> usize {
         self.mlp.widths()[0]
     }
 
+    /// The network's outputs: the actions of a dense actor, 1 for a shared one.
     pub fn action_len(&self) -> usize {
         self.mlp.widths()[LAYERS]
     }
 
-    /// The action for one observation, each component in [-1, 1].
+    /// The action for one observation, each component in [-1, 1] (a shared actor's: one per row).
     pub fn act(&self, observation: &[f32]) -> Vec<f32> {
-        self.mlp.forward(observation).into_iter().map(f32::tanh).collect()
+        self.shape.act(&self.mlp, observation)
     }
 
     /// The tensors of the module docs.
@@ -86,7 +105,7 @@ impl Policy {
             .iter()
             .map(|(n, shape, bytes)| Ok((n.as_str(), TensorView::new(Dtype::F32, shape.clone(), bytes)?)))
             .collect::<Result<Vec<_>, safetensors::SafeTensorError>>()?;
-        safetensors::serialize(views, None)
+        safetensors::serialize(views, metadata(self.shape))
     }
 
     /// Reads the tensors of the module docs; the widths come from the file.
@@ -108,7 +127,45 @@ impl Policy {
             inputs = Some(outputs);
         }
         let layers = layers.try_into().map_err(|_| bad("l1", "layer count".into()))?;
-        Ok(Self { mlp: Mlp { layers } })
+        let (_, header) = SafeTensors::read_metadata(bytes).map_err(PolicyError::Format)?;
+        let mlp = Mlp { layers };
+        let shape = shape(header.metadata().as_ref(), &mlp)?;
+        Ok(Self { mlp, shape })
+    }
+}
+
+fn metadata(shape: ActorShape) -> Option<HashMap<String, String>> {
+    let ActorShape::Shared(w) = shape else { return None };
+    let entries = [
+        ("actor", String::from("shared")),
+        ("row", w.row.to_string()),
+        ("reach", w.reach.to_string()),
+        ("body", w.body.to_string()),
+    ];
+    Some(entries.into_iter().map(|(k, v)| (k.to_string(), v)).collect())
+}
+
+fn shape(metadata: Option<&HashMap<String, String>>, mlp: &Mlp) -> Result<ActorShape, PolicyError> {
+    let get = |key: &str| metadata.and_then(|m| m.get(key));
+    match get("actor").map(String::as_str) {
+        None | Some("dense") => Ok(ActorShape::Dense),
+        Some("shared") => {
+            let number = |key: &str| {
+                get(key)
+                    .and_then(|v| v.parse::<usize>().ok())
+                    .ok_or_else(|| PolicyError::Shape(format!("a shared actor needs a whole number `{key}`")))
+            };
+            let window = Window { row: number("row")?, reach: number("reach")?, body: number("body")? };
+            let [inputs, .., outputs] = mlp.widths();
+            if window.row == 0 || inputs != window.inputs() || outputs != 1 {
+                return Err(PolicyError::Shape(format!(
+                    "a shared actor over {window:?} takes {} inputs to 1 output; the network takes {inputs} to {outputs}",
+                    window.inputs()
+                )));
+            }
+            Ok(ActorShape::Shared(window))
+        }
+        Some(other) => Err(PolicyError::Shape(format!("unknown actor `{other}` (dense or shared)"))),
     }
 }
 
@@ -144,5 +201,17 @@ mod tests {
         assert_eq!(back.act(&x), expected);
         assert!(Policy::from_safetensors(&bytes[..bytes.len() - 4]).is_err());
         assert!(Policy::from_safetensors(b"junk").is_err());
+    }
+
+    #[test]
+    fn a_shared_actor_keeps_its_window_through_the_file() {
+        let window = Window { row: 3, reach: 1, body: 2 };
+        let mlp = Mlp::new([window.inputs(), 4, 4, 1], &mut Rng::new(2));
+        let policy = Policy::with_shape(mlp.clone(), ActorShape::Shared(window));
+        let back = Policy::from_safetensors(&policy.to_safetensors().unwrap_or_default());
+        assert_eq!(back.ok(), Some(policy));
+        let wrong = Policy::with_shape(mlp, ActorShape::Shared(Window { reach: 2, ..window }));
+        let refused = Policy::from_safetensors(&wrong.to_safetensors().unwrap_or_default());
+        assert!(matches!(refused, Err(PolicyError::Shape(_))), "{refused:?}");
     }
 }

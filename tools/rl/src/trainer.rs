@@ -16,7 +16,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Mutex, PoisonError};
 
 use crate::agent::Agent;
-use crate::config::{Algorithm, Config};
+use crate::config::{Algorithm, Config, Td3Config};
 use crate::env::{Env, Step};
 use crate::noise::Noise;
 use crate::nstep::NStep;
@@ -142,6 +142,8 @@ pub enum SetupError {
         expected: Sizes,
         found: Sizes,
     },
+    /// The actor's shape does not fit the environments' sizes.
+    Shape(String),
     /// A checkpoint's environment count differs from the environments given.
     EnvCount {
         expected: usize,
@@ -156,6 +158,7 @@ impl std::fmt::Display for SetupError {
             Self::Sizes { env, expected, found } => {
                 write!(f, "environment {env} has sizes {found:?}, expected {expected:?}")
             }
+            Self::Shape(e) => write!(f, "{e}"),
             Self::EnvCount { expected, found } => {
                 write!(f, "{found} environments, the checkpoint has {expected}")
             }
@@ -222,6 +225,11 @@ impl<E: Env> Trainer<E> {
     /// A fresh run; networks and streams come from `config.seed`.
     pub fn new(config: Config, mut envs: Vec<E>) -> Result<Self, SetupError> {
         let sizes = sizes_of(&envs)?;
+        if let Algorithm::Td3(Td3Config { actor, .. }) = &config.algorithm
+            && let Some(misfit) = actor.misfit(sizes)
+        {
+            return Err(SetupError::Shape(misfit));
+        }
         let mut rng = Rng::stream(config.seed, 0);
         let agent = Agent::new(&config, sizes, &mut rng);
         let mut slots: Vec<Slot> = (0..envs.len())
