@@ -1,11 +1,16 @@
 //! `snake train`: TD3 or SAC on the crawling task, with a progress bar, a per-episode log, the
 //! reward curve, checkpoints, and at the end the float actor and its quantized blob.
+//!
+//! With `--actor modular`, TD3 trains one shared per-joint network (`snake_rl::ActorShape::Shared`)
+//! on robots of the lengths of `--mix` at once, through [`ModularEnv`]: it runs on any length.
 
 use std::path::PathBuf;
 
 use indicatif::{ProgressBar, ProgressStyle};
-use snake_env::{Episode, SnakeEnv};
-use snake_rl::{Config, Control, EpisodeEnd, Observer, Trainer, UpdateReport};
+use snake_env::{Episode, MODULES, ModularEnv, SnakeEnv, Task};
+use snake_rl::{
+    ActorShape, Algorithm, Config, Control, Env, EpisodeEnd, Observer, Trainer, UpdateReport, Window,
+};
 
 use crate::keys::SignArgs;
 use crate::train::export;
@@ -16,6 +21,14 @@ use crate::train::preset::{Learning, Preset};
 pub struct Args {
     #[command(flatten)]
     learning: Learning,
+    /// The actor: `dense` (the thesis's: one network from the whole observation, for one length)
+    /// or `modular` (TD3 only: one network per joint, its weights shared, that any length runs).
+    #[arg(long, value_enum, default_value_t = ActorName::Dense)]
+    actor: ActorName,
+    /// The lengths a modular actor trains on at once, e.g. `5,7,9,11`: environment i has the
+    /// (i mod K)-th (default: --modules alone).
+    #[arg(long, value_delimiter = ',', value_parser = clap::value_parser!(u8))]
+    mix: Vec<u8>,
     /// The run's transitions, summed over the environments; a resumed run trains up to it.
     #[arg(long, default_value_t = 100_000)]
     steps: u64,
@@ -46,6 +59,13 @@ pub struct Args {
     out: PathBuf,
     #[command(flatten)]
     key: SignArgs,
+}
+
+/// The actor's shape, as `--actor` names it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum ActorName {
+    Dense,
+    Modular,
 }
 
 struct Progress {
@@ -91,15 +111,72 @@ fn config(args: &Args) -> Result<Config, String> {
         None => args.preset.config(args.learning.algorithm),
     };
     config.seed = args.seed;
+    if args.actor == ActorName::Modular {
+        match &mut config.algorithm {
+            Algorithm::Td3(td3) => td3.actor = ActorShape::Shared(Window::SNAKE),
+            Algorithm::Sac(_) => return Err("--actor modular is TD3's: SAC's actor is dense".into()),
+        }
+    }
     Ok(config)
+}
+
+/// The lengths of `--mix`, or the task's alone.
+fn mix(args: &Args, task: &Task) -> Result<Vec<u8>, String> {
+    match (args.actor, args.mix.is_empty()) {
+        (ActorName::Dense, false) => {
+            Err("--mix trains several lengths at once: it needs --actor modular".into())
+        }
+        (_, true) => Ok(vec![task.modules]),
+        (ActorName::Modular, false) => match args.mix.iter().find(|&&n| !MODULES.contains(&n)) {
+            Some(n) => {
+                Err(format!("--mix: {n} modules: a robot has {} to {}", MODULES.start(), MODULES.end()))
+            }
+            None => Ok(args.mix.clone()),
+        },
+    }
+}
+
+/// `count` environments of the lengths of `lengths` in turn, padded to the longest.
+fn modular_envs(task: &Task, lengths: &[u8], count: usize) -> Result<Vec<ModularEnv>, String> {
+    let rows = usize::from(lengths.iter().copied().max().unwrap_or(task.modules)).saturating_sub(1);
+    (0..count)
+        .map(|i| {
+            let modules = lengths[i % lengths.len()];
+            let config = Task { modules, ..task.clone() }.config()?;
+            let env = SnakeEnv::new(config).map_err(|e| e.to_string())?;
+            ModularEnv::new(env, rows).map_err(|e| e.to_string())
+        })
+        .collect()
 }
 
 pub fn exec(args: &Args) -> Result<(), crate::error::Error> {
     std::fs::create_dir_all(&args.out).map_err(|e| format!("{}: {e}", args.out.display()))?;
-    let checkpoint = args.out.join("checkpoint.safetensors");
-    let envs_count = args.envs.map_or(args.preset.envs(), |n| n as usize);
+    let count = args.envs.map_or(args.preset.envs(), |n| n as usize);
     let task = args.preset.task(&args.learning.task);
-    let envs = task.envs(envs_count)?;
+    let lengths = mix(args, &task)?;
+    match args.actor {
+        ActorName::Dense => {
+            let trainer = train(args, task.envs(count)?)?;
+            let report = export(&trainer.policy(), &args.learning.task, &args.out, &args.key.signer()?)?;
+            Ok(finish(args, &trainer, &report, "policy.safetensors, policy.blob")?)
+        }
+        ActorName::Modular => {
+            let trainer = train(args, modular_envs(&task, &lengths, count)?)?;
+            let policy = trainer.policy().to_safetensors().map_err(|e| e.to_string())?;
+            std::fs::write(args.out.join("policy.safetensors"), policy).map_err(|e| e.to_string())?;
+            let report = format!(
+                "a modular actor trained on {lengths:?} modules: `snake eval --policy {}` runs it on any length \
+                 (it is not quantized: the firmware's inference is dense)",
+                args.out.join("policy.safetensors").display()
+            );
+            Ok(finish(args, &trainer, &report, "policy.safetensors")?)
+        }
+    }
+}
+
+/// Trains on `envs` up to `--steps`, from scratch or from the checkpoint, checkpointing as it goes.
+fn train<E: Env<Episode = Episode>>(args: &Args, envs: Vec<E>) -> Result<Trainer<E>, crate::error::Error> {
+    let checkpoint = args.out.join("checkpoint.safetensors");
     let mut trainer = if args.resume {
         Trainer::load(&checkpoint, envs).map_err(|e| format!("{}: {e}", checkpoint.display()))?
     } else {
@@ -135,7 +212,7 @@ pub fn exec(args: &Args) -> Result<(), crate::error::Error> {
         trainer.save(&checkpoint).map_err(|e| format!("{}: {e}", checkpoint.display()))?;
     }
     progress.bar.finish();
-    Ok(finish(args, &trainer)?)
+    Ok(trainer)
 }
 
 /// Drops the episodes a run logged after its last checkpoint: the resumed run runs them again.
@@ -151,12 +228,16 @@ fn keep_log_until(path: &std::path::Path, steps: u64) -> Result<(), String> {
     Ok(())
 }
 
-fn finish(args: &Args, trainer: &Trainer<SnakeEnv>) -> Result<(), String> {
+/// Prints the run's summary and the export's `report`, and plots the reward curve.
+fn finish<E: Env>(args: &Args, trainer: &Trainer<E>, report: &str, policies: &str) -> Result<(), String> {
     let records = read(&args.out.join("episodes.jsonl"))?;
     let returns: Vec<f64> = records.iter().map(|r| r.summary.reward).collect();
-    let title = format!("{} on {} modules", args.learning.algorithm.label(), args.learning.task.modules);
+    let robot = match args.mix.as_slice() {
+        [] => format!("{} modules", args.learning.task.modules),
+        mix => format!("{mix:?} modules"),
+    };
+    let title = format!("{} on {robot}", args.learning.algorithm.label());
     write_reward_curves(&args.out.join("reward.svg"), &title, &[(args.learning.algorithm.label(), returns)])?;
-    let report = export(&trainer.policy(), &args.learning.task, &args.out, &args.key.signer()?)?;
     let last: Vec<&Record> = records.iter().rev().take(20).collect();
     let mean = |f: fn(&Record) -> f64| last.iter().map(|r| f(r)).sum::<f64>() / last.len().max(1) as f64;
     println!(
@@ -178,7 +259,7 @@ fn finish(args: &Args, trainer: &Trainer<SnakeEnv>) -> Result<(), String> {
     }
     println!("{report}");
     println!(
-        "wrote episodes.jsonl, reward.svg, checkpoint.safetensors, policy.safetensors, policy.blob in {}",
+        "wrote episodes.jsonl, reward.svg, checkpoint.safetensors, {policies} in {}",
         args.out.display()
     );
     Ok(())
@@ -242,6 +323,43 @@ mod tests {
         let wrong =
             format!("--modules 7 --policy {} --out {}", out.join("policy.blob").display(), out.display());
         assert!(eval::evaluate(&parse(&wrong)).is_err(), "a 5-module blob on 7 modules");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    /// `--actor modular` trains one shared actor on two lengths at once, and `snake eval` runs it on
+    /// a third; what it cannot do is refused with the reason.
+    #[test]
+    fn a_modular_actor_trains_on_a_mix_and_runs_on_a_length_it_never_saw() {
+        let dir = std::env::temp_dir().join(format!("snake-train-modular-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let config = dir.join("config.json");
+        std::fs::write(&config, r#"{"train_freq": 2, "learning_starts": 100, "batch_size": 32}"#).unwrap();
+        let out = dir.join("run");
+        let line = format!(
+            "--actor modular --mix 5,7 --envs 2 --steps 400 --episode-seconds 2 --config {} --out {}",
+            config.display(),
+            out.display()
+        );
+        super::exec(&parse(&line)).unwrap();
+        assert!(out.join("policy.safetensors").exists() && !out.join("policy.blob").exists());
+        let log = super::read(&out.join("episodes.jsonl")).unwrap();
+        let envs: std::collections::BTreeSet<usize> = log.iter().map(|r| r.env).collect();
+        assert_eq!(envs.len(), 2, "both lengths ran episodes: {envs:?}");
+        let eval = format!(
+            "--modules 6 --episodes 1 --episode-seconds 2 --policy {} --out {}",
+            out.join("policy.safetensors").display(),
+            dir.join("eval").display()
+        );
+        assert_eq!(eval::evaluate(&parse(&eval)).unwrap().episodes.len(), 1);
+        for (wrong, why) in [
+            ("--mix 5,7", "--actor modular"),
+            ("--actor modular --algorithm sac", "TD3"),
+            ("--actor modular --mix 5,17", "17 modules"),
+        ] {
+            let e = super::exec(&parse(&format!("{wrong} --steps 10 --out {}", dir.join("x").display())));
+            let e = e.unwrap_err().to_string();
+            assert!(e.contains(why), "{wrong}: {e}");
+        }
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

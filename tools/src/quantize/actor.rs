@@ -4,7 +4,7 @@
 //! l3), checked against an N-module layout.
 
 use snake_policy::{LAYERS, Layout};
-use snake_rl::{Layer, Mlp, Policy};
+use snake_rl::{ActorShape, Layer, Mlp, Policy};
 
 use super::rng::Rng;
 
@@ -34,6 +34,12 @@ impl FloatActor {
     /// against `layout`.
     pub fn from_safetensors(bytes: &[u8], layout: Layout) -> Result<Self, String> {
         let policy = Policy::from_safetensors(bytes).map_err(|e| e.to_string())?;
+        if policy.shape != ActorShape::Dense {
+            return Err(
+                "a modular (shared) actor: the quantizer and the firmware's inference take a dense one"
+                    .into(),
+            );
+        }
         let (inputs, outputs) = (policy.observation_len(), policy.action_len());
         if inputs != layout.observation_len() {
             return Err(format!(

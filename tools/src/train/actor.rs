@@ -4,7 +4,8 @@
 
 use std::path::Path;
 
-use snake_policy::{Layout, MAX_WEIGHTS, Policy, PolicyKey, Scratch};
+use snake_policy::{Layout, MAX_WEIGHTS, Policy, PolicyKey, Scratch, modular};
+use snake_rl::ActorShape;
 
 use crate::quantize::quantizer::to_q15;
 
@@ -41,6 +42,13 @@ impl Actor {
         f: impl FnOnce(&mut dyn FnMut(&[f32]) -> Vec<f32>) -> R,
     ) -> Result<R, String> {
         match self {
+            Actor::Float(p) if matches!(p.shape, ActorShape::Shared(_)) => {
+                // The shared actor runs on any length: padding to the robot's own joints adds nothing.
+                let rows = layout.action_len();
+                Ok(f(&mut |obs| {
+                    modular::observe(layout, obs, rows).map_or_else(|| vec![0.0; rows], |m| p.act(&m))
+                }))
+            }
             Actor::Float(p) => {
                 if (p.observation_len(), p.action_len()) != (layout.observation_len(), layout.action_len()) {
                     return Err(format!(
