@@ -11,13 +11,15 @@ snake=target/release/snake
 out=$(mktemp -d)
 trap 'rm -rf "$out"' EXIT
 
-check() { # NAME MIN_SUCCESS MIN_SPEED TASK...
-  local name=$1 speed=$3
+check() { # NAME MIN_SUCCESS MIN_SPEED TASK... (over $EPISODES episodes if set, else the script's)
+  local name=$1 speed=$3 episodes=${EPISODES:-$episodes}
   # The bars are over the tables' 20 episodes; on fewer, one failed episode is allowed beyond them.
   local success
   success=$(awk -v bar="$2" -v k="$episodes" 'BEGIN { s = bar - 1 / k; print (s > 0 ? s : 0) }')
   shift 3
   for form in safetensors blob; do
+    # A modular actor has no blob.
+    [ -f "experiments/$name/policy.$form" ] || continue
     "$snake" eval --policy "experiments/$name/policy.$form" --out "$out/$count-$form" --episodes "$episodes" \
       --randomise 1 --min-success "$success" --min-speed "$speed" "$@" | tail -2 | head -1 |
       sed "s|^|$name $form $*: |"
@@ -56,6 +58,13 @@ for name in fast-n7-s1 fast-n7-s2; do
   for surface in unseen-1 unseen-2 unseen-3; do
     queue "$name" 0.8 0 --modules 7 --surface "$surface"
   done
+done
+
+# Issue 19: the modular actor on lengths it never saw in training: at least 80 % success at 0.2 m/s
+# or more, over the table's 20 episodes (its failures are a few randomised starts it never gets
+# going from, which 5 episodes cannot weigh).
+for n in 6 8 10 12 13; do
+  EPISODES=20 queue modular-s3 0.8 0.2 --modules "$n"
 done
 
 while [ "$pending" -gt 0 ]; do

@@ -8,8 +8,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 case "${1:-all}" in
-  [1-9]|all|quantize) ;;
-  *) echo "usage: $0 1|2|3|4|5|6|7|8|9|all|quantize" >&2; exit 2 ;;
+  [1-9]|10|all|quantize) ;;
+  *) echo "usage: $0 1|2|3|4|5|6|7|8|9|10|all|quantize" >&2; exit 2 ;;
 esac
 cargo build --release -q -p snake-tools
 snake=target/release/snake
@@ -31,6 +31,8 @@ train() { # PRESET NAME ARGS...: one training run, its policy and reward curve s
   mkdir -p "experiments/$name"
   local f
   for f in policy.safetensors policy.blob reward.svg config.json; do
+    # A modular actor has no blob.
+    [ -f "$runs/$name/$f" ] || continue
     # An unchanged file keeps its date, so its evaluation reports stand (see evaluate).
     cmp -s "$runs/$name/$f" "experiments/$name/$f" || cp "$runs/$name/$f" "experiments/$name/"
   done
@@ -39,6 +41,7 @@ train() { # PRESET NAME ARGS...: one training run, its policy and reward curve s
 evaluate() { # NAME OUT ARGS...: K episodes of a shipped policy, float and quantized
   local name=$1 out=$2; shift 2
   for form in safetensors blob; do
+    [ -f "experiments/$name/policy.$form" ] || continue
     # Evaluated since the policy last changed: the report stands (evaluation is seeded).
     if [ "experiments/$name/$out-$form/eval.json" -nt "experiments/$name/policy.$form" ]; then
       continue
@@ -119,6 +122,23 @@ case "${1:-all}" in
     for seed in 1 2 3; do
       train fast "sac-fast-n9-s$seed" --algorithm sac --modules 9 --steps 457000 --seed "$seed"
       evaluate "sac-fast-n9-s$seed" eval-random --modules 9 --randomise 1 --episodes 20
+    done
+    ;;&
+  10|all)
+    # Issue 19: one modular actor trained on 5, 7, 9 and 11 modules at once (4 environments each),
+    # evaluated on every length from 5 to 13; 6, 8, 10, 12 and 13 it never saw. modular-sS: the
+    # modular actor's default exploration (OU sigma 0.3); modular-ou01-sS: the dense actor's (0.1),
+    # which left seeds 1 and 3 stuck. Shipped: modular-s3 and modular-ou01-s2 (docs/reconfiguration.md).
+    modular() { # NAME ARGS...
+      local name=$1; shift
+      train fast "$name" --actor modular --mix 5,7,9,11 --steps 600000 "$@"
+      for n in 5 6 7 8 9 10 11 12 13; do
+        evaluate "$name" "eval-n$n" --modules "$n" --randomise 1 --episodes 20
+      done
+    }
+    for seed in 1 2 3; do
+      modular "modular-s$seed" --seed "$seed"
+      modular "modular-ou01-s$seed" --seed "$seed" --config experiments/modular-ou01.json
     done
     ;;
   quantize)

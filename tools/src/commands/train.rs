@@ -9,7 +9,8 @@ use std::path::PathBuf;
 use indicatif::{ProgressBar, ProgressStyle};
 use snake_env::{Episode, MODULES, ModularEnv, SnakeEnv, Task};
 use snake_rl::{
-    ActorShape, Algorithm, Config, Control, Env, EpisodeEnd, Observer, Trainer, UpdateReport, Window,
+    ActorShape, Algorithm, Config, Control, Env, EpisodeEnd, NoiseConfig, Observer, Trainer, UpdateReport,
+    Window,
 };
 
 use crate::keys::SignArgs;
@@ -113,12 +114,23 @@ fn config(args: &Args) -> Result<Config, String> {
     config.seed = args.seed;
     if args.actor == ActorName::Modular {
         match &mut config.algorithm {
-            Algorithm::Td3(td3) => td3.actor = ActorShape::Shared(Window::SNAKE),
+            Algorithm::Td3(td3) => {
+                td3.actor = ActorShape::Shared(Window::SNAKE);
+                if args.config.is_none() {
+                    td3.exploration = MODULAR_EXPLORATION;
+                }
+            }
             Algorithm::Sac(_) => return Err("--actor modular is TD3's: SAC's actor is dense".into()),
         }
     }
     Ok(config)
 }
+
+/// A modular actor's exploration unless `--config` gives one: three times the dense actor's. With the
+/// dense actor's (sigma 0.1), two of three seeds on `--mix 5,7,9,11` never left a crawl of 0.05 m/s
+/// that the too-slow limit ends after 3.5 s; every joint runs the same network, so the actor's first
+/// gaits differ along the body only as much as the noise makes them (docs/reconfiguration.md).
+const MODULAR_EXPLORATION: NoiseConfig = NoiseConfig::OrnsteinUhlenbeck { sigma: 0.3, theta: 0.15, dt: 0.01 };
 
 /// The lengths of `--mix`, or the task's alone.
 fn mix(args: &Args, task: &Task) -> Result<Vec<u8>, String> {
