@@ -128,7 +128,8 @@ case "${1:-all}" in
     # Issue 19: one modular actor trained on 5, 7, 9 and 11 modules at once (4 environments each),
     # evaluated on every length from 5 to 13; 6, 8, 10, 12 and 13 it never saw. modular-sS: the
     # modular actor's default exploration (OU sigma 0.3); modular-ou01-sS: the dense actor's (0.1),
-    # which left seeds 1 and 3 stuck. Shipped: modular-s3 and modular-ou01-s2 (docs/reconfiguration.md).
+    # which left seeds 1 and 3 stuck. Shipped: modular-s1, modular-s3 and modular-ou01-s2
+    # (docs/reconfiguration.md).
     modular() { # NAME ARGS...
       local name=$1; shift
       train fast "$name" --actor modular --mix 5,7,9,11 --steps 600000 "$@"
