@@ -11,15 +11,14 @@ snake=target/release/snake
 out=$(mktemp -d)
 trap 'rm -rf "$out"' EXIT
 
-check() { # NAME MIN_SUCCESS MIN_SPEED TASK... (over $EPISODES episodes if set, else the script's)
+check() { # NAME MIN_SUCCESS MIN_SPEED TASK... (over $EPISODES episodes if set, else the script's;
+  # the forms in $FORMS if set, else both)
   local name=$1 speed=$3 episodes=${EPISODES:-$episodes}
   # The bars are over the tables' 20 episodes; on fewer, one failed episode is allowed beyond them.
   local success
   success=$(awk -v bar="$2" -v k="$episodes" 'BEGIN { s = bar - 1 / k; print (s > 0 ? s : 0) }')
   shift 3
-  for form in safetensors blob; do
-    # A modular actor has no blob.
-    [ -f "experiments/$name/policy.$form" ] || continue
+  for form in ${FORMS:-safetensors blob}; do
     "$snake" eval --policy "experiments/$name/policy.$form" --out "$out/$count-$form" --episodes "$episodes" \
       --randomise 1 --min-success "$success" --min-speed "$speed" "$@" | tail -2 | head -1 |
       sed "s|^|$name $form $*: |"
@@ -62,9 +61,10 @@ done
 
 # Issue 19: the modular actor on lengths it never saw in training: at least 80 % success at 0.2 m/s
 # or more, over the table's 20 episodes (its failures are a few randomised starts it never gets
-# going from, which 5 episodes cannot weigh).
+# going from, which 5 episodes cannot weigh). The blob, which the brain runs; its float form gives
+# the same figures to within 0.01 m/s (docs/reconfiguration.md).
 for n in 6 8 10 12 13; do
-  EPISODES=20 queue modular-s3 0.8 0.2 --modules "$n"
+  FORMS=blob EPISODES=20 queue modular-s3 0.8 0.2 --modules "$n"
 done
 
 while [ "$pending" -gt 0 ]; do

@@ -44,7 +44,8 @@ fn check_golden(path: &str, lines: &[String]) {
 fn the_policy_goldens_give_the_expected_bits() {
     let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../firmware/policy/golden/");
     let mut lines = Vec::new();
-    for (name, modules) in [("n5_h16", 5), ("n9_h32", 9)] {
+    // s8_h64 is a shared actor (its blob's N is 0), run on 8 modules.
+    for (name, modules) in [("n5_h16", 5), ("n9_h32", 9), ("s8_h64", 8)] {
         let blob = std::fs::read(format!("{dir}{name}.blob")).unwrap();
         let obs = std::fs::read(format!("{dir}{name}.obs")).unwrap();
         let mut store = vec![0; MAX_WEIGHTS];

@@ -1,7 +1,8 @@
 //! The policy blob: what the quantizer writes, the bus carries (`TransferKind::PolicyBlob`) and the
 //! brain loads.
 //!
-//! Layout: the postcard encoding of `(magic, version, N, [layer; 3])`, each layer as
+//! Layout: the postcard encoding of `(magic, version, N, [layer; 3])`, N being [`SHARED`] for an
+//! actor of any length (shared across joints, [`Shape::Shared`]), each layer as
 //! [`Layer`] (widths, weight bytes, biases, requantisation scales), followed by the CRC-32 of those
 //! bytes, little-endian (the protocol's CRC, the one the segmented transfer also checks). Loading
 //! checks, in order: the magic, the version, the CRC, the encoding (no trailing bytes) ([`decode`]),
@@ -11,13 +12,17 @@ use serde::{Deserialize, Serialize};
 use snake_protocol::transfer::crc32;
 
 use crate::layer::Layer;
-use crate::policy::{LAYERS, Policy};
+use crate::policy::{LAYERS, Policy, Shape};
 
 /// First bytes of every blob.
 pub const MAGIC: [u8; 4] = *b"SNKP";
 /// Format version this firmware reads; bumped whenever the layout, the arithmetic or the observation
 /// normalisation changes meaning.
 pub const VERSION: u16 = 2;
+
+/// The N of a shared actor's blob, which runs on any N. Firmware older than the shared actor
+/// refuses it as [`BlobError::ModulesOutOfRange`].
+pub const SHARED: u8 = 0;
 
 const CRC_BYTES: usize = 4;
 
@@ -35,7 +40,7 @@ pub enum BlobError {
     BadCrc = 4,
     /// Not a postcard encoding of a policy, or bytes after it.
     Malformed = 5,
-    /// N outside `MIN_MODULES..=MAX_MODULES`.
+    /// N outside `MIN_MODULES..=MAX_MODULES` (and not [`SHARED`]).
     ModulesOutOfRange = 6,
     /// A valid policy, but for a snake with another number of modules.
     WrongModules = 7,
@@ -100,11 +105,14 @@ pub fn encode(modules: u8, layers: &[Layer<'_>; LAYERS], buf: &mut [u8]) -> Resu
 }
 
 impl<'w> Policy<'w> {
-    /// Checks `blob` and returns the policy it holds, if it is for a snake of `modules` modules, with
-    /// its weights unpacked into `store` (see [`Policy::new`]).
+    /// Checks `blob` and returns the policy it holds, if it is for a snake of `modules` modules (a
+    /// shared actor's is for any), with its weights unpacked into `store` (see [`Policy::new`]).
     pub fn load(blob: &[u8], modules: u8, store: &'w mut [i16]) -> Result<Self, BlobError> {
         let (n, layers) = decode(blob)?;
-        let policy = Policy::new(n, &layers, store)?;
+        if n == SHARED {
+            return Policy::new(modules, Shape::Shared, &layers, store);
+        }
+        let policy = Policy::new(n, Shape::Dense, &layers, store)?;
         if n != modules {
             return Err(BlobError::WrongModules);
         }

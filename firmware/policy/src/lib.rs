@@ -3,7 +3,9 @@
 //!
 //! # Arithmetic
 //!
-//! The actor is `6N-3 -> H1 (ReLU) -> H2 (ReLU) -> N-1 (tanh)`, `H1, H2 <= MAX_HIDDEN`. Weights are
+//! The actor is `6N-3 -> H1 (ReLU) -> H2 (ReLU) -> N-1 (tanh)`, `H1, H2 <= MAX_HIDDEN`, or, shared
+//! by every joint of a robot of any length, `43 -> H1 -> H2 -> 1` over each joint's window of the
+//! modular observation ([`modular`]). Weights are
 //! int16 with a scale per output channel, activations int16 with zero point 0, accumulators int64,
 //! and each output is requantised as TensorFlow Lite Micro does for int16 activations (a mantissa
 //! and a shift, [`requant`]). The observation enters in Q15 ([`obs`]); the output layer's pre-activation is
@@ -48,6 +50,6 @@ pub type Q3_12 = fixed::types::I4F12;
 pub use kernel::{Kernel, Portable, ROW_ALIGN};
 pub use layer::{BIAS_LIMIT, Layer, MAX_HIDDEN};
 pub use obs::{Layout, MAX_ACTIONS, MAX_MODULES, MAX_OBSERVATION, MIN_MODULES, Observation, Signal};
-pub use policy::{Actions, LAYERS, MAX_WEIGHTS, ObservationLength, Policy, Scratch};
+pub use policy::{Actions, LAYERS, MAX_WEIGHTS, ObservationLength, Policy, Scratch, Shape};
 pub use requant::Requant;
 pub use signed::PolicyKey;

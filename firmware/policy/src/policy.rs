@@ -1,8 +1,12 @@
-//! The actor: observation -> hidden (ReLU) -> hidden (ReLU) -> actions (tanh), in integers.
+//! The actor: observation -> hidden (ReLU) -> hidden (ReLU) -> actions (tanh), in integers. A dense
+//! actor maps the whole observation to every action, for one N; a shared one maps each joint's
+//! window of the modular observation ([`crate::modular`]) to that joint's action, with the same
+//! weights for every joint and any N.
 
 use crate::blob::BlobError;
 use crate::kernel::{Kernel, Portable};
 use crate::layer::{Activation, Dense, Layer, MAX_HIDDEN, stride};
+use crate::modular::{self, Window};
 use crate::obs::{Layout, MAX_ACTIONS, MAX_OBSERVATION};
 
 /// Layers of the actor: two hidden and the output.
@@ -48,28 +52,55 @@ impl Default for Scratch {
     }
 }
 
-/// A checked quantized actor. Its weights live, unpacked into aligned rows, in a store the caller
-/// owns (the blob itself can be dropped once loaded).
+/// What the actor's network reads and gives.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Shape {
+    /// The whole observation (6N-3) to every action (N-1): the thesis's actor, for one N.
+    Dense,
+    /// One joint's [`Window::SNAKE`] of the modular observation to that joint's action, run once per
+    /// joint: one network for any N.
+    Shared,
+}
+
+impl Shape {
+    /// The network's input and output widths on `layout`'s robot.
+    const fn widths(self, layout: Layout) -> (usize, usize) {
+        match self {
+            Shape::Dense => (layout.observation_len(), layout.action_len()),
+            Shape::Shared => (Window::SNAKE.inputs(), 1),
+        }
+    }
+}
+
+/// A checked quantized actor for an N-module robot. Its weights live, unpacked into aligned rows, in
+/// a store the caller owns (the blob itself can be dropped once loaded).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Policy<'w> {
     layout: Layout,
+    shape: Shape,
     layers: [Dense<'w>; LAYERS],
 }
 
 impl<'w> Policy<'w> {
-    /// The actor of an N-module snake from its layers, with the checks a loaded blob gets: the
-    /// first layer takes 6N-3 inputs, each layer takes the previous one's outputs, the last gives
-    /// N-1, and every width, scale and bias is in range. The weights are unpacked into `store`,
-    /// which needs one entry per weight plus the padding of each row to a multiple of `ROW_ALIGN` values
-    /// ([`MAX_WEIGHTS`] always do); inference runs fastest with a 4-byte aligned store.
-    pub fn new(modules: u8, layers: &[Layer<'_>; LAYERS], store: &'w mut [i16]) -> Result<Self, BlobError> {
+    /// The `shape` actor of an N-module snake from its layers, with the checks a loaded blob gets:
+    /// the first layer takes the shape's inputs (6N-3, or a window's), each layer takes the previous
+    /// one's outputs, the last gives the shape's outputs (N-1, or 1), and every width, scale and bias
+    /// is in range. The weights are unpacked into `store`, which needs one entry per weight plus the
+    /// padding of each row to a multiple of `ROW_ALIGN` values ([`MAX_WEIGHTS`] always do);
+    /// inference runs fastest with a 4-byte aligned store.
+    pub fn new(
+        modules: u8,
+        shape: Shape,
+        layers: &[Layer<'_>; LAYERS],
+        store: &'w mut [i16],
+    ) -> Result<Self, BlobError> {
         let layout = Layout::new(modules).map_err(|_| BlobError::ModulesOutOfRange)?;
-        let mut inputs = layout.observation_len();
+        let (mut inputs, outputs) = shape.widths(layout);
         for layer in layers {
             layer.check(inputs)?;
             inputs = usize::from(layer.outputs);
         }
-        if inputs != layout.action_len() {
+        if inputs != outputs {
             return Err(BlobError::BadShape);
         }
         let [l1, l2, l3] = layers;
@@ -77,7 +108,18 @@ impl<'w> Policy<'w> {
         let (s2, rest) = rest.split_at_mut_checked(Dense::store_len(l2)).ok_or(BlobError::NoRoom)?;
         let (s3, _) = rest.split_at_mut_checked(Dense::store_len(l3)).ok_or(BlobError::NoRoom)?;
         let layers = [Dense::unpack(l1, s1), Dense::unpack(l2, s2), Dense::unpack(l3, s3)];
-        Ok(Self { layout, layers })
+        Ok(Self { layout, shape, layers })
+    }
+
+    /// The same shared actor for a robot of `modules` modules, on the same weights: what the brain
+    /// runs when it finds another chain on the bus. A dense actor has its one N.
+    pub fn for_modules(&self, modules: u8) -> Result<Self, BlobError> {
+        let layout = Layout::new(modules).map_err(|_| BlobError::ModulesOutOfRange)?;
+        match self.shape {
+            Shape::Shared => Ok(Self { layout, ..self.clone() }),
+            Shape::Dense if layout == self.layout => Ok(self.clone()),
+            Shape::Dense => Err(BlobError::WrongModules),
+        }
     }
 
     /// The observation and action sizes.
@@ -85,10 +127,21 @@ impl<'w> Policy<'w> {
         self.layout
     }
 
-    /// Multiply-accumulates of one inference: the weights of the network.
+    /// Whether the actor is dense or shared.
+    pub fn shape(&self) -> Shape {
+        self.shape
+    }
+
+    /// Multiply-accumulates of one inference: the weights of the network, once per joint for a
+    /// shared actor.
     pub fn macs(&self) -> usize {
-        let mut inputs = self.layout.observation_len();
-        self.layers.iter().map(|l| core::mem::replace(&mut inputs, l.outputs()) * l.outputs()).sum()
+        let (mut inputs, _) = self.shape.widths(self.layout);
+        let network: usize =
+            self.layers.iter().map(|l| core::mem::replace(&mut inputs, l.outputs()) * l.outputs()).sum();
+        match self.shape {
+            Shape::Dense => network,
+            Shape::Shared => network * self.layout.action_len(),
+        }
     }
 
     /// Weight-store entries in use.
@@ -111,13 +164,32 @@ impl<'w> Policy<'w> {
         if observation.len() != self.layout.observation_len() {
             return Err(ObservationLength);
         }
+        match self.shape {
+            Shape::Dense => Ok(self.network(kernel, observation, scratch).iter().copied().collect()),
+            Shape::Shared => {
+                // Rows past the robot's last joint read as absent either way: no padding is needed.
+                let rows = modular::observe(self.layout, observation, 0).ok_or(ObservationLength)?;
+                let mut window = [0; Window::SNAKE.inputs()];
+                let mut actions = Actions::new();
+                for joint in 0..self.layout.action_len() {
+                    Window::SNAKE.gather(&rows, joint, &mut window);
+                    let action = self.network(kernel, &window, scratch).first().copied().unwrap_or(0);
+                    actions.push(action).map_err(|_| ObservationLength)?;
+                }
+                Ok(actions)
+            }
+        }
+    }
+
+    /// The network's outputs for `x`, of its input width (the caller checked it).
+    fn network<'s>(&self, kernel: &impl Kernel, x: &[i16], scratch: &'s mut Scratch) -> &'s [i16] {
         let [hidden1, hidden2, output] = &self.layers;
         let Scratch { acc, input, a, b } = scratch;
         // Copied so that the first layer, like the others, reads an aligned buffer of whole blocks.
-        input.iter_mut().zip(observation).for_each(|(i, &o)| *i = o);
+        input.iter_mut().zip(x).for_each(|(i, &o)| *i = o);
         hidden1.forward(kernel, input, acc, a, Activation::Relu);
         hidden2.forward(kernel, a, acc, b, Activation::Relu);
         output.forward(kernel, b, acc, a, Activation::Tanh);
-        Ok(a.iter().take(output.outputs()).copied().collect())
+        a.get(..output.outputs()).unwrap_or(&[])
     }
 }

@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 
 use crate::keys::SignArgs;
-use crate::quantize::actor::FloatActor;
+use crate::quantize::actor::{FloatActor, Input};
 use crate::quantize::quantizer::{MAX_ACTION_ERROR, QuantLayer, quantize_checked};
 use crate::quantize::random_observations;
 use crate::train::{Task, rollout_observations};
@@ -23,6 +23,10 @@ pub struct Args {
     /// The robot (N: observation 6N-3, actions N-1) and, with `--rollouts`, the task it runs.
     #[command(flatten)]
     task: Task,
+    /// A modular (shared) actor runs on any length: calibrate and measure it on each of these
+    /// (default: --modules alone).
+    #[arg(long, value_delimiter = ',', value_parser = clap::value_parser!(u8))]
+    mix: Vec<u8>,
     /// Calibrate on the observations of the float actor on the task in this many episodes from rest
     /// and as many from randomised states, and measure the error on as many others (what `snake
     /// train` does), instead of on random in-range observations (0).
@@ -61,7 +65,7 @@ pub fn exec(args: &Args) -> Result<(), crate::error::Error> {
             FloatActor::from_safetensors(&bytes, layout)?
         }
         (None, Some(seed)) => match args.hidden[..] {
-            [h1, h2] => FloatActor::random(layout, [h1, h2], seed),
+            [h1, h2] => FloatActor::random(Input::Dense(layout), [h1, h2], seed),
             _ => return Err("--hidden takes two widths".into()),
         },
         (None, None) => return Err("give --weights or --random-init".into()),
@@ -69,21 +73,26 @@ pub fn exec(args: &Args) -> Result<(), crate::error::Error> {
     if let Some(path) = &args.save_float {
         std::fs::write(path, actor.to_safetensors()?).map_err(|e| format!("{}: {e}", path.display()))?;
     }
-    let (calibration, evaluation, source) = if args.rollouts > 0 {
-        let k = args.rollouts;
-        let calibration = rollout_observations(&actor, &args.task, 0..k)?;
-        (
-            calibration,
-            rollout_observations(&actor, &args.task, k..2 * k)?,
-            format!("rollout observations of {} episodes", 2 * k),
-        )
-    } else {
-        let calibration = random_observations(layout, args.calibration, args.seed);
-        (
-            calibration,
-            random_observations(layout, args.observations, args.seed + 1),
-            "random observations".into(),
-        )
+    let tasks: Vec<Task> = match args.mix.as_slice() {
+        [] => vec![args.task.clone()],
+        mix => mix.iter().map(|&modules| Task { modules, ..args.task.clone() }).collect(),
+    };
+    let (mut calibration, mut evaluation) = (Vec::new(), Vec::new());
+    for task in &tasks {
+        if args.rollouts > 0 {
+            let k = args.rollouts;
+            calibration.push(rollout_observations(&actor, task, 0..k)?);
+            evaluation.push(rollout_observations(&actor, task, k..2 * k)?);
+        } else {
+            let layout = task.layout()?;
+            calibration.push(random_observations(layout, args.calibration, args.seed));
+            evaluation.push(random_observations(layout, args.observations, args.seed + 1));
+        }
+    }
+    let lengths: Vec<u8> = tasks.iter().map(|t| t.modules).collect();
+    let source = match args.rollouts {
+        0 => format!("random observations on {lengths:?} modules"),
+        k => format!("rollout observations of {} episodes on {lengths:?} modules", 2 * k),
     };
     let q = quantize_checked(&actor, &calibration, &evaluation, args.max_error)?;
     println!(
@@ -94,12 +103,13 @@ pub fn exec(args: &Args) -> Result<(), crate::error::Error> {
     }
     println!(
         "action error, float vs quantized, {} {source} ({} actions): mean {:.6}, max {:.6}",
-        evaluation.len(),
+        evaluation.iter().map(|set| set.values.len()).sum::<usize>(),
         q.error.actions,
         q.error.mean,
         q.error.max
     );
-    println!("blob: {} bytes, {} multiply-accumulates per inference", q.blob.len(), q.macs);
+    let macs: Vec<String> = q.macs.iter().map(|(n, macs)| format!("{macs} on {n} modules")).collect();
+    println!("blob: {} bytes; multiply-accumulates per inference: {}", q.blob.len(), macs.join(", "));
     std::fs::write(&args.out, signer.sign(&q.blob)).map_err(|e| format!("{}: {e}", args.out.display()))?;
     println!("wrote {}, signed with {}", args.out.display(), signer.name);
     Ok(())

@@ -169,19 +169,21 @@ pub fn exec(args: &Args) -> Result<(), crate::error::Error> {
     match args.actor {
         ActorName::Dense => {
             let trainer = train(args, task.envs(count)?)?;
-            let report = export(&trainer.policy(), &args.learning.task, &args.out, &args.key.signer()?)?;
-            Ok(finish(args, &trainer, &report, "policy.safetensors, policy.blob")?)
+            let report = export(
+                &trainer.policy(),
+                std::slice::from_ref(&args.learning.task),
+                &args.out,
+                &args.key.signer()?,
+            )?;
+            Ok(finish(args, &trainer, &report)?)
         }
         ActorName::Modular => {
             let trainer = train(args, modular_envs(&task, &lengths, count)?)?;
-            let policy = trainer.policy().to_safetensors().map_err(|e| e.to_string())?;
-            std::fs::write(args.out.join("policy.safetensors"), policy).map_err(|e| e.to_string())?;
-            let report = format!(
-                "a modular actor trained on {lengths:?} modules: `snake eval --policy {}` runs it on any length \
-                 (it is not quantized: the firmware's inference is dense)",
-                args.out.join("policy.safetensors").display()
-            );
-            Ok(finish(args, &trainer, &report, "policy.safetensors")?)
+            // Calibrated and measured on every length it trained on.
+            let tasks: Vec<Task> =
+                lengths.iter().map(|&modules| Task { modules, ..args.learning.task.clone() }).collect();
+            let report = export(&trainer.policy(), &tasks, &args.out, &args.key.signer()?)?;
+            Ok(finish(args, &trainer, &report)?)
         }
     }
 }
@@ -241,7 +243,7 @@ fn keep_log_until(path: &std::path::Path, steps: u64) -> Result<(), String> {
 }
 
 /// Prints the run's summary and the export's `report`, and plots the reward curve.
-fn finish<E: Env>(args: &Args, trainer: &Trainer<E>, report: &str, policies: &str) -> Result<(), String> {
+fn finish<E: Env>(args: &Args, trainer: &Trainer<E>, report: &str) -> Result<(), String> {
     let records = read(&args.out.join("episodes.jsonl"))?;
     let returns: Vec<f64> = records.iter().map(|r| r.summary.reward).collect();
     let robot = match args.mix.as_slice() {
@@ -271,7 +273,7 @@ fn finish<E: Env>(args: &Args, trainer: &Trainer<E>, report: &str, policies: &st
     }
     println!("{report}");
     println!(
-        "wrote episodes.jsonl, reward.svg, checkpoint.safetensors, {policies} in {}",
+        "wrote episodes.jsonl, reward.svg, checkpoint.safetensors, policy.safetensors, policy.blob in {}",
         args.out.display()
     );
     Ok(())
@@ -280,6 +282,18 @@ fn finish<E: Env>(args: &Args, trainer: &Trainer<E>, report: &str, policies: &st
 #[cfg(test)]
 mod tests {
     use super::super::{eval, parse};
+
+    /// The mean forward speed of `snake eval <flags>` on the float and on the quantized policy of
+    /// the run in `out`.
+    fn both_forms(out: &std::path::Path, flags: &str) -> [f64; 2] {
+        ["policy.safetensors", "policy.blob"].map(|file| {
+            let line =
+                format!("{flags} --policy {} --out {}", out.join(file).display(), out.join("eval").display());
+            let report = eval::evaluate(&parse(&line)).unwrap();
+            assert!(!report.episodes.is_empty());
+            report.summary.forward_speed
+        })
+    }
 
     /// The whole pipeline on a small budget: train, checkpoint, resume, export both forms, and
     /// evaluate them. The interrupted and resumed run is the uninterrupted one, bit for bit, and
@@ -318,19 +332,7 @@ mod tests {
             log.len()
         );
         assert!(out.join("reward.svg").exists());
-        let speeds: Vec<f64> = ["policy.safetensors", "policy.blob"]
-            .iter()
-            .map(|file| {
-                let line = format!(
-                    "--modules 5 --episodes 2 --episode-seconds 4 --policy {} --out {}",
-                    out.join(file).display(),
-                    out.join("eval").display()
-                );
-                let r = eval::evaluate(&parse(&line)).unwrap();
-                assert_eq!(r.episodes.len(), 2);
-                r.summary.forward_speed
-            })
-            .collect();
+        let speeds = both_forms(&out, "--modules 5 --episodes 2 --episode-seconds 4");
         assert!((speeds[0] - speeds[1]).abs() < 0.02, "float {} vs quantized {}", speeds[0], speeds[1]);
         let wrong =
             format!("--modules 7 --policy {} --out {}", out.join("policy.blob").display(), out.display());
@@ -338,8 +340,9 @@ mod tests {
         std::fs::remove_dir_all(&dir).unwrap();
     }
 
-    /// `--actor modular` trains one shared actor on two lengths at once, and `snake eval` runs it on
-    /// a third; what it cannot do is refused with the reason.
+    /// `--actor modular` trains one shared actor on two lengths at once and exports it, float and
+    /// quantized; `snake eval` runs both forms on a third length, alike; what it cannot do is
+    /// refused with the reason.
     #[test]
     fn a_modular_actor_trains_on_a_mix_and_runs_on_a_length_it_never_saw() {
         let dir = std::env::temp_dir().join(format!("snake-train-modular-{}", std::process::id()));
@@ -353,16 +356,12 @@ mod tests {
             out.display()
         );
         super::exec(&parse(&line)).unwrap();
-        assert!(out.join("policy.safetensors").exists() && !out.join("policy.blob").exists());
+        assert!(out.join("policy.safetensors").exists() && out.join("policy.blob").exists());
         let log = super::read(&out.join("episodes.jsonl")).unwrap();
         let envs: std::collections::BTreeSet<usize> = log.iter().map(|r| r.env).collect();
         assert_eq!(envs.len(), 2, "both lengths ran episodes: {envs:?}");
-        let eval = format!(
-            "--modules 6 --episodes 1 --episode-seconds 2 --policy {} --out {}",
-            out.join("policy.safetensors").display(),
-            dir.join("eval").display()
-        );
-        assert_eq!(eval::evaluate(&parse(&eval)).unwrap().episodes.len(), 1);
+        let speeds = both_forms(&out, "--modules 6 --episodes 1 --episode-seconds 2");
+        assert!((speeds[0] - speeds[1]).abs() < 0.05, "float {} vs quantized {}", speeds[0], speeds[1]);
         for (wrong, why) in [
             ("--mix 5,7", "--actor modular"),
             ("--actor modular --algorithm sac", "TD3"),

@@ -1,25 +1,48 @@
 //! The float actor the quantizer starts from: the layers of a `snake_rl::Policy` (PyTorch's
-//! `nn.Linear` layout, which snake-rl reads and writes as safetensors: `l1.weight` [H1, 6N-3],
-//! `l1.bias` [H1], `l2.*`, `l3.weight` [N-1, H2], `l3.bias` [N-1]; ReLU after l1 and l2, tanh after
-//! l3), checked against an N-module layout.
+//! `nn.Linear` layout, which snake-rl reads and writes as safetensors: `l1.weight` [H1, inputs],
+//! `l1.bias` [H1], `l2.*`, `l3.weight` [outputs, H2], `l3.bias` [outputs]; ReLU after l1 and l2, tanh
+//! after l3). A dense actor reads an N-module robot's whole observation (6N-3 inputs, N-1 outputs); a
+//! shared one reads one joint's window of the modular observation (`snake_policy::modular`, 43 inputs,
+//! 1 output) and runs once per joint on a robot of any length.
 
+use snake_policy::modular::{self, Window};
 use snake_policy::{LAYERS, Layout};
 use snake_rl::{ActorShape, Layer, Mlp, Policy};
 
 use super::rng::Rng;
 
-/// The actor of an N-module snake.
+/// What an actor's network reads.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Input {
+    /// The whole observation of this robot.
+    Dense(Layout),
+    /// One joint's [`Window::SNAKE`], on any robot.
+    Shared,
+}
+
+/// A trained or random actor.
 #[derive(Clone, Debug, PartialEq)]
 pub struct FloatActor {
-    pub layout: Layout,
+    pub input: Input,
     pub layers: [Layer; LAYERS],
+}
+
+/// Normalised observations of one robot, as `snake_env` gives them.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Observations {
+    pub layout: Layout,
+    pub values: Vec<Vec<f32>>,
 }
 
 impl FloatActor {
     /// PyTorch's default initialisation: weights and biases uniform in ±1/sqrt(inputs).
-    pub fn random(layout: Layout, hidden: [usize; 2], seed: u64) -> Self {
+    pub fn random(input: Input, hidden: [usize; 2], seed: u64) -> Self {
         let mut rng = Rng::new(seed);
-        let widths = [layout.observation_len(), hidden[0], hidden[1], layout.action_len()];
+        let (first, last) = match input {
+            Input::Dense(layout) => (layout.observation_len(), layout.action_len()),
+            Input::Shared => (Window::SNAKE.inputs(), 1),
+        };
+        let widths = [first, hidden[0], hidden[1], last];
         let layers = std::array::from_fn(|l| {
             let (inputs, outputs) = (widths[l], widths[l + 1]);
             let bound = 1.0 / (inputs as f32).sqrt();
@@ -27,45 +50,81 @@ impl FloatActor {
             let weight = draw(inputs * outputs);
             Layer { inputs, outputs, weight, bias: draw(outputs) }
         });
-        Self { layout, layers }
+        Self { input, layers }
     }
 
-    /// Reads a policy file (snake-rl's checks: dtypes, shapes that chain) and checks its sizes
-    /// against `layout`.
+    /// Reads a policy file (snake-rl's checks: dtypes, shapes that chain, the actor's shape) and
+    /// checks a dense actor's sizes against `layout`; a shared actor must read this crate's window.
     pub fn from_safetensors(bytes: &[u8], layout: Layout) -> Result<Self, String> {
         let policy = Policy::from_safetensors(bytes).map_err(|e| e.to_string())?;
-        if policy.shape != ActorShape::Dense {
-            return Err(
-                "a modular (shared) actor: the quantizer and the firmware's inference take a dense one"
-                    .into(),
-            );
-        }
         let (inputs, outputs) = (policy.observation_len(), policy.action_len());
-        if inputs != layout.observation_len() {
-            return Err(format!(
-                "l1.weight: {inputs} inputs, expected {} for N = {}",
-                layout.observation_len(),
-                layout.modules()
-            ));
-        }
-        if outputs != layout.action_len() {
-            return Err(format!(
-                "l3.weight: {outputs} actions, expected {} for N = {}",
-                layout.action_len(),
-                layout.modules()
-            ));
-        }
-        Ok(Self { layout, layers: policy.mlp.layers })
+        let input = match policy.shape {
+            ActorShape::Shared(window) if window == Window::SNAKE => Input::Shared,
+            ActorShape::Shared(window) => {
+                return Err(format!(
+                    "a shared actor over windows {window:?}; the firmware reads {:?}",
+                    Window::SNAKE
+                ));
+            }
+            ActorShape::Dense if inputs != layout.observation_len() => {
+                return Err(format!(
+                    "l1.weight: {inputs} inputs, expected {} for N = {}",
+                    layout.observation_len(),
+                    layout.modules()
+                ));
+            }
+            ActorShape::Dense if outputs != layout.action_len() => {
+                return Err(format!(
+                    "l3.weight: {outputs} actions, expected {} for N = {}",
+                    layout.action_len(),
+                    layout.modules()
+                ));
+            }
+            ActorShape::Dense => Input::Dense(layout),
+        };
+        Ok(Self { input, layers: policy.mlp.layers })
     }
 
-    /// The tensors of the module docs.
+    /// The tensors of the module docs, with the actor's shape in the metadata.
     pub fn to_safetensors(&self) -> Result<Vec<u8>, String> {
-        Policy::new(Mlp { layers: self.layers.clone() }).to_safetensors().map_err(|e| e.to_string())
+        let shape = match self.input {
+            Input::Dense(_) => ActorShape::Dense,
+            Input::Shared => ActorShape::Shared(Window::SNAKE),
+        };
+        Policy { mlp: Mlp { layers: self.layers.clone() }, shape }.to_safetensors().map_err(|e| e.to_string())
     }
 
-    /// Every layer's output (after its activation) for a normalised observation.
-    pub fn activations(&self, observation: &[f32]) -> [Vec<f32>; LAYERS] {
-        let mut x = observation.to_vec();
+    /// Why the actor does not run on `layout`'s robot, if it does not.
+    pub fn misfit(&self, layout: Layout) -> Option<String> {
+        match self.input {
+            Input::Dense(own) if own != layout => {
+                Some(format!("a dense actor for {} modules, not {}", own.modules(), layout.modules()))
+            }
+            _ => None,
+        }
+    }
+
+    /// The network's inputs for one normalised observation of `layout`'s robot: the observation
+    /// itself, or each joint's window.
+    pub fn inputs(&self, layout: Layout, observation: &[f32]) -> Vec<Vec<f32>> {
+        match self.input {
+            Input::Dense(_) => vec![observation.to_vec()],
+            Input::Shared => {
+                let rows = modular::observe(layout, observation, 0).unwrap_or_default();
+                (0..layout.action_len())
+                    .map(|joint| {
+                        let mut window = vec![0.0; Window::SNAKE.inputs()];
+                        Window::SNAKE.gather(&rows, joint, &mut window);
+                        window
+                    })
+                    .collect()
+            }
+        }
+    }
+
+    /// Every layer's output (after its activation) for one network input.
+    pub fn activations(&self, input: &[f32]) -> [Vec<f32>; LAYERS] {
+        let mut x = input.to_vec();
         std::array::from_fn(|l| {
             let y = self.layers[l].forward(&x);
             let y: Vec<f32> = if l + 1 < LAYERS {
@@ -78,10 +137,15 @@ impl FloatActor {
         })
     }
 
-    /// The actions in [-1, 1] for a normalised observation.
-    pub fn act(&self, observation: &[f32]) -> Vec<f32> {
-        let [_, _, actions] = self.activations(observation);
-        actions
+    /// The actions in [-1, 1] for a normalised observation of `layout`'s robot.
+    pub fn act(&self, layout: Layout, observation: &[f32]) -> Vec<f32> {
+        self.inputs(layout, observation)
+            .iter()
+            .flat_map(|input| {
+                let [_, _, actions] = self.activations(input);
+                actions
+            })
+            .collect()
     }
 }
 
@@ -92,11 +156,31 @@ mod tests {
     #[test]
     fn safetensors_round_trip_and_shape_checks() {
         let five = Layout::new(5).unwrap();
-        let actor = FloatActor::random(five, [8, 6], 3);
+        let actor = FloatActor::random(Input::Dense(five), [8, 6], 3);
         let bytes = actor.to_safetensors().unwrap();
         assert_eq!(FloatActor::from_safetensors(&bytes, five).unwrap(), actor);
         let err = FloatActor::from_safetensors(&bytes, Layout::new(6).unwrap()).unwrap_err();
         assert!(err.contains("l1.weight"), "{err}");
         assert!(FloatActor::from_safetensors(&bytes[..bytes.len() - 1], five).is_err());
+        let shared = FloatActor::random(Input::Shared, [8, 6], 3);
+        let bytes = shared.to_safetensors().unwrap();
+        assert_eq!(FloatActor::from_safetensors(&bytes, Layout::new(11).unwrap()).unwrap(), shared);
+    }
+
+    /// The quantizer's shared actor is the trainer's: the same actions on any length.
+    #[test]
+    fn a_shared_actor_acts_as_snake_rl_runs_it_on_any_length() {
+        let actor = FloatActor::random(Input::Shared, [16, 16], 4);
+        let policy = Policy::from_safetensors(&actor.to_safetensors().unwrap()).unwrap();
+        for n in [5u8, 8, 13] {
+            let layout = Layout::new(n).unwrap();
+            let obs: Vec<f32> =
+                (0..layout.observation_len()).map(|i| ((i * 37) % 19) as f32 / 9.5 - 1.0).collect();
+            let rows = modular::observe(layout, &obs, 12).unwrap();
+            let (ours, theirs) = (actor.act(layout, &obs), policy.act(&rows));
+            assert_eq!(ours.len(), layout.action_len());
+            ours.iter().zip(&theirs).for_each(|(a, b)| assert!((a - b).abs() < 1e-6, "{n}: {a} {b}"));
+            assert!(theirs[ours.len()..].iter().all(|&a| a == 0.0), "padding acts 0");
+        }
     }
 }

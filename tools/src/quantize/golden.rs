@@ -6,13 +6,27 @@ use std::path::PathBuf;
 
 use snake_policy::{Layout, MAX_WEIGHTS, Scratch};
 
-use super::actor::FloatActor;
+use super::actor::{FloatActor, Input};
 use super::quantizer::{quantize, to_q15};
 use super::random_observations;
 
-/// Name, N, hidden widths, seed, gain on the output layer (a large one drives tanh into saturation).
-const GOLDENS: [(&str, u8, [usize; 2], u64, f32); 2] =
-    [("n5_h16", 5, [16, 16], 5, 1.0), ("n9_h32", 9, [32, 32], 9, 20.0)];
+/// One golden: a random actor and the robot it runs on.
+struct Golden {
+    name: &'static str,
+    modules: u8,
+    /// A shared actor (its blob for any N), else a dense one for `modules`.
+    shared: bool,
+    hidden: [usize; 2],
+    seed: u64,
+    /// Gain on the output layer: a large one drives tanh into saturation.
+    gain: f32,
+}
+
+const GOLDENS: [Golden; 3] = [
+    Golden { name: "n5_h16", modules: 5, shared: false, hidden: [16, 16], seed: 5, gain: 1.0 },
+    Golden { name: "n9_h32", modules: 9, shared: false, hidden: [32, 32], seed: 9, gain: 20.0 },
+    Golden { name: "s8_h64", modules: 8, shared: true, hidden: [64, 64], seed: 8, gain: 4.0 },
+];
 /// Observations per golden: all -1, all +1, all 0, then random ones.
 const OBSERVATIONS: usize = 8;
 
@@ -24,16 +38,17 @@ fn dir() -> PathBuf {
 fn generate() -> (Vec<(String, Vec<u8>)>, String) {
     let mut files = Vec::new();
     let mut expected = String::new();
-    for (name, modules, hidden, seed, gain) in GOLDENS {
+    for Golden { name, modules, shared, hidden, seed, gain } in GOLDENS {
         let layout = Layout::new(modules).unwrap();
-        let mut actor = FloatActor::random(layout, hidden, seed);
+        let input = if shared { Input::Shared } else { Input::Dense(layout) };
+        let mut actor = FloatActor::random(input, hidden, seed);
         actor.layers[2].weight.iter_mut().for_each(|w| *w *= gain);
-        let q = quantize(&actor, &random_observations(layout, 256, seed + 100)).unwrap();
+        let q = quantize(&actor, &[random_observations(layout, 256, seed + 100)]).unwrap();
         let n = layout.observation_len();
         let mut observations = vec![vec![-1.0; n], vec![1.0; n], vec![0.0; n]];
-        observations.extend(random_observations(layout, OBSERVATIONS - 3, seed + 200));
+        observations.extend(random_observations(layout, OBSERVATIONS - 3, seed + 200).values);
         let mut store = vec![0; MAX_WEIGHTS];
-        let policy = q.policy(&mut store).unwrap();
+        let policy = q.policy(modules, &mut store).unwrap();
         let mut scratch = Scratch::new();
         let mut obs_bytes = Vec::new();
         for (i, obs) in observations.iter().enumerate() {

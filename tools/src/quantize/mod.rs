@@ -9,10 +9,13 @@ pub mod rng;
 
 use snake_policy::Layout;
 
+use actor::Observations;
 use rng::Rng;
 
 /// `count` normalised observations uniform in [-1, 1]^(6N-3), from `seed`.
-pub fn random_observations(layout: Layout, count: usize, seed: u64) -> Vec<Vec<f32>> {
+pub fn random_observations(layout: Layout, count: usize, seed: u64) -> Observations {
     let mut rng = Rng::new(seed);
-    (0..count).map(|_| (0..layout.observation_len()).map(|_| rng.symmetric()).collect()).collect()
+    let values =
+        (0..count).map(|_| (0..layout.observation_len()).map(|_| rng.symmetric()).collect()).collect();
+    Observations { layout, values }
 }

@@ -1,11 +1,11 @@
 //! Float actor -> integer policy: per-output-channel int16 weights, int16 activations whose scales
 //! come from a calibration set, int64 biases, TFLM multipliers.
 
-use snake_policy::blob::encode;
+use snake_policy::blob::{SHARED, encode};
 use snake_policy::requant::{MANTISSA_MIN, SHIFT_MAX, SHIFT_MIN};
-use snake_policy::{BIAS_LIMIT, LAYERS, Layer, MAX_WEIGHTS, Policy, Requant, Scratch};
+use snake_policy::{BIAS_LIMIT, LAYERS, Layer, MAX_WEIGHTS, Policy, Requant, Scratch, Shape};
 
-use super::actor::FloatActor;
+use super::actor::{FloatActor, Input, Observations};
 
 /// Scale of the observation: Q15.
 pub const OBSERVATION_SCALE: f64 = 1.0 / 32768.0;
@@ -36,6 +36,7 @@ pub struct QuantLayer {
 /// A quantized actor, owning its weights.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Quantized {
+    /// The blob's N: the robot's for a dense actor, [`SHARED`] for a shared one.
     pub modules: u8,
     pub layers: Vec<QuantLayer>,
 }
@@ -80,14 +81,21 @@ fn weight_scale(row: &[f32]) -> f64 {
 }
 
 /// Quantizes `actor`, choosing each hidden layer's activation scale from its largest output over
-/// `calibration` (normalised observations) with [`CALIBRATION_MARGIN`], but never finer than its
-/// accumulator's resolution (so every multiplier is below 1). Fails only for an output layer whose
-/// accumulator is coarser than the Q3.12 pre-activation, which takes weights beyond any trained actor's.
-pub fn quantize(actor: &FloatActor, calibration: &[Vec<f32>]) -> Result<Quantized, String> {
+/// `calibration` (normalised observations; a shared actor's every joint window of them) with
+/// [`CALIBRATION_MARGIN`], but never finer than its accumulator's resolution (so every multiplier is
+/// below 1). Fails only for an output layer whose accumulator is coarser than the Q3.12
+/// pre-activation, which takes weights beyond any trained actor's, or for observations of a robot
+/// a dense actor is not for.
+pub fn quantize(actor: &FloatActor, calibration: &[Observations]) -> Result<Quantized, String> {
     let mut peaks = [0f64; LAYERS];
-    for obs in calibration {
-        for (peak, out) in peaks.iter_mut().zip(actor.activations(obs)) {
-            *peak = out.iter().fold(*peak, |p, &v| p.max(f64::from(v.abs())));
+    for set in calibration {
+        if let Some(why) = actor.misfit(set.layout) {
+            return Err(format!("calibration observations: {why}"));
+        }
+        for input in set.values.iter().flat_map(|obs| actor.inputs(set.layout, obs)) {
+            for (peak, out) in peaks.iter_mut().zip(actor.activations(&input)) {
+                *peak = out.iter().fold(*peak, |p, &v| p.max(f64::from(v.abs())));
+            }
         }
     }
     let mut input_scale = OBSERVATION_SCALE;
@@ -136,7 +144,11 @@ pub fn quantize(actor: &FloatActor, calibration: &[Vec<f32>]) -> Result<Quantize
             Ok(q)
         })
         .collect::<Result<_, String>>()?;
-    Ok(Quantized { modules: actor.layout.modules(), layers })
+    let modules = match actor.input {
+        Input::Dense(layout) => layout.modules(),
+        Input::Shared => SHARED,
+    };
+    Ok(Quantized { modules, layers })
 }
 
 impl Quantized {
@@ -155,9 +167,17 @@ impl Quantized {
         layers.try_into().map_err(|_| format!("the actor has {LAYERS} layers"))
     }
 
-    /// The checked policy, its weights unpacked into `store`.
-    pub fn policy<'w>(&self, store: &'w mut [i16]) -> Result<Policy<'w>, String> {
-        Policy::new(self.modules, &self.layers()?, store)
+    /// Whether the actor is dense or shared.
+    pub fn shape(&self) -> Shape {
+        if self.modules == SHARED { Shape::Shared } else { Shape::Dense }
+    }
+
+    /// The checked policy for a robot of `modules` modules, its weights unpacked into `store`.
+    pub fn policy<'w>(&self, modules: u8, store: &'w mut [i16]) -> Result<Policy<'w>, String> {
+        if self.shape() == Shape::Dense && modules != self.modules {
+            return Err(format!("a dense actor for {} modules, not {modules}", self.modules));
+        }
+        Policy::new(modules, self.shape(), &self.layers()?, store)
             .map_err(|e| format!("refused by the policy checks: {e:?}"))
     }
 
@@ -168,7 +188,9 @@ impl Quantized {
         let mut buf = vec![0; weight_bytes + 16 * self.layers.iter().map(|l| l.outputs).sum::<usize>() + 64];
         let len = encode(self.modules, &layers, &mut buf).map_err(|_| "blob buffer too small".to_string())?;
         buf.truncate(len);
-        Policy::load(&buf, self.modules, &mut vec![0; MAX_WEIGHTS])
+        // A shared blob loads for any robot; 9 modules stand for them.
+        let modules = if self.modules == SHARED { 9 } else { self.modules };
+        Policy::load(&buf, modules, &mut vec![0; MAX_WEIGHTS])
             .map_err(|e| format!("the blob does not load: {e:?}"))?;
         Ok(buf)
     }
@@ -184,7 +206,8 @@ pub struct Checked {
     pub quantized: Quantized,
     pub blob: Vec<u8>,
     pub error: ActionError,
-    pub macs: usize,
+    /// Multiply-accumulates of one inference on each robot of the evaluation.
+    pub macs: Vec<(u8, usize)>,
 }
 
 /// Quantizes `actor` on `calibration`, measures the action error on `evaluation`, and refuses the
@@ -192,14 +215,12 @@ pub struct Checked {
 /// the network it was trained as is never written.
 pub fn quantize_checked(
     actor: &FloatActor,
-    calibration: &[Vec<f32>],
-    evaluation: &[Vec<f32>],
+    calibration: &[Observations],
+    evaluation: &[Observations],
     max_error: f64,
 ) -> Result<Checked, String> {
     let quantized = quantize(actor, calibration)?;
-    let mut store = vec![0; MAX_WEIGHTS];
-    let policy = quantized.policy(&mut store)?;
-    let error = action_error(actor, &policy, evaluation)?;
+    let error = action_error(actor, &quantized, evaluation)?;
     if error.max >= max_error {
         return Err(format!(
             "the quantized actor's largest action error, {:.6} (mean {:.6}) over {} actions, reaches the bound \
@@ -207,7 +228,11 @@ pub fn quantize_checked(
             error.max, error.mean, error.actions
         ));
     }
-    let macs = policy.macs();
+    let mut store = vec![0; MAX_WEIGHTS];
+    let macs = evaluation
+        .iter()
+        .map(|set| Ok((set.layout.modules(), quantized.policy(set.layout.modules(), &mut store)?.macs())))
+        .collect::<Result<_, String>>()?;
     let blob = quantized.blob()?;
     Ok(Checked { quantized, blob, error, macs })
 }
@@ -220,22 +245,27 @@ pub struct ActionError {
     pub actions: usize,
 }
 
-/// Runs both actors on each normalised observation and compares every action.
+/// Runs both actors on each normalised observation, the quantized one as the brain does (Q15
+/// observation, integer inference), and compares every action.
 pub fn action_error(
     actor: &FloatActor,
-    policy: &Policy<'_>,
-    observations: &[Vec<f32>],
+    quantized: &Quantized,
+    observations: &[Observations],
 ) -> Result<ActionError, String> {
     let mut scratch = Scratch::new();
+    let mut store = vec![0; MAX_WEIGHTS];
     let (mut sum, mut max, mut actions) = (0f64, 0f64, 0usize);
-    for obs in observations {
-        let q: Vec<i16> = obs.iter().map(|&x| to_q15(x)).collect();
-        let fixed = policy.act(&q, &mut scratch).map_err(|_| "observation length".to_string())?;
-        for (f, &i) in actor.act(obs).iter().zip(&fixed) {
-            let e = (f64::from(*f) - f64::from(i) / 32768.0).abs();
-            sum += e;
-            max = max.max(e);
-            actions += 1;
+    for set in observations {
+        let policy = quantized.policy(set.layout.modules(), &mut store)?;
+        for obs in &set.values {
+            let q: Vec<i16> = obs.iter().map(|&x| to_q15(x)).collect();
+            let fixed = policy.act(&q, &mut scratch).map_err(|_| "observation length".to_string())?;
+            for (f, &i) in actor.act(set.layout, obs).iter().zip(&fixed) {
+                let e = (f64::from(*f) - f64::from(i) / 32768.0).abs();
+                sum += e;
+                max = max.max(e);
+                actions += 1;
+            }
         }
     }
     Ok(ActionError { mean: sum / actions.max(1) as f64, max, actions })
@@ -245,7 +275,7 @@ pub fn action_error(
 mod tests {
     use super::super::random_observations;
     use super::*;
-    use snake_policy::{Layout, MAX_WEIGHTS};
+    use snake_policy::Layout;
 
     #[test]
     fn multipliers_are_tflm_multipliers() {
@@ -267,13 +297,29 @@ mod tests {
     #[test]
     fn random_actor_within_two_hundredths() {
         let nine = Layout::new(9).unwrap();
-        let actor = FloatActor::random(nine, [64, 64], 1);
-        let q = quantize(&actor, &random_observations(nine, 1000, 2)).unwrap();
-        let mut store = vec![0; MAX_WEIGHTS];
-        let e = action_error(&actor, &q.policy(&mut store).unwrap(), &random_observations(nine, 10_000, 3))
-            .unwrap();
+        let actor = FloatActor::random(Input::Dense(nine), [64, 64], 1);
+        let q = quantize(&actor, &[random_observations(nine, 1000, 2)]).unwrap();
+        let e = action_error(&actor, &q, &[random_observations(nine, 10_000, 3)]).unwrap();
         println!("mean {:.6} max {:.6} over {} actions", e.mean, e.max, e.actions);
         assert!(e.max < 0.02, "{e:?}");
         assert!(q.layers.iter().all(|l| l.clamped_biases == 0));
+    }
+
+    /// A shared actor calibrated on two lengths keeps the bound on two others, and its blob loads
+    /// for any length and only there gives 0 as its N.
+    #[test]
+    fn a_shared_actor_quantizes_within_the_bound_on_lengths_it_was_not_calibrated_on() {
+        let layout = |n| Layout::new(n).unwrap();
+        let actor = FloatActor::random(Input::Shared, [64, 64], 7);
+        let calibration = [random_observations(layout(5), 300, 1), random_observations(layout(13), 300, 2)];
+        let evaluation = [random_observations(layout(8), 1000, 3), random_observations(layout(11), 1000, 4)];
+        let checked = quantize_checked(&actor, &calibration, &evaluation, MAX_ACTION_ERROR).unwrap();
+        println!("{:?}", checked.error);
+        assert_eq!(checked.error.actions, 1000 * 7 + 1000 * 10);
+        assert_eq!(checked.quantized.modules, SHARED);
+        // Per joint: 43 x 64 + 64 x 64 + 64 x 1.
+        assert_eq!(checked.macs, vec![(8, 7 * 6912), (11, 10 * 6912)]);
+        let dense = FloatActor::random(Input::Dense(layout(9)), [8, 8], 1);
+        assert!(quantize(&dense, &calibration).unwrap_err().contains("dense actor for 9 modules"));
     }
 }

@@ -6,7 +6,7 @@ pub mod preset;
 
 use snake_env::{Episode, SnakeEnv};
 
-use crate::quantize::actor::FloatActor;
+use crate::quantize::actor::{FloatActor, Observations};
 use crate::quantize::quantizer::{MAX_ACTION_ERROR, quantize_checked};
 
 /// The task: robot, faults, surface, initial states and path; the environment crate's, which the
@@ -41,16 +41,17 @@ pub fn rollout_observations(
     actor: &FloatActor,
     task: &Task,
     seeds: std::ops::Range<u64>,
-) -> Result<Vec<Vec<f32>>, String> {
-    let mut observations = Vec::new();
+) -> Result<Observations, String> {
+    let layout = task.layout()?;
+    let mut values = Vec::new();
     for randomise in [0.0, 1.0] {
         let mut env =
             SnakeEnv::new(Task { randomise, ..task.clone() }.config()?).map_err(|e| e.to_string())?;
         for seed in seeds.clone() {
-            observations.extend(rollout(&mut env, seed, &mut |o| actor.act(o), |_| {})?.1);
+            values.extend(rollout(&mut env, seed, &mut |o| actor.act(layout, o), |_| {})?.1);
         }
     }
-    Ok(observations)
+    Ok(Observations { layout, values })
 }
 
 /// Seeds of the episodes the export calibrates on (from rest and randomised), and as many others it
@@ -58,21 +59,26 @@ pub fn rollout_observations(
 pub const EXPORT_ROLLOUTS: u64 = 4;
 
 /// Writes the float actor (`policy.safetensors`) and its quantized blob (`policy.blob`) into `out`:
-/// calibrated on the actor's own episodes ([`rollout_observations`] of [`EXPORT_ROLLOUTS`] seeds) and
-/// measured on as many others.
+/// calibrated on the actor's own episodes ([`rollout_observations`] of [`EXPORT_ROLLOUTS`] seeds) on
+/// each of `tasks` (a dense actor's one robot, or a modular actor's lengths) and measured on as many
+/// others.
 /// A blob whose largest action error reaches [`MAX_ACTION_ERROR`] is not written (an error, after
 /// the float weights are); the one written is signed by `signer`. Returns the quantizer's report.
 pub fn export(
     policy: &snake_rl::Policy,
-    task: &Task,
+    tasks: &[Task],
     out: &std::path::Path,
     signer: &crate::keys::Signer,
 ) -> Result<String, String> {
     let float = policy.to_safetensors().map_err(|e| e.to_string())?;
     std::fs::write(out.join("policy.safetensors"), &float).map_err(|e| e.to_string())?;
-    let actor = FloatActor::from_safetensors(&float, task.layout()?)?;
-    let calibration = rollout_observations(&actor, task, 0..EXPORT_ROLLOUTS)?;
-    let evaluation = rollout_observations(&actor, task, EXPORT_ROLLOUTS..2 * EXPORT_ROLLOUTS)?;
+    let first = tasks.first().ok_or("no task to export for")?;
+    let actor = FloatActor::from_safetensors(&float, first.layout()?)?;
+    let (mut calibration, mut evaluation) = (Vec::new(), Vec::new());
+    for task in tasks {
+        calibration.push(rollout_observations(&actor, task, 0..EXPORT_ROLLOUTS)?);
+        evaluation.push(rollout_observations(&actor, task, EXPORT_ROLLOUTS..2 * EXPORT_ROLLOUTS)?);
+    }
     let q = quantize_checked(&actor, &calibration, &evaluation, MAX_ACTION_ERROR)
         .map_err(|e| format!("{}: {e}", out.join("policy.blob").display()))?;
     std::fs::write(out.join("policy.blob"), signer.sign(&q.blob)).map_err(|e| e.to_string())?;
@@ -80,8 +86,8 @@ pub fn export(
         "quantized: {} bytes; on {} observations of {} other episodes the action error is {:.5} mean, {:.5} max; \
          signed with {}",
         q.blob.len(),
-        evaluation.len(),
-        2 * EXPORT_ROLLOUTS,
+        evaluation.iter().map(|set| set.values.len()).sum::<usize>(),
+        2 * EXPORT_ROLLOUTS as usize * tasks.len(),
         q.error.mean,
         q.error.max,
         signer.name

@@ -1,12 +1,14 @@
 //! The golden blobs and observations: what they hold and how the kernels read them. The bits they give
 //! are checked against `golden/expected.txt` in `tests/goldens.rs`, the x86 side of the Cortex-M4 check.
 
-use crate::blob::{decode, encode};
-use crate::{MAX_WEIGHTS, Policy, Scratch};
+use crate::blob::{SHARED, decode, encode};
+use crate::{BlobError, Layout, MAX_MODULES, MAX_WEIGHTS, MIN_MODULES, Policy, Scratch, Shape, Signal};
 
 pub(super) const N5: &[u8] = include_bytes!("../../golden/n5_h16.blob");
 const N9: &[u8] = include_bytes!("../../golden/n9_h32.blob");
 const N9_OBS: &[u8] = include_bytes!("../../golden/n9_h32.obs");
+/// A shared actor, 64x64 hidden: its goldens run it on 8 modules.
+const S8: &[u8] = include_bytes!("../../golden/s8_h64.blob");
 
 #[test]
 fn encode_reproduces_the_blob() {
@@ -33,6 +35,53 @@ fn any_exact_kernel_gives_the_golden_bits() {
     let obs: Vec<i16> = N9_OBS[..2 * 51].chunks_exact(2).map(|b| i16::from_le_bytes([b[0], b[1]])).collect();
     let mut scratch = Scratch::new();
     assert_eq!(policy.act_with(&Naive, &obs, &mut scratch), policy.act(&obs, &mut scratch));
+    let shared = Policy::load(S8, 9, &mut store).unwrap();
+    assert_eq!(shared.act_with(&Naive, &obs, &mut scratch), shared.act(&obs, &mut scratch));
+}
+
+/// An observation whose values are spread over the whole Q15 range.
+fn spread(layout: Layout) -> Vec<i16> {
+    (0..layout.observation_len()).map(|i| ((i as i32 * 7919) % 60_000 - 30_000) as i16).collect()
+}
+
+#[test]
+fn a_shared_blob_runs_on_any_length_and_a_dense_one_on_its_own() {
+    assert_eq!(decode(S8).unwrap().0, SHARED);
+    let mut store = vec![0; MAX_WEIGHTS];
+    let mut scratch = Scratch::new();
+    for n in [MIN_MODULES, 5, 8, 13, MAX_MODULES] {
+        let policy = Policy::load(S8, n, &mut store).unwrap();
+        assert_eq!((policy.shape(), policy.layout().modules()), (Shape::Shared, n));
+        assert_eq!(policy.macs(), usize::from(n - 1) * (43 * 64 + 64 * 64 + 64));
+        let actions = policy.act(&spread(policy.layout()), &mut scratch).unwrap();
+        assert_eq!(actions.len(), usize::from(n - 1));
+    }
+    assert_eq!(Policy::load(S8, MAX_MODULES + 1, &mut store), Err(BlobError::ModulesOutOfRange));
+    let mut other = vec![0; MAX_WEIGHTS];
+    let eight = Policy::load(S8, 8, &mut other).unwrap();
+    let thirteen = Policy::load(S8, 13, &mut store).unwrap();
+    assert_eq!(eight.for_modules(13).unwrap(), thirteen, "re-laid on the same weights");
+    let dense = Policy::load(N5, 5, &mut other).unwrap();
+    assert_eq!(dense.for_modules(5).unwrap(), dense);
+    assert_eq!(dense.for_modules(7), Err(BlobError::WrongModules));
+}
+
+/// A joint's action reads its own window only: a change two joints beyond its reach leaves it.
+#[test]
+fn a_shared_actors_joint_reads_its_window_only() {
+    let layout = Layout::new(13).unwrap();
+    let mut store = vec![0; MAX_WEIGHTS];
+    let policy = Policy::load(S8, 13, &mut store).unwrap();
+    let mut obs = spread(layout);
+    let before = policy.act(&obs, &mut Scratch::new()).unwrap();
+    let angle = layout.entries().position(|e| e == (Signal::JointAngle, 10)).unwrap();
+    obs[angle] = obs[angle].wrapping_add(20_000);
+    let after = policy.act(&obs, &mut Scratch::new()).unwrap();
+    for j in 0..12 {
+        let near = (8..=12).contains(&j);
+        assert!(near || before[j] == after[j], "joint {j} changed with joint 10's angle");
+    }
+    assert_ne!(&before[8..], &after[8..], "the joints that see joint 10");
 }
 
 #[test]

@@ -61,6 +61,8 @@ fn wrong_n_version_and_magic_are_refused() {
     assert_eq!(load(&sealed(&b), 7), Err(BlobError::BadShape));
     b[5] = 1;
     assert_eq!(load(&sealed(&b), 1), Err(BlobError::ModulesOutOfRange));
+    b[5] = crate::blob::SHARED;
+    assert_eq!(load(&sealed(&b), 5), Err(BlobError::BadShape), "dense layers are not a shared network");
     let mut crc = N5.to_vec();
     *crc.last_mut().unwrap() ^= 1;
     assert_eq!(load(&crc, 5), Err(BlobError::BadCrc));

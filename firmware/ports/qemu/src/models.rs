@@ -1,8 +1,9 @@
 //! Random 64x64 actors for the cost figures: instruction counts do not depend on the weight values,
 //! so integers from a xorshift stand in for a trained network, encoded and loaded like any blob.
 
-use snake_policy::blob::encode;
-use snake_policy::{LAYERS, Layer, Layout, MAX_ACTIONS, MAX_OBSERVATION, Requant};
+use snake_policy::blob::{SHARED, encode};
+use snake_policy::modular::Window;
+use snake_policy::{LAYERS, Layer, Layout, MAX_ACTIONS, MAX_OBSERVATION, Requant, Shape};
 
 /// Hidden width of the cost figures.
 pub const HIDDEN: usize = 64;
@@ -23,13 +24,17 @@ impl XorShift {
     }
 }
 
-/// Encodes a random N-module actor with 64x64 hidden layers into `blob`, returning its length.
-pub fn random_blob(modules: u8, blob: &mut [u8]) -> usize {
+/// Encodes a random `shape` actor for N modules (a shared one runs on any) with 64x64 hidden layers
+/// into `blob`, returning its length.
+pub fn random_blob(modules: u8, shape: Shape, blob: &mut [u8]) -> usize {
     let layout = Layout::new(modules).expect("the cost figures use valid module counts");
     let mut rng = XorShift(0x1234_5678 ^ u32::from(modules));
     let mut bytes = [0u8; WEIGHT_BYTES];
     bytes.iter_mut().for_each(|b| *b = rng.next() as u8);
-    let widths = [layout.observation_len(), HIDDEN, HIDDEN, layout.action_len()];
+    let (widths, n) = match shape {
+        Shape::Dense => ([layout.observation_len(), HIDDEN, HIDDEN, layout.action_len()], modules),
+        Shape::Shared => ([Window::SNAKE.inputs(), HIDDEN, HIDDEN, 1], SHARED),
+    };
     let mut rest: &[u8] = &bytes;
     let layers: [Layer<'_>; LAYERS] = core::array::from_fn(|l| {
         let (inputs, outputs) = (widths[l], widths[l + 1]);
@@ -45,5 +50,5 @@ pub fn random_blob(modules: u8, blob: &mut [u8]) -> usize {
                 .collect(),
         }
     });
-    encode(modules, &layers, blob).expect("BLOB_CAPACITY holds a 64x64 blob")
+    encode(n, &layers, blob).expect("BLOB_CAPACITY holds a 64x64 blob")
 }
