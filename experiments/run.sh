@@ -31,8 +31,6 @@ train() { # PRESET NAME ARGS...: one training run, its policy and reward curve s
   mkdir -p "experiments/$name"
   local f
   for f in policy.safetensors policy.blob reward.svg config.json; do
-    # A modular actor has no blob.
-    [ -f "$runs/$name/$f" ] || continue
     # An unchanged file keeps its date, so its evaluation reports stand (see evaluate).
     cmp -s "$runs/$name/$f" "experiments/$name/$f" || cp "$runs/$name/$f" "experiments/$name/"
   done
@@ -152,5 +150,7 @@ case "${1:-all}" in
     requantize sac-n9-zero --modules 9 --randomise 0
     for n in 5 7 9; do requantize "td3-n$n" --modules "$n" --randomise 0.5; done
     requantize td3-n11-defective --modules 11 --faults thesis --randomise 0.5
+    # The modular actors, on the lengths they trained on, as `snake train --actor modular` exports them.
+    for name in modular-s1 modular-s3 modular-ou01-s2; do requantize "$name" --mix 5,7,9,11; done
     ;;
 esac

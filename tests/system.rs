@@ -6,6 +6,7 @@ mod crawl;
 mod faults;
 mod goldens;
 mod postures;
+mod reconfiguration;
 mod roll;
 mod sessions;
 mod signed;

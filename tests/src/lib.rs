@@ -8,6 +8,7 @@
 //! | `faults.rs` | stuck and unpowered joints flagged in time at any angle, on any module, for N = 5 to 11, and left alone |
 //! | `bus_faults.rs` | lost, repeated, late and corrupted frames, a babbling node, a crashed one |
 //! | `postures.rs` | the planner's postures reach their angles within the limits |
+//! | `reconfiguration.rs` | a brain that finds its chain on the bus runs the modular policy on it, crawls on past a crashed node, takes it back, and grows the chain |
 //! | `roll.rs` | knocked onto its side, the robot swaps its axes and crawls on |
 //! | `steering.rs` | the serpenoid keeps to the commanded line and arc |
 //! | `signed.rs`, `sessions.rs` | signed policies and authorised configuration |

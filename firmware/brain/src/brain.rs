@@ -11,6 +11,7 @@ use snake_protocol::{
 
 use crate::MAX_JOINTS;
 use crate::body::BodyGeometry;
+use crate::chain::{ChainReport, Forming};
 use crate::loader::Loader;
 use crate::messages::{position, to_all, to_module};
 use crate::planner::Planner;
@@ -42,8 +43,13 @@ pub const FALL_SETTLE_S: f32 = 0.5;
 /// How the brain runs.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BrainConfig {
-    /// Modules in the robot; modules 1..N-1 carry joints.
+    /// Modules in the robot; modules 1..N-1 carry joints. With `discover`, the chain is what the brain
+    /// finds on the bus instead, and this is the N the loader checks a policy blob for until then
+    /// (a shared policy loads for any).
     pub modules: u8,
+    /// Find the chain on the bus at boot and grow it when a module beyond it speaks (`chain.rs`),
+    /// instead of driving modules 1..N-1 as configured.
+    pub discover: bool,
     /// The gait.
     pub gait: Serpenoid,
     /// Periods of silence (no joint state) after which a node counts as lost.
@@ -88,6 +94,8 @@ pub struct Observed {
     pub fall_clears: u32,
     /// The configuration sessions the brain opened (and had refused).
     pub sessions: SessionCounts,
+    /// The chain it drives: found at boot, re-formed, passive links and rejoins.
+    pub chain: ChainReport,
 }
 
 /// The brain node. `BLOB` is the largest policy blob it takes over the bus (0 on a brain that only
@@ -119,6 +127,8 @@ pub struct Brain<const BLOB: usize = POLICY_BLOB_BYTES> {
     sessions: Sessions,
     /// The last period's time, s: the clock of the sessions between periods.
     now_s: f32,
+    /// Whether the brain still listens for its chain.
+    forming: Forming,
 }
 
 impl Brain {
@@ -132,7 +142,9 @@ impl Brain {
 impl<const BLOB: usize> Brain<BLOB> {
     /// [`Brain::new`] with a bus inbox of `BLOB` bytes.
     pub fn with_inbox(config: BrainConfig) -> Self {
-        let n = usize::from(config.modules.saturating_sub(1)).min(MAX_JOINTS);
+        // A discovering brain starts with no joints: each one it hears joins the chain.
+        let n =
+            if config.discover { 0 } else { usize::from(config.modules.saturating_sub(1)).min(MAX_JOINTS) };
         // Both capacities hold their n (joints) and n + 1 (modules).
         let joints = core::iter::repeat_n(JointView::UNHEARD, n).collect();
         let bodies = core::iter::repeat_n(BodyView::UNHEARD, n + 1).collect();
@@ -152,6 +164,7 @@ impl<const BLOB: usize> Brain<BLOB> {
             rearm_at: None,
             sessions: Sessions::new(config.robot_secret, n),
             now_s: 0.0,
+            forming: if config.discover { Forming::Listening(None) } else { Forming::Formed },
         }
     }
 
@@ -180,7 +193,59 @@ impl<const BLOB: usize> Brain<BLOB> {
             policy_refused: loader.refused,
             last_refusal: loader.last_refusal,
             transfers_failed: loader.transfers_failed,
+            chain: self.chain_report(),
             ..self.observed
+        }
+    }
+
+    /// The chain as it stands.
+    fn chain_report(&self) -> ChainReport {
+        let lost_after = self.config.lost_after;
+        let passive = (self.joints.iter().enumerate())
+            .filter(|(_, v)| v.passive(lost_after))
+            .fold(0u64, |mask, (j, _)| mask | 1u64.checked_shl(j as u32).unwrap_or(0));
+        let modules = match self.forming {
+            Forming::Listening(_) => 0,
+            Forming::Formed => self.module_count(),
+        };
+        ChainReport { modules, passive, ..self.observed.chain }
+    }
+
+    /// Modules in the chain, the head's included.
+    fn module_count(&self) -> u8 {
+        u8::try_from(self.joints.len() + 1).unwrap_or(u8::MAX)
+    }
+
+    /// A frame from module `m`'s node: a discovering brain grows its chain to reach it, and a
+    /// passive link whose node speaks again rejoins.
+    fn hear(&mut self, m: ModuleId) {
+        if self.config.discover && m.index() >= self.joints.len() {
+            self.grow_to(m);
+        }
+        let lost_after = self.config.lost_after;
+        let Some(v) = self.view(m) else { return };
+        let rejoined = v.passive(lost_after) && v.heard.iter().any(|h| *h != Heard::default());
+        v.silent = 0;
+        if rejoined {
+            self.observed.chain.rejoins = self.observed.chain.rejoins.saturating_add(1);
+        }
+    }
+
+    /// Grows the chain to end at module `m`: the modules between that have not spoken are passive
+    /// links until they do. After boot it is a re-forming, and the gait starts over from the
+    /// angles the joints have.
+    fn grow_to(&mut self, m: ModuleId) {
+        let n = (m.index() + 1).min(MAX_JOINTS);
+        // The silence counters of the new joints start where a lost node's would be.
+        let unheard = JointView { silent: self.config.lost_after, ..JointView::UNHEARD };
+        while self.joints.len() < n && self.joints.push(unheard).is_ok() {}
+        while self.bodies.len() < n + 1 && self.bodies.push(BodyView::UNHEARD).is_ok() {}
+        self.sessions.grow(n);
+        self.loader.set_modules(self.module_count());
+        if self.forming == Forming::Formed {
+            self.observed.chain.reforms = self.observed.chain.reforms.saturating_add(1);
+            self.policy.stand_down();
+            self.ramp = None;
         }
     }
 
@@ -192,6 +257,7 @@ impl<const BLOB: usize> Brain<BLOB> {
         };
         match msg {
             Message::JointState(s) => {
+                self.hear(s.source);
                 let period = self.period;
                 if let Some(v) = self.view(s.source) {
                     let a = s.axis.index();
@@ -200,21 +266,22 @@ impl<const BLOB: usize> Brain<BLOB> {
                     if let (Some(angle), Some(speed), Some(heard), Some(faults)) = slots {
                         (*angle, *speed, *heard, *faults) = (s.angle, s.speed, Heard::at(period), s.faults);
                     }
-                    v.silent = 0;
                 }
             }
             Message::Fault(f) => {
+                self.hear(f.source);
                 self.observed.fault_reports = self.observed.fault_reports.saturating_add(1);
                 if let Some(slot) = self.view(f.source).and_then(|v| v.faults.get_mut(f.axis.index())) {
                     *slot = f.faults;
                 }
             }
             Message::Heartbeat(h) => {
-                if let Source::Module(m) = h.source
-                    && let Some(v) = self.view(m)
-                {
-                    v.state = Some(h.state);
-                    v.modes = h.modes;
+                if let Source::Module(m) = h.source {
+                    self.hear(m);
+                    if let Some(v) = self.view(m) {
+                        v.state = Some(h.state);
+                        v.modes = h.modes;
+                    }
                 }
             }
             Message::BodyState(b) => {
@@ -257,6 +324,18 @@ impl<const BLOB: usize> Brain<BLOB> {
     /// as a fallback.
     pub fn on_period_with(&mut self, t: f32, policy: Option<&Policy<'_>>) {
         self.now_s = t;
+        if let Forming::Listening(since) = self.forming {
+            if self.forming.listening(t) {
+                // The Sync has the nodes report their states; the gait waits for the chain.
+                self.send(Message::Sync(Sync { counter: 0 }));
+                if since.is_none() {
+                    self.heartbeat();
+                }
+                return;
+            }
+            self.forming = Forming::Formed;
+            self.observed.chain.found_at_boot = self.module_count();
+        }
         let rolled = self.update_lie(t);
         if self.period == 0 {
             self.send(to_all(Command::ClearFaults(AxisMask::BOTH)));
@@ -275,12 +354,13 @@ impl<const BLOB: usize> Brain<BLOB> {
         if self.period.is_multiple_of(HEARTBEAT_PERIODS) {
             self.heartbeat();
         }
+        // Field by field, so the policy gait can be borrowed beside them.
         let readings = Readings {
-            modules: self.config.modules,
             joints: &self.joints,
             bodies: &self.bodies,
             period: self.period,
             lie: self.lie,
+            lost_after: self.config.lost_after,
         };
         match policy.map(|p| self.policy.torques(p, &readings)) {
             Some(Ok(torques)) => {
@@ -437,7 +517,7 @@ impl<const BLOB: usize> Brain<BLOB> {
 
     /// Whether joint `j`'s `axis` takes commands ([`JointView::commandable`]).
     fn commandable(&self, j: usize, axis: snake_protocol::Axis) -> bool {
-        self.joints.get(j).is_none_or(|v| v.commandable(axis))
+        self.joints.get(j).is_none_or(|v| v.commandable(axis, self.config.lost_after))
     }
 
     /// Which face of the robot is down.
@@ -483,11 +563,11 @@ impl<const BLOB: usize> Brain<BLOB> {
     /// Runs `posture` on the posture axis (pitch, upright) from the next period on (the planner's
     /// Status says how it goes), replacing the one running; the gait axis keeps its gait source.
     pub fn start_posture(&mut self, posture: Posture) -> Result<(), PostureError> {
-        if !posture.fits(self.config.modules) {
+        if !posture.fits(self.module_count()) {
             return Err(PostureError::NoSuchJoint);
         }
         let body = &self.config.body;
-        if !body.stability(self.config.modules, posture.moves()).holds(body) {
+        if !body.stability(self.module_count(), posture.moves()).holds(body) {
             return Err(PostureError::Unstable);
         }
         self.planner.start(posture, self.joints.len(), self.lie);
@@ -508,13 +588,17 @@ impl<const BLOB: usize> Brain<BLOB> {
     /// The policy's observation this period, from the robot-bus integers
     /// (`snake_policy::Layout::observe`), or why there is none.
     pub fn observation(&self) -> Result<snake_policy::Observation, Fallback> {
-        self.policy.observation(&Readings {
-            modules: self.config.modules,
+        self.policy.observation(&self.readings())
+    }
+
+    fn readings(&self) -> Readings<'_> {
+        Readings {
             joints: &self.joints,
             bodies: &self.bodies,
             period: self.period,
             lie: self.lie,
-        })
+            lost_after: self.config.lost_after,
+        }
     }
 
     /// Checks `blob` (in flash, or anywhere the caller has it): its signature by the brain's

@@ -12,13 +12,15 @@
 //! The pitch joints hold a posture, kept alive by the Sync: straight, or one the planner
 //! (`planner.rs`) runs joint by joint on the shaper's settle prediction ([`Brain::start_posture`]).
 //! On a robot rolled onto its side the two axes swap these roles (`roles.rs`). The brain watches
-//! joint states, body states, heartbeats and fault frames and counts what goes wrong.
+//! joint states, body states, heartbeats and fault frames and counts what goes wrong. It can find
+//! its chain on the bus, and drives a module whose node is lost as a passive link (`chain.rs`).
 #![cfg_attr(not(test), no_std)]
 #![cfg_attr(test, allow(clippy::unwrap_used, clippy::expect_used, clippy::panic, clippy::indexing_slicing))]
 #![warn(missing_docs)]
 
 mod body;
 mod brain;
+mod chain;
 mod loader;
 mod messages;
 mod planner;
@@ -37,6 +39,7 @@ pub const MAX_JOINTS: usize = 62;
 
 pub use body::{BodyGeometry, Stability};
 pub use brain::{Brain, BrainConfig, FALL_SETTLE_S, Observed, RAMP_S, START_RAMP_S};
+pub use chain::{ChainReport, DISCOVERY_S};
 pub use planner::{Abort, LAG_GRACE_S, MoveLog, Planner, SETTLE_BAND, Status};
 pub use policy_gait::{Fallback, POLICY_BLOB_BYTES};
 pub use posture::{MAX_MOVES, MAX_PARAMS, Move, Posture, PostureError};

@@ -45,6 +45,11 @@ impl<const BLOB: usize> Loader<BLOB> {
         }
     }
 
+    /// The chain has `modules` modules now: blobs are checked for it.
+    pub(crate) fn set_modules(&mut self, modules: u8) {
+        self.modules = modules;
+    }
+
     /// Checks `blob`: its signature first, then its format and module count; then unpacks it into
     /// `store` (`snake_policy::MAX_WEIGHTS` entries always do). A refusal is counted, and leaves
     /// `store` untouched when the signature is what fails.

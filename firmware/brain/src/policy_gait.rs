@@ -26,7 +26,7 @@ pub const POLICY_BLOB_BYTES: usize = 24 * 1024;
 /// Why a period with a policy ran the serpenoid.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Fallback {
-    /// The policy is for another number of modules than the brain drives.
+    /// The policy is for another number of modules than the brain drives (and is not shared).
     WrongModules,
     /// This module's yaw joint state is older than `MAX_AGE` periods (or never came).
     StaleJoint(ModuleId),
@@ -53,10 +53,12 @@ impl PolicyGait {
     /// The policy's observation this period, from the robot-bus integers
     /// (`snake_policy::Layout::observe`), or why there is none.
     pub(crate) fn observation(&self, r: &Readings<'_>) -> Result<Observation, Fallback> {
-        let layout = Layout::new(r.modules).map_err(|_| Fallback::WrongModules)?;
+        let layout = Layout::new(r.modules()).map_err(|_| Fallback::WrongModules)?;
         let stale = |heard: Heard| !heard.fresh(r.period);
         let gait = r.lie.gait_axis().index();
-        let gait_stale = |v: &JointView| v.heard.get(gait).is_none_or(|h| stale(*h));
+        // A passive link's joint has no inputs to be stale: it reads as an unpowered joint at rest.
+        let gait_stale =
+            |v: &JointView| !v.passive(r.lost_after) && v.heard.get(gait).is_none_or(|h| stale(*h));
         if let Some(m) = r.joints.iter().position(gait_stale).and_then(ModuleId::at_index) {
             return Err(Fallback::StaleJoint(m));
         }
@@ -70,7 +72,7 @@ impl PolicyGait {
     /// upright yaw joint (`Lie::sign`).
     fn counts(&self, r: &Readings<'_>, signal: Signal, i: usize) -> Option<i16> {
         let body = r.bodies.get(i);
-        let joint = r.joints.get(i);
+        let joint = r.joints.get(i).filter(|_| !r.passive(i));
         let gait = r.lie.gait_axis().index();
         let signed = |raw: i16| in_sense(r.lie, raw);
         match signal {
@@ -79,19 +81,24 @@ impl PolicyGait {
             Signal::LateralPosition => body.map(|b| b.lateral.raw()),
             Signal::JointAngle => joint.and_then(|j| j.angle.get(gait)).map(|a| signed(a.raw())),
             Signal::JointSpeed => joint.and_then(|j| j.speed.get(gait)).map(|s| signed(s.raw())),
-            Signal::PreviousTorque => self.sent.get(i).map(|t| t.raw()),
+            Signal::PreviousTorque => self.sent.get(i).map(|t| t.raw()).filter(|_| !r.passive(i)),
         }
     }
 
-    /// The yaw torques `policy` commands this period.
+    /// The yaw torques `policy` commands this period. A shared policy runs on the chain the brain
+    /// drives whatever its length, re-laid on the same weights (`Policy::for_modules`).
     pub(crate) fn torques(
         &mut self,
         policy: &Policy<'_>,
         r: &Readings<'_>,
     ) -> Result<Vec<Torque, MAX_ACTIONS>, Fallback> {
-        if policy.layout().modules() != r.modules {
-            return Err(Fallback::WrongModules);
-        }
+        let relaid;
+        let policy = if policy.layout().modules() == r.modules() {
+            policy
+        } else {
+            relaid = policy.for_modules(r.modules()).map_err(|_| Fallback::WrongModules)?;
+            &relaid
+        };
         let observation = self.observation(r)?;
         // The observation has the policy's length: both come from the same module count.
         let actions = policy.act(&observation, &mut self.scratch).map_err(|_| Fallback::WrongModules)?;
@@ -110,7 +117,7 @@ impl PolicyGait {
         let axis = r.lie.gait_axis();
         let torques: Vec<Torque, MAX_ACTIONS> =
             policy.iter().map(|t| Torque::from_raw(in_sense(r.lie, t.raw()))).collect();
-        for (j, (m, &torque)) in r.modules().zip(&torques).enumerate() {
+        for (j, (m, &torque)) in r.joint_modules().zip(&torques).enumerate() {
             let off = r.joints.get(j).and_then(|v| v.modes.get(axis.index())) == Some(&Mode::Off);
             if (!self.torque_mode || off) && r.commandable(j, axis) {
                 send(messages::torque(m, axis, torque));
@@ -126,7 +133,9 @@ impl PolicyGait {
             slots.iter_mut().zip(chunk).for_each(|(slot, &t)| *slot = Some(t));
             send(Message::GroupTorque(GroupTorque { group, torques: slots }));
         }
-        self.sent = policy.iter().copied().collect();
+        // A passive link got nothing: its previous torque is 0.
+        self.sent =
+            policy.iter().enumerate().map(|(j, &t)| if r.passive(j) { Torque::ZERO } else { t }).collect();
         self.torque_mode = true;
     }
 

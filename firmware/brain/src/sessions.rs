@@ -69,6 +69,11 @@ impl Sessions {
         Self { secret, states, held: Deque::new(), counts: SessionCounts::default() }
     }
 
+    /// Takes the chain's new joints (`joints` in all), their sessions closed.
+    pub(crate) fn grow(&mut self, joints: usize) {
+        while self.states.len() < joints.min(MAX_JOINTS) && self.states.push(State::Closed).is_ok() {}
+    }
+
     /// The joint modules `msg` addresses: one, or all for node field 0.
     fn targets(&self, msg: &Message) -> impl Iterator<Item = usize> + '_ {
         let one = match dest(msg) {

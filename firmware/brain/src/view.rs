@@ -63,19 +63,24 @@ impl JointView {
         self.angle.get(axis.index()).map_or(0.0, |a| a.to_si())
     }
 
-    /// Whether its `axis` takes commands: not while it reports a latched fault. A faulted joint
-    /// refuses every setpoint until its faults are cleared; sending them anyway only loads the bus
-    /// (two unpowered joints of an 11-module robot took it from 48 % to 51 %).
-    pub fn commandable(&self, axis: Axis) -> bool {
-        self.faults.get(axis.index()).is_none_or(|f| f.is_empty())
+    /// Whether its node is lost: silent for `lost_after` periods or more, or never heard. The module
+    /// is then a passive link (`chain.rs`).
+    pub fn passive(&self, lost_after: u32) -> bool {
+        self.silent >= lost_after
+    }
+
+    /// Whether its `axis` takes commands: not while it reports a latched fault, nor while its node is
+    /// lost. A faulted joint refuses every setpoint until its faults are cleared; sending them
+    /// anyway only loads the bus (two unpowered joints of an 11-module robot took it from 48 % to
+    /// 51 %), and a lost node hears nothing.
+    pub fn commandable(&self, axis: Axis, lost_after: u32) -> bool {
+        !self.passive(lost_after) && self.faults.get(axis.index()).is_none_or(|f| f.is_empty())
     }
 }
 
 /// What the brain knows of the robot in one control period, as its gait sources read it.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Readings<'a> {
-    /// Modules in the robot.
-    pub modules: u8,
     /// Each joint module, module 1 first.
     pub joints: &'a [JointView],
     /// Each module's body state, the head's first.
@@ -84,17 +89,29 @@ pub(crate) struct Readings<'a> {
     pub period: u32,
     /// Which face is down.
     pub lie: Lie,
+    /// Periods of silence after which a joint's node is lost ([`JointView::passive`]).
+    pub lost_after: u32,
 }
 
 impl Readings<'_> {
     /// The joint modules, module 1 first.
-    pub fn modules(&self) -> impl Iterator<Item = ModuleId> + use<> {
+    pub fn joint_modules(&self) -> impl Iterator<Item = ModuleId> + use<> {
         (1..=self.joints.len() as u8).filter_map(ModuleId::new)
+    }
+
+    /// Modules in the chain, the head's included.
+    pub fn modules(&self) -> u8 {
+        u8::try_from(self.joints.len() + 1).unwrap_or(u8::MAX)
     }
 
     /// Whether joint `j`'s `axis` takes commands ([`JointView::commandable`]).
     pub fn commandable(&self, j: usize, axis: Axis) -> bool {
-        self.joints.get(j).is_none_or(|v| v.commandable(axis))
+        self.joints.get(j).is_none_or(|v| v.commandable(axis, self.lost_after))
+    }
+
+    /// Whether joint `j`'s node is lost ([`JointView::passive`]).
+    pub fn passive(&self, j: usize) -> bool {
+        self.joints.get(j).is_some_and(|v| v.passive(self.lost_after))
     }
 }
 

@@ -78,9 +78,14 @@ pub struct Args {
     /// A node flooding identifier 0x07F from this second on.
     #[arg(long)]
     babble_from: Option<f64>,
-    /// Crash a module's node: MODULE@SECONDS, or MODULE@SECONDS-RESTART.
+    /// Crash a module's node: MODULE@SECONDS, or MODULE@SECONDS-RESTART (a node crashed at 0
+    /// boots at RESTART). The module stays in the chain, its joints unpowered.
     #[arg(long)]
     crash: Vec<String>,
+    /// The brain finds its chain on the bus from the joint nodes' heartbeats at boot, and grows it
+    /// when a node beyond it appears (a policy then has to be a modular one: it runs on any length).
+    #[arg(long)]
+    discover: bool,
     /// Knock the robot onto its right side at this second (in-process, `--ground wheels`): the
     /// brain hands the gait to the pitch joints, docs/planner.md.
     #[arg(long)]
@@ -229,6 +234,7 @@ pub fn exec(args: &Args) -> Result<(), crate::error::Error> {
     cfg.babbler = args.babble_from.map(|from_s| Babbler { id: 0x07F, from_s, until_s: f64::INFINITY });
     cfg.crashes = args.crash.iter().map(|c| crash(c)).collect::<Result<_, _>>()?;
     cfg.knock_over = args.knock_over.map(|at_s| KnockOver { at_s, roll_deg: 90.0 });
+    cfg.discover = args.discover;
     if args.no_steering {
         cfg.steering = None;
     }
@@ -325,6 +331,7 @@ pub fn exec(args: &Args) -> Result<(), crate::error::Error> {
         sil.brain().lie(),
         brain.fall_clears
     );
+    println!("chain            {}", chain_summary(&brain.chain, sil.config().discover));
     for n in sil.nodes() {
         let (yaw, pitch) = (n.joint(snake_protocol::Axis::Yaw), n.joint(snake_protocol::Axis::Pitch));
         if !yaw.faults().is_empty() || !pitch.faults().is_empty() || n.counters().rejected > 0 {
@@ -352,6 +359,25 @@ pub fn exec(args: &Args) -> Result<(), crate::error::Error> {
         println!("wrote {}", path.display());
     }
     Ok(())
+}
+
+/// What the brain made of its chain, in a line.
+fn chain_summary(chain: &snake_brain::ChainReport, discovered: bool) -> String {
+    let found = if discovered {
+        format!("found {} at boot from the nodes' heartbeats", chain.found_at_boot)
+    } else {
+        "as configured".into()
+    };
+    let passive: Vec<String> = chain.passive_modules().map(|m| m.to_string()).collect();
+    let passive = match passive.as_slice() {
+        [] => "no passive link".into(),
+        [one] => format!("module {one} a passive link (node lost, joints unpowered)"),
+        many => format!("modules {} passive links (nodes lost, joints unpowered)", many.join(", ")),
+    };
+    format!(
+        "{} modules ({found}), {passive} at the end, re-formed {} times, {} nodes rejoined",
+        chain.modules, chain.reforms, chain.rejoins
+    )
 }
 
 /// A run whose nodes are processes on SocketCAN interfaces.
@@ -389,6 +415,9 @@ mod sockets {
                 node_args.brain.extend(["--course".into(), s.path.to_string()])
             }
             Some(_) => {}
+        }
+        if cfg.discover {
+            node_args.brain.push("--discover".into());
         }
         let nodes = NodeProcesses::start(
             &joint_node,

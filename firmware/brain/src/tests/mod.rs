@@ -1,6 +1,7 @@
 //! Tests over the brain and the firmware around it: the policy gait source driven by bus frames,
 //! the axes' roles, faulted joints; and what the unit tests share.
 
+mod chain;
 mod faults;
 mod policy_gait;
 mod roles;
@@ -16,6 +17,7 @@ use crate::{Brain, BrainConfig, Serpenoid};
 pub(crate) fn config(modules: u8) -> BrainConfig {
     BrainConfig {
         modules,
+        discover: false,
         // 0.5 rad, 2 rad/s and 1 rad of lag: `0.5 sin(2 t - j)`.
         gait: Serpenoid {
             amplitude_deg: 0.5f32.to_degrees(),

@@ -92,6 +92,9 @@ pub struct SilConfig {
     pub robot_secret: RobotSecret,
     /// How the brain steers the serpenoid onto the line (`None`: it does not).
     pub steering: Option<Steering>,
+    /// The brain finds its chain on the bus at boot (`snake_brain::BrainConfig::discover`) instead
+    /// of taking the spec's module count.
+    pub discover: bool,
 }
 
 impl SilConfig {
@@ -115,6 +118,7 @@ impl SilConfig {
             policy_key: PolicyKey::DEVELOPMENT,
             robot_secret: RobotSecret::DEVELOPMENT,
             steering: Some(Steering::default()),
+            discover: false,
         }
     }
 
@@ -289,6 +293,7 @@ impl Sil {
             .collect();
         let brain = Brain::new(BrainConfig {
             modules: cfg.spec.modules as u8,
+            discover: cfg.discover,
             gait: cfg.gait,
             lost_after: 5,
             steering: cfg.steering,

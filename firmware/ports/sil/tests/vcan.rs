@@ -49,6 +49,23 @@ fn a_nine_process_crawl_on_vcan_goes_as_far_as_the_in_process_run() {
     assert!((ratio - 1.0).abs() < 0.05, "vcan {distance} m against {reference} m in process");
 }
 
+#[test]
+#[ignore = "needs vcan0 and vcan1: run inside the VM (.ci/vm-test.sh)"]
+fn a_brain_that_finds_its_chain_on_vcan_crawls_as_the_in_process_one() {
+    // The brain process forms its chain from the joint-node processes' heartbeats on vcan0, as the
+    // in-process brain does from the hub's (docs/reconfiguration.md).
+    let cfg = SilConfig { discover: true, ..SilConfig::new(5) };
+    let mut inproc = Sil::new(cfg.clone()).unwrap();
+    let reference = inproc.run(6.0, |_| {}).unwrap().summary.distance;
+    assert_eq!(inproc.brain().observed().chain.found_at_boot, 5);
+    let _nodes = start_nodes_with(5, &NodeArgs { brain: vec!["--discover".into()], ..NodeArgs::default() });
+    let mut sil = SocketSil::new(cfg, "vcan0", "vcan1", Duration::from_secs(2)).unwrap();
+    sil.wait_for_nodes(Duration::from_secs(30)).unwrap();
+    let distance = sil.run(6.0, |_| {}).unwrap().summary.distance;
+    println!("discovering brain: vcan {distance:.3} m, in-process {reference:.3} m");
+    assert!((distance / reference - 1.0).abs() < 0.1, "vcan {distance} m against {reference} m in process");
+}
+
 /// `kill -SIGNAL pid`.
 fn signal(signal: &str, pid: u32) {
     let status = Command::new("kill").args([signal, &pid.to_string()]).status().unwrap();

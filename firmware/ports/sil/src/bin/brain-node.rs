@@ -24,9 +24,13 @@ use snake_sil::socketcan_bus::SocketCanBus;
 #[derive(Debug, Parser)]
 #[command(name = "brain-node", version)]
 struct Args {
-    /// Modules in the robot.
+    /// Modules in the robot (with --discover: what the brain assumes until it finds its chain).
     #[arg(long, value_parser = clap::value_parser!(u8).range(4..=63))]
     modules: u8,
+    /// Find the chain from the joint nodes' heartbeats at boot, and grow it when a node beyond it
+    /// appears.
+    #[arg(long)]
+    discover: bool,
     /// Robot-bus interface.
     #[arg(long, default_value = "vcan0")]
     bus: String,
@@ -92,6 +96,7 @@ fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
     let gait = cfg.gait;
     let brain = Brain::new(BrainConfig {
         modules: args.modules,
+        discover: args.discover,
         gait,
         lost_after: 5,
         steering: cfg

@@ -48,6 +48,8 @@ async fn main(_spawner: Spawner) {
     let (mut tx, mut rx) = bus::start(p.FDCAN1, p.PA11, p.PA12, TX_WAIT);
     let mut brain = Brain::new(BrainConfig {
         modules: MODULES,
+        // The flash policy is the dense 11-module one: the chain is the one it was trained for.
+        discover: false,
         gait: GAIT,
         lost_after: LOST_AFTER,
         steering: Some(Steering::default()),
