@@ -62,8 +62,9 @@ done
 # Issue 19: the modular actor on lengths it never saw in training: at least 80 % success at 0.2 m/s
 # or more, over the table's 20 episodes (its failures are a few randomised starts it never gets
 # going from, which 5 episodes cannot weigh). The blob, which the brain runs; its float form gives
-# the same figures to within 0.01 m/s (docs/reconfiguration.md).
-for n in 6 8 10 12 13; do
+# the same figures to within 0.01 m/s (docs/reconfiguration.md). Of the unseen lengths, one between
+# the trained ones and the two past the longest, where it does worst (6 and 10 pass with 90-100 %).
+for n in 8 12 13; do
   FORMS=blob EPISODES=20 queue modular-s3 0.8 0.2 --modules "$n"
 done
 
