@@ -11,6 +11,11 @@
 //! commanding it, and a policy runs on the others with that joint's angle, speed and torque at 0,
 //! the values of an unpowered joint at rest, instead of falling back to the serpenoid. A passive
 //! node that speaks again rejoins: it takes commands from the next period.
+//!
+//! Heartbeats are not authenticated (docs/security.md covers configuration, not presence): a forged
+//! one from beyond the tail grows the chain. Its phantom joints stay passive links, never commanded,
+//! but the chain no longer fits a dense policy (nor a shared one past 16 modules), and the serpenoid
+//! runs, counted as `Fallback::WrongModules`.
 
 /// How long the brain listens at boot before it forms the chain, s: two of the joint nodes'
 /// heartbeat periods (0.1 s), so that a node whose first heartbeat was lost is still heard.
