@@ -126,7 +126,7 @@ case "${1:-all}" in
     # Issue 19: one modular actor trained on 5, 7, 9 and 11 modules at once (4 environments each),
     # evaluated on every length from 5 to 13; 6, 8, 10, 12 and 13 it never saw. modular-sS: the
     # modular actor's default exploration (OU sigma 0.3); modular-ou01-sS: the dense actor's (0.1),
-    # which left seeds 1 and 3 stuck. Shipped: modular-s1, modular-s3 and modular-ou01-s2
+    # which left seeds 1 and 3 stuck. Shipped: modular-s1, modular-s2, modular-s3 and modular-ou01-s2
     # (docs/reconfiguration.md).
     modular() { # NAME ARGS...
       local name=$1; shift
@@ -151,6 +151,6 @@ case "${1:-all}" in
     for n in 5 7 9; do requantize "td3-n$n" --modules "$n" --randomise 0.5; done
     requantize td3-n11-defective --modules 11 --faults thesis --randomise 0.5
     # The modular actors, on the lengths they trained on, as `snake train --actor modular` exports them.
-    for name in modular-s1 modular-s3 modular-ou01-s2; do requantize "$name" --mix 5,7,9,11; done
+    for name in modular-s1 modular-s2 modular-s3 modular-ou01-s2; do requantize "$name" --mix 5,7,9,11; done
     ;;
 esac
