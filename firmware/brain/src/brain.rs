@@ -213,7 +213,7 @@ impl<const BLOB: usize> Brain<BLOB> {
 
     /// Modules in the chain, the head's included.
     fn module_count(&self) -> u8 {
-        u8::try_from(self.joints.len() + 1).unwrap_or(u8::MAX)
+        self.readings().modules()
     }
 
     /// A frame from module `m`'s node: a discovering brain grows its chain to reach it, and a
@@ -517,7 +517,7 @@ impl<const BLOB: usize> Brain<BLOB> {
 
     /// Whether joint `j`'s `axis` takes commands ([`JointView::commandable`]).
     fn commandable(&self, j: usize, axis: snake_protocol::Axis) -> bool {
-        self.joints.get(j).is_none_or(|v| v.commandable(axis, self.config.lost_after))
+        self.readings().commandable(j, axis)
     }
 
     /// Which face of the robot is down.
