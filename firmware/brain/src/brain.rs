@@ -648,15 +648,10 @@ mod tests {
     use snake_protocol::{Axis, NodeCommand};
 
     use super::*;
+    use crate::tests::drain;
 
     fn brain() -> Brain {
         Brain::new(crate::tests::config(5))
-    }
-
-    fn drain(b: &mut Brain) -> std::vec::Vec<Message> {
-        std::iter::from_fn(|| b.poll_transmit())
-            .map(|f| Message::decode(f.id().raw(), f.data()).unwrap())
-            .collect()
     }
 
     #[test]

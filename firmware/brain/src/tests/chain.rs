@@ -8,6 +8,7 @@ use snake_protocol::{
     Axis, BodyState, FaultSet, Heartbeat, JointState, LimitSet, Message, Mode, ModuleId, NodeState, Source,
 };
 
+use super::{drain, setpoint_modules};
 use crate::{Brain, DISCOVERY_S};
 
 /// A shared actor's golden blob: it runs on any number of modules.
@@ -35,22 +36,12 @@ fn heartbeat_in(m: u8, modes: [Mode; 2]) -> snake_protocol::ClassicFrame {
 fn period(b: &mut Brain, t: f32, nodes: &[u8]) -> Vec<Message> {
     nodes.iter().for_each(|&m| b.on_frame(&heartbeat(m)));
     b.on_period(t);
-    std::iter::from_fn(|| b.poll_transmit())
-        .map(|f| Message::decode(f.id().raw(), f.data()).unwrap())
-        .collect()
+    drain(b)
 }
 
 /// The modules a period's yaw setpoints went to.
 fn yaw_commanded(msgs: &[Message]) -> Vec<u8> {
-    msgs.iter()
-        .filter_map(|m| match m {
-            Message::Setpoint(s) if s.axis == Axis::Yaw => match s.dest {
-                snake_protocol::Destination::Module(m) => Some(m.get()),
-                snake_protocol::Destination::All => None,
-            },
-            _ => None,
-        })
-        .collect()
+    setpoint_modules(msgs, Axis::Yaw)
 }
 
 #[test]
@@ -131,9 +122,7 @@ fn a_shared_policy_runs_on_the_chain_found_and_a_dense_one_only_on_its_own() {
         for k in 0..20 {
             feed_chain(&mut b);
             b.on_period_with(k as f32 * 0.02, Some(&policy));
-            let sent: Vec<Message> = std::iter::from_fn(|| b.poll_transmit())
-                .map(|f| Message::decode(f.id().raw(), f.data()).unwrap())
-                .collect();
+            let sent = drain(&mut b);
             torques = (sent.iter())
                 .map(|m| match m {
                     Message::GroupTorque(g) => g.torques.iter().flatten().count(),

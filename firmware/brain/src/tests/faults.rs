@@ -3,6 +3,7 @@
 use snake_protocol::units::{Angle, Speed, Torque};
 use snake_protocol::{Axis, Fault, FaultSet, JointState, LimitSet, Message, ModuleId};
 
+use super::{drain, setpoint_modules};
 use crate::Brain;
 
 const MODULES: u8 = 5;
@@ -10,15 +11,7 @@ const MODULES: u8 = 5;
 /// Per period, the modules whose `axis` got a setpoint.
 fn commanded(b: &mut Brain, t: f32, axis: Axis) -> Vec<u8> {
     b.on_period(t);
-    std::iter::from_fn(|| b.poll_transmit())
-        .filter_map(|f| match Message::decode(f.id().raw(), f.data()) {
-            Ok(Message::Setpoint(s)) if s.axis == axis => match s.dest {
-                snake_protocol::Destination::Module(m) => Some(m.get()),
-                snake_protocol::Destination::All => None,
-            },
-            _ => None,
-        })
-        .collect()
+    setpoint_modules(&drain(b), axis)
 }
 
 /// Module `m`'s yaw state with `faults` latched.

@@ -8,7 +8,9 @@ mod roles;
 
 use snake_joint::Session;
 use snake_protocol::auth::{Auth, RobotSecret};
-use snake_protocol::{Destination, Message, ModuleId, ParamOp, ParamRequest, ParamResponse, ParamStatus};
+use snake_protocol::{
+    Axis, Destination, Message, ModuleId, ParamOp, ParamRequest, ParamResponse, ParamStatus,
+};
 
 use crate::{Brain, BrainConfig, Serpenoid};
 
@@ -31,6 +33,26 @@ pub(crate) fn config(modules: u8) -> BrainConfig {
         robot_secret: RobotSecret::DEVELOPMENT,
         body: crate::BodyGeometry::default(),
     }
+}
+
+/// What the brain queued to send, decoded.
+pub(crate) fn drain(b: &mut Brain) -> Vec<Message> {
+    std::iter::from_fn(|| b.poll_transmit())
+        .map(|f| Message::decode(f.id().raw(), f.data()).unwrap())
+        .collect()
+}
+
+/// The modules `msgs` send an `axis` setpoint to, in order.
+pub(crate) fn setpoint_modules(msgs: &[Message], axis: Axis) -> Vec<u8> {
+    msgs.iter()
+        .filter_map(|m| match m {
+            Message::Setpoint(s) if s.axis == axis => match s.dest {
+                Destination::Module(m) => Some(m.get()),
+                Destination::All => None,
+            },
+            _ => None,
+        })
+        .collect()
 }
 
 /// A joint's Ok answer to `r`: the value written, or `read` for a read; `None` for a request to
@@ -83,9 +105,7 @@ impl Nodes {
                     b.on_frame(&reply.encode());
                 }
             }
-            pending = std::iter::from_fn(|| b.poll_transmit())
-                .map(|f| Message::decode(f.id().raw(), f.data()).unwrap())
-                .collect();
+            pending = drain(b);
             more.extend(pending.iter().copied());
         }
         more

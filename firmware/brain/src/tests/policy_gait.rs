@@ -11,6 +11,7 @@ use snake_protocol::{
     Mode, ModuleId, NodeCommand, NodeState, Setpoint, Source,
 };
 
+use super::drain;
 use crate::{Brain, Fallback, Lie, POLICY_BLOB_BYTES};
 use snake_policy::PolicyKey;
 
@@ -102,12 +103,6 @@ fn heartbeats(b: &mut Brain, modes: [Mode; 2]) {
         });
         b.on_frame(&msg.encode());
     }
-}
-
-fn drain(b: &mut Brain) -> Vec<Message> {
-    std::iter::from_fn(|| b.poll_transmit())
-        .map(|f| Message::decode(f.id().raw(), f.data()).unwrap())
-        .collect()
 }
 
 fn yaw_setpoints(msgs: &[Message]) -> Vec<Setpoint> {

@@ -6,6 +6,7 @@ use snake_protocol::{
     Message, Mode, ModuleId, NodeCommand,
 };
 
+use super::drain;
 use crate::{Abort, Brain, FALL_SETTLE_S, Lie, Move, Posture, PostureError, RAMP_S, Status};
 
 const MODULES: u8 = 5;
@@ -48,12 +49,6 @@ fn feed(b: &mut Brain, roll_deg: f32, angles: &[[f32; 2]]) {
             b.on_frame(&msg.encode());
         }
     }
-}
-
-fn drain(b: &mut Brain) -> Vec<Message> {
-    std::iter::from_fn(|| b.poll_transmit())
-        .map(|f| Message::decode(f.id().raw(), f.data()).unwrap())
-        .collect()
 }
 
 /// The Position-mode targets sent to `axis`, joint by joint.
