@@ -283,14 +283,17 @@ fn finish<E: Env>(args: &Args, trainer: &Trainer<E>, report: &str) -> Result<(),
 mod tests {
     use super::super::{eval, parse};
 
-    /// The mean forward speed of `snake eval <flags>` on the float and on the quantized policy of
-    /// the run in `out`.
-    fn both_forms(out: &std::path::Path, flags: &str) -> [f64; 2] {
+    /// The mean forward speed of `snake eval --episodes <episodes> <flags>` on the float and on the
+    /// quantized policy of the run in `out`, each of which ran every episode.
+    fn both_forms(out: &std::path::Path, episodes: usize, flags: &str) -> [f64; 2] {
         ["policy.safetensors", "policy.blob"].map(|file| {
-            let line =
-                format!("{flags} --policy {} --out {}", out.join(file).display(), out.join("eval").display());
+            let line = format!(
+                "{flags} --episodes {episodes} --policy {} --out {}",
+                out.join(file).display(),
+                out.join("eval").display()
+            );
             let report = eval::evaluate(&parse(&line)).unwrap();
-            assert!(!report.episodes.is_empty());
+            assert_eq!(report.episodes.len(), episodes);
             report.summary.forward_speed
         })
     }
@@ -332,7 +335,7 @@ mod tests {
             log.len()
         );
         assert!(out.join("reward.svg").exists());
-        let speeds = both_forms(&out, "--modules 5 --episodes 2 --episode-seconds 4");
+        let speeds = both_forms(&out, 2, "--modules 5 --episode-seconds 4");
         assert!((speeds[0] - speeds[1]).abs() < 0.02, "float {} vs quantized {}", speeds[0], speeds[1]);
         let wrong =
             format!("--modules 7 --policy {} --out {}", out.join("policy.blob").display(), out.display());
@@ -360,7 +363,7 @@ mod tests {
         let log = super::read(&out.join("episodes.jsonl")).unwrap();
         let envs: std::collections::BTreeSet<usize> = log.iter().map(|r| r.env).collect();
         assert_eq!(envs.len(), 2, "both lengths ran episodes: {envs:?}");
-        let speeds = both_forms(&out, "--modules 6 --episodes 1 --episode-seconds 2");
+        let speeds = both_forms(&out, 1, "--modules 6 --episode-seconds 2");
         assert!((speeds[0] - speeds[1]).abs() < 0.05, "float {} vs quantized {}", speeds[0], speeds[1]);
         for (wrong, why) in [
             ("--mix 5,7", "--actor modular"),

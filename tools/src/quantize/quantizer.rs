@@ -305,8 +305,8 @@ mod tests {
         assert!(q.layers.iter().all(|l| l.clamped_biases == 0));
     }
 
-    /// A shared actor calibrated on two lengths keeps the bound on two others, and its blob loads
-    /// for any length and only there gives 0 as its N.
+    /// A shared actor calibrated on two lengths keeps the bound on two others; its blob's N is 0,
+    /// and a dense actor refuses another length's observations.
     #[test]
     fn a_shared_actor_quantizes_within_the_bound_on_lengths_it_was_not_calibrated_on() {
         let layout = |n| Layout::new(n).unwrap();
