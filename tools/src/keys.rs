@@ -127,17 +127,9 @@ fn hex(bytes: &[u8]) -> String {
 /// The 32 bytes written as 64 hex digits in `path`.
 fn read_hex(path: &Path, what: &str) -> Result<[u8; 32], String> {
     let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let digits = text.trim();
-    let bad =
-        || format!("{}: expected {what}: 64 hex digits, found {} characters", path.display(), digits.len());
-    if digits.len() != 64 || !digits.bytes().all(|b| b.is_ascii_hexdigit()) {
-        return Err(bad());
-    }
-    let mut out = [0u8; 32];
-    for (i, b) in out.iter_mut().enumerate() {
-        *b = u8::from_str_radix(digits.get(2 * i..2 * i + 2).ok_or_else(bad)?, 16).map_err(|_| bad())?;
-    }
-    Ok(out)
+    signed::parse_hex32(&text).ok_or_else(|| {
+        format!("{}: expected {what}: 64 hex digits, found {} characters", path.display(), text.trim().len())
+    })
 }
 
 #[cfg(test)]

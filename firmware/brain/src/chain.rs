@@ -44,6 +44,32 @@ impl ChainReport {
     }
 }
 
+/// One line: the modules, how they were found, the passive links, re-formings and rejoins.
+impl core::fmt::Display for ChainReport {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        write!(f, "{} modules (", self.modules)?;
+        match self.found_at_boot {
+            0 => write!(f, "as configured")?,
+            n => write!(f, "found {n} at boot from the nodes' heartbeats")?,
+        }
+        let mut passive = self.passive_modules().peekable();
+        match (passive.next(), passive.peek()) {
+            (None, _) => write!(f, "), no passive link")?,
+            (Some(m), None) => write!(f, "), module {m} a passive link (node lost, joints unpowered)")?,
+            (Some(m), Some(_)) => {
+                write!(f, "), modules {m}")?;
+                for m in passive {
+                    write!(f, ", {m}")?;
+                }
+                write!(f, " passive links (nodes lost, joints unpowered)")?;
+            }
+        }
+        let times = if self.reforms == 1 { "time" } else { "times" };
+        let nodes = if self.rejoins == 1 { "node" } else { "nodes" };
+        write!(f, ", re-formed {} {times}, {} {nodes} rejoined", self.reforms, self.rejoins)
+    }
+}
+
 /// Where the brain is in forming its chain.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) enum Forming {

@@ -56,6 +56,22 @@ impl PolicyKey {
     }
 }
 
+/// The 32 bytes written as 64 hex digits (how key files hold keys, `snake keygen`'s), surrounding
+/// whitespace ignored; `None` for anything else.
+pub fn parse_hex32(text: &str) -> Option<[u8; 32]> {
+    let digits = text.trim().as_bytes();
+    if digits.len() != 64 {
+        return None;
+    }
+    let mut out = [0u8; 32];
+    for (b, pair) in out.iter_mut().zip(digits.chunks_exact(2)) {
+        let &[high, low] = pair else { return None };
+        let nibble = |c: u8| char::from(c).to_digit(16);
+        *b = (nibble(high)? * 16 + nibble(low)?) as u8;
+    }
+    Some(out)
+}
+
 /// The trailer that signs `blob` with `signer`.
 pub fn trailer(blob: &[u8], signer: &SigningKey) -> [u8; TRAILER_BYTES] {
     let signature = signer.sign(blob).to_bytes();

@@ -205,11 +205,6 @@ pub fn exec(args: &Args) -> Result<(), crate::error::Error> {
         None => args.policy.is_some() || (modules == SHIPPED_MODULES && !sockets),
     };
     let mut cfg = if policy {
-        if sockets {
-            return Err(
-                "the policy runs on the in-process buses; SocketCAN runs take --gait serpenoid".into()
-            );
-        }
         let blob = match &args.policy {
             Some(path) => std::fs::read(path).map_err(|e| crate::error::io(path, e))?,
             None if modules == SHIPPED_MODULES => SHIPPED_POLICY.to_vec(),
@@ -233,6 +228,14 @@ pub fn exec(args: &Args) -> Result<(), crate::error::Error> {
     cfg.robot_faults = args.faults(cfg.spec.seed).faults()?;
     cfg.babbler = args.babble_from.map(|from_s| Babbler { id: 0x07F, from_s, until_s: f64::INFINITY });
     cfg.crashes = args.crash.iter().map(|c| crash(c)).collect::<Result<_, _>>()?;
+    if let Some(c) = cfg.crashes.iter().find(|c| !(1..modules).contains(&usize::from(c.module))) {
+        return Err(crate::error::Error::input(format!(
+            "--crash {}@{}: joint nodes are on modules 1..={}",
+            c.module,
+            c.at_s,
+            modules - 1
+        )));
+    }
     cfg.knock_over = args.knock_over.map(|at_s| KnockOver { at_s, roll_deg: 90.0 });
     cfg.discover = args.discover;
     if args.no_steering {
@@ -331,7 +334,7 @@ pub fn exec(args: &Args) -> Result<(), crate::error::Error> {
         sil.brain().lie(),
         brain.fall_clears
     );
-    println!("chain            {}", chain_summary(&brain.chain, sil.config().discover));
+    println!("chain            {}", brain.chain);
     for n in sil.nodes() {
         let (yaw, pitch) = (n.joint(snake_protocol::Axis::Yaw), n.joint(snake_protocol::Axis::Pitch));
         if !yaw.faults().is_empty() || !pitch.faults().is_empty() || n.counters().rejected > 0 {
@@ -361,32 +364,13 @@ pub fn exec(args: &Args) -> Result<(), crate::error::Error> {
     Ok(())
 }
 
-/// What the brain made of its chain, in a line.
-fn chain_summary(chain: &snake_brain::ChainReport, discovered: bool) -> String {
-    let found = if discovered {
-        format!("found {} at boot from the nodes' heartbeats", chain.found_at_boot)
-    } else {
-        "as configured".into()
-    };
-    let passive: Vec<String> = chain.passive_modules().map(|m| m.to_string()).collect();
-    let passive = match passive.as_slice() {
-        [] => "no passive link".into(),
-        [one] => format!("module {one} a passive link (node lost, joints unpowered)"),
-        many => format!("modules {} passive links (nodes lost, joints unpowered)", many.join(", ")),
-    };
-    format!(
-        "{} modules ({found}), {passive} at the end, re-formed {} times, {} nodes rejoined",
-        chain.modules, chain.reforms, chain.rejoins
-    )
-}
-
 /// A run whose nodes are processes on SocketCAN interfaces.
 mod sockets {
     use std::path::Path;
     use std::time::Duration;
 
     use snake_sil::SilConfig;
-    use snake_sil::processes::{NodeArgs, NodeProcesses};
+    use snake_sil::processes::{CrashSchedule, NodeArgs, NodeProcesses};
     use snake_sil::sockets::SocketSil;
 
     use super::Args;
@@ -404,11 +388,24 @@ mod sockets {
         }
     }
 
-    pub fn run(args: &Args, cfg: SilConfig) -> Result<(), String> {
+    pub fn run(args: &Args, mut cfg: SilConfig) -> Result<(), String> {
         let modules = cfg.spec.modules;
         let (joint_node, brain_node) = (binary("joint-node")?, binary("brain-node")?);
         let buses = (args.bus.as_str(), args.plant.as_str());
         let mut node_args: NodeArgs = args.faults(cfg.spec.seed).into();
+        std::fs::create_dir_all(&args.out).map_err(|e| e.to_string())?;
+        if let Some(blob) = cfg.policy.take() {
+            // The brain process boots with it, as from its flash.
+            let path = args.out.join("policy.blob");
+            std::fs::write(&path, blob).map_err(|e| format!("{}: {e}", path.display()))?;
+            node_args.brain.extend(["--policy".into(), path.display().to_string()]);
+            if let Some(key) = &args.trust.policy_key {
+                node_args.brain.extend(["--policy-key".into(), key.display().to_string()]);
+            }
+        }
+        node_args.joint.extend(["--watchdog".into(), cfg.joint.watchdog_s.to_string()]);
+        // The processes crash for real: killed, and started again.
+        let mut crashes = CrashSchedule::new(&std::mem::take(&mut cfg.crashes));
         match cfg.steering {
             None => node_args.brain.push("--no-steering".into()),
             Some(s) if s.path != snake_brain::Path::Line => {
@@ -419,7 +416,7 @@ mod sockets {
         if cfg.discover {
             node_args.brain.push("--discover".into());
         }
-        let nodes = NodeProcesses::start(
+        let mut nodes = NodeProcesses::start(
             &joint_node,
             &brain_node,
             cfg.spec.modules,
@@ -432,7 +429,19 @@ mod sockets {
         let mut sil = SocketSil::new(cfg, &args.bus, &args.plant, Duration::from_millis(50))
             .map_err(|e| e.to_string())?;
         sil.wait_for_nodes(Duration::from_secs(20)).map_err(|e| e.to_string())?;
-        let report = sil.run(args.seconds, |_| {}).map_err(|e| e.to_string())?;
+        let mut killed = Ok(());
+        let report = sil
+            .run_with(
+                args.seconds,
+                |_| {},
+                |sim| {
+                    if killed.is_ok() {
+                        killed = crashes.at(sim.time(), &mut nodes);
+                    }
+                },
+            )
+            .map_err(|e| e.to_string())?;
+        killed.map_err(|e| format!("cannot kill or restart a joint node: {e}"))?;
         drop(nodes);
         println!("{modules} processes on {} and {}, in lockstep", args.bus, args.plant);
         println!("{}", report.summary);
@@ -440,8 +449,10 @@ mod sockets {
             "robot bus        {:.1} % of 1 Mbit/s, as the simulator's socket saw it",
             report.robot_load * 100.0
         );
-        println!("lockstep         {} late answers", report.stats.late);
-        std::fs::create_dir_all(&args.out).map_err(|e| e.to_string())?;
+        println!(
+            "lockstep         {} late answers, {} node-steps without an answer (nodes taken for gone)",
+            report.stats.late, report.stats.dead
+        );
         snake_sim::report::write_csv(&args.out.join("trajectories.csv"), &report.samples)
             .map_err(|e| e.to_string())?;
         snake_sim::report::write_plots(&args.out, &report.samples).map_err(|e| e.to_string())?;
@@ -500,6 +511,8 @@ mod tests {
             "--gait policy --course arc:4",
             "--gait serpenoid --no-steering --course arc:-4",
             "--seconds 0",
+            "--crash 9@1",
+            "--modules 5 --crash 0@1",
         ] {
             let e = exec(&parse::<Args>(line)).expect_err(line);
             assert_eq!(e.kind, Failure::BadInput, "{line}: {e}");

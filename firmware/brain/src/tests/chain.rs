@@ -65,6 +65,11 @@ fn the_chain_is_formed_from_the_nodes_heard_at_boot_and_grows_when_one_appears_b
     assert_eq!((chain.modules, chain.found_at_boot, chain.reforms), (7, 7, 0));
     assert_eq!(chain.passive_modules().collect::<Vec<_>>(), [3], "never heard: a passive link");
     assert_eq!(yaw_commanded(&sent), nodes);
+    assert_eq!(
+        chain.to_string(),
+        "7 modules (found 7 at boot from the nodes' heartbeats), module 3 a passive link \
+         (node lost, joints unpowered), re-formed 0 times, 0 nodes rejoined"
+    );
 
     // A node beyond the tail boots: the chain grows to it.
     t += dt;
@@ -73,6 +78,11 @@ fn the_chain_is_formed_from_the_nodes_heard_at_boot_and_grows_when_one_appears_b
     assert_eq!((chain.modules, chain.reforms), (9, 1));
     assert_eq!(chain.passive_modules().collect::<Vec<_>>(), [3, 7]);
     assert_eq!(yaw_commanded(&sent), [1, 2, 4, 5, 6, 8]);
+    assert!(
+        chain.to_string().starts_with(
+            "9 modules (found 7 at boot from the nodes' heartbeats), modules 3, 7 passive links"
+        )
+    );
 }
 
 /// Every input of an 8-module chain, at rest: body states of modules 1 to 8, yaw and pitch states

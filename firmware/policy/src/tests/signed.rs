@@ -70,6 +70,19 @@ proptest! {
         prop_assert!(load(&blob).0.is_err());
     }
 
+    /// A key file's text is the key's bytes, whatever the case of its digits and the whitespace
+    /// around them; one digit more, less or other is no key.
+    #[test]
+    fn key_text_reads_back_as_its_bytes(key in any::<[u8; 32]>(), upper in any::<bool>(), at in 0usize..64) {
+        let hex: String = key.iter().map(|b| if upper { format!("{b:02X}") } else { format!("{b:02x}") }).collect();
+        prop_assert_eq!(signed::parse_hex32(&format!(" {hex}\n")), Some(key));
+        prop_assert_eq!(signed::parse_hex32(&hex[1..]), None);
+        prop_assert_eq!(signed::parse_hex32(&format!("{hex}0")), None);
+        let mut bad = hex.into_bytes();
+        bad[at] = b'g';
+        prop_assert_eq!(signed::parse_hex32(core::str::from_utf8(&bad).unwrap()), None);
+    }
+
     #[test]
     fn arbitrary_bytes_are_refused_without_panicking(bytes in proptest::collection::vec(any::<u8>(), 0..400)) {
         prop_assert!(load(&bytes).0.is_err());

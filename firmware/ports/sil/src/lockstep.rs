@@ -476,7 +476,8 @@ impl Sil {
     }
 
     fn collect_actuators(&mut self, k: u64, window: Duration) -> Result<Vec<[f32; 2]>, SilError> {
-        let torques = collect_actuators(self.sim.spec().joints(), k, &mut self.sim_plant, || window)?;
+        let awaited = vec![true; self.sim.spec().joints()];
+        let torques = collect_actuators(&awaited, k, &mut self.sim_plant, || window)?;
         for (slot, t) in self.joints.iter().zip(&torques) {
             match (slot.alive, t) {
                 (false, _) => self.stats.dead += 1,
@@ -569,26 +570,29 @@ pub fn send_sensors(sim: &mut Sim, k: u64, bus: &mut impl CanBus) -> Result<(), 
     Ok(())
 }
 
-/// The torques of the actuator frames answering step `k` from `joints` modules, read from `bus`
-/// until every module answered or a read waiting `remaining()` got nothing; `None` where a module
-/// did not answer.
+/// The torques of the actuator frames answering step `k`, read from `bus` until every module that
+/// `awaited` marks answered or a read waiting `remaining()` got nothing, then whatever else has come
+/// in already; `None` where a module did not answer.
 pub fn collect_actuators(
-    joints: usize,
+    awaited: &[bool],
     k: u64,
     bus: &mut impl CanBus,
     mut remaining: impl FnMut() -> Duration,
 ) -> Result<Vec<Option<[f32; 2]>>, BusError> {
-    let mut torques = vec![None; joints];
-    let mut missing = joints;
-    while missing > 0 {
-        let Some(frame) = bus.recv(remaining())? else { break };
+    let mut torques = vec![None; awaited.len()];
+    let mut missing = awaited.iter().filter(|a| **a).count();
+    loop {
+        let wait = if missing > 0 { remaining() } else { Duration::ZERO };
+        let Some(frame) = bus.recv(wait)? else { break };
         if let Ok(PlantMessage::Actuator(a)) = PlantMessage::decode(frame.id().raw(), frame.data())
             && a.seq == k as u32
             && let Some(slot) = torques.get_mut(a.module.index())
             && slot.is_none()
         {
             *slot = Some(a.torques.map(|t| t.to_si()));
-            missing -= 1;
+            if awaited[a.module.index()] {
+                missing -= 1;
+            }
         }
     }
     Ok(torques)

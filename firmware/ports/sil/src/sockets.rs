@@ -9,6 +9,13 @@
 //! brain process descheduled for a few milliseconds of wall time, which at the lockstep's pace is
 //! tens of simulated ones, let the joints' 30 ms command watchdog expire: they latched
 //! CommandTimeout, the brain stopped commanding them, and the crawl ended where it was.
+//!
+//! A node that misses the deadline is taken for gone (a killed process, a module whose board is
+//! off): from then on the simulator does not wait for it, applies zero torque (an unpowered
+//! joint) and counts its steps as dead; it takes the node's answers again as soon as one comes in
+//! with the other nodes' (a restarted process answers the step's sensor frame at once). Waiting the
+//! deadline every step for a node that is gone made a crash cost 2 s of wall time per
+//! millisecond simulated.
 
 use std::time::{Duration, Instant};
 
@@ -32,6 +39,8 @@ pub struct SocketSil {
     deadline: Duration,
     stats: SilStats,
     robot_bits: u64,
+    /// Per joint node: taken for gone (see the module's docs).
+    gone: Vec<bool>,
 }
 
 impl SocketSil {
@@ -48,7 +57,8 @@ impl SocketSil {
         let robot = SocketCanBus::open(bus)?;
         let plant = SocketCanBus::open(plant)?;
         plant.set_filter((Function::PlantActuator as u16) << 6, ID_MAX & !u16::from(NODE_MAX))?;
-        Ok(Self { cfg, sim, robot, plant, deadline, stats: SilStats::default(), robot_bits: 0 })
+        let gone = vec![false; sim.spec().joints()];
+        Ok(Self { cfg, sim, robot, plant, deadline, stats: SilStats::default(), robot_bits: 0, gone })
     }
 
     /// Waits until the brain's heartbeat is heard and every joint node answers a sensor frame (the
@@ -71,7 +81,9 @@ impl SocketSil {
             // Step numbers from the top of the range never collide with the run's.
             let probe = u64::from(u32::MAX);
             send_sensors(&mut self.sim, probe, &mut self.plant)?;
-            let answers = collect_actuators(joints, probe, &mut self.plant, || Duration::from_millis(100))?;
+            let answers = collect_actuators(&vec![true; joints], probe, &mut self.plant, || {
+                Duration::from_millis(100)
+            })?;
             if answers.iter().all(Option::is_some) {
                 return Ok(());
             }
@@ -103,6 +115,27 @@ impl SocketSil {
         }
     }
 
+    /// Step `k`'s actuator frames: waited for until the deadline from the nodes not taken for
+    /// gone, and taken from the others if they came in meanwhile.
+    fn collect(&mut self, k: u64) -> Result<Vec<Option<[f32; 2]>>, SilError> {
+        let until = Instant::now() + self.deadline;
+        let awaited: Vec<bool> = self.gone.iter().map(|g| !g).collect();
+        let answers = collect_actuators(&awaited, k, &mut self.plant, || {
+            until.saturating_duration_since(Instant::now())
+        })?;
+        for ((answer, gone), awaited) in answers.iter().zip(&mut self.gone).zip(awaited) {
+            match (answer.is_some(), awaited) {
+                (true, _) => *gone = false,
+                (false, true) => {
+                    self.stats.late += 1;
+                    *gone = true;
+                }
+                (false, false) => self.stats.dead += 1,
+            }
+        }
+        Ok(answers)
+    }
+
     /// Runs for `seconds` of simulated time.
     pub fn run(&mut self, seconds: f64, progress: impl FnMut(f64)) -> Result<SilReport, SilError> {
         self.run_with(seconds, progress, |_| {})
@@ -123,18 +156,13 @@ impl SocketSil {
         let every = ((0.02 / dt).round() as u64).max(1);
         let start = self.sim.centre_of_mass();
         let mut samples = vec![sample(&self.sim)];
-        let joints = self.sim.spec().joints();
         for k in 0..steps {
             if k.is_multiple_of(per_period) {
                 publish_body_states(&self.sim, &mut self.robot)?;
                 self.await_brain()?;
             }
             send_sensors(&mut self.sim, k, &mut self.plant)?;
-            let until = Instant::now() + self.deadline;
-            let answers = collect_actuators(joints, k, &mut self.plant, || {
-                until.saturating_duration_since(Instant::now())
-            })?;
-            self.stats.late += answers.iter().filter(|a| a.is_none()).count() as u64;
+            let answers = self.collect(k)?;
             let torques: Vec<[f32; 2]> = answers.into_iter().map(|t| t.unwrap_or([0.0; 2])).collect();
             self.stats.observe(&self.sim, &torques);
             self.sim.step(&torques);

@@ -9,17 +9,24 @@ use std::time::Duration;
 
 use snake_protocol::{Message, Mode, Source};
 use snake_sil::faulty::FaultArgs;
+use snake_sil::lockstep::Crash;
 use snake_sil::posture::{
     PostureFigures, PostureFile, PostureSample, report, report_figures, run_posture, sim_sample,
 };
-use snake_sil::processes::{NodeArgs, NodeProcesses};
+use snake_sil::processes::{CrashSchedule, NodeArgs, NodeProcesses};
 use snake_sil::socketcan_bus::SocketCanBus;
 use snake_sil::sockets::SocketSil;
 use snake_sil::{CanBus, Sil, SilConfig};
 
-fn start_nodes_with(modules: usize, args: &NodeArgs) -> NodeProcesses {
+/// The node processes of `cfg`'s robot, at its physics step and control rate.
+fn start_nodes_for(cfg: &SilConfig, args: &NodeArgs) -> NodeProcesses {
     let bins = (Path::new(env!("CARGO_BIN_EXE_joint-node")), Path::new(env!("CARGO_BIN_EXE_brain-node")));
-    NodeProcesses::start(bins.0, bins.1, modules, ("vcan0", "vcan1"), 0.001, 100, args).unwrap()
+    let (modules, dt, hz) = (cfg.spec.modules, cfg.spec.dt, cfg.control_hz);
+    NodeProcesses::start(bins.0, bins.1, modules, ("vcan0", "vcan1"), dt, hz, args).unwrap()
+}
+
+fn start_nodes_with(modules: usize, args: &NodeArgs) -> NodeProcesses {
+    start_nodes_for(&SilConfig::new(modules), args)
 }
 
 fn start_nodes(modules: usize) -> NodeProcesses {
@@ -66,6 +73,111 @@ fn a_brain_that_finds_its_chain_on_vcan_crawls_as_the_in_process_one() {
     assert!((distance / reference - 1.0).abs() < 0.1, "vcan {distance} m against {reference} m in process");
 }
 
+/// The modular policy (one blob for any number of modules), trained on 5, 7, 9 and 11.
+const MODULAR: &[u8] = include_bytes!("../../../../experiments/modular-s3/policy.blob");
+
+/// An 8-module robot whose brain finds its chain and runs the modular policy, and what its node
+/// processes are told for it: the blob as a file (as in the brain's flash) and the joints'
+/// watchdog at three of the policy's periods.
+fn modular_robot() -> (SilConfig, NodeArgs) {
+    let cfg = SilConfig { discover: true, ..SilConfig::with_policy(8, MODULAR.to_vec()) };
+    let blob = std::env::temp_dir().join(format!("modular-{}.blob", std::process::id()));
+    std::fs::write(&blob, MODULAR).unwrap();
+    let args = NodeArgs {
+        brain: ["--discover", "--policy", &blob.display().to_string()].map(String::from).to_vec(),
+        joint: vec!["--watchdog".into(), cfg.joint.watchdog_s.to_string()],
+        ..NodeArgs::default()
+    };
+    (cfg, args)
+}
+
+#[test]
+#[ignore = "needs vcan0 and vcan1: run inside the VM (.ci/vm-test.sh)"]
+fn the_modular_policy_on_vcan_crawls_8_modules_as_in_process() {
+    // No policy was trained for 8 modules: the brain process finds 8 on the bus and lays the
+    // shared actor over them.
+    let (cfg, args) = modular_robot();
+    let mut inproc = Sil::new(cfg.clone()).unwrap();
+    let reference = inproc.run(6.0, |_| {}).unwrap().summary.distance;
+    assert!(inproc.has_policy());
+    let _nodes = start_nodes_for(&cfg, &args);
+    let mut sil =
+        SocketSil::new(SilConfig { policy: None, ..cfg }, "vcan0", "vcan1", Duration::from_secs(2)).unwrap();
+    sil.wait_for_nodes(Duration::from_secs(30)).unwrap();
+    let report = sil.run(6.0, |_| {}).unwrap();
+    let distance = report.summary.distance;
+    println!(
+        "modular policy, 8 modules: vcan {distance:.3} m, in-process {reference:.3} m, {} late answers",
+        report.stats.late
+    );
+    assert!(reference > 3.0, "the policy crawls in process: {reference} m in 6 s");
+    assert!((distance / reference - 1.0).abs() < 0.1, "vcan {distance} m against {reference} m in process");
+}
+
+#[test]
+#[ignore = "needs vcan0 and vcan1: run inside the VM (.ci/vm-test.sh)"]
+fn a_node_process_killed_mid_crawl_leaves_a_passive_link_and_rejoins_when_restarted() {
+    // Module 4's joint-node process is killed at 3 s (kill -9: its heartbeat stops, its joints get
+    // no torque) and started again at 6 s: a fresh boot, which the brain must find and command.
+    let (cfg, args) = modular_robot();
+    let mut nodes = start_nodes_for(&cfg, &args);
+    let mut sil =
+        SocketSil::new(SilConfig { policy: None, ..cfg }, "vcan0", "vcan1", Duration::from_secs(2)).unwrap();
+    sil.wait_for_nodes(Duration::from_secs(30)).unwrap();
+    let mut crashes = CrashSchedule::new(&[Crash { module: 4, at_s: 3.0, restart_s: Some(6.0) }]);
+    // Module 4's heartbeats, as a tool on the bus hears them, with the simulated time.
+    let mut listen = SocketCanBus::open("vcan0").unwrap();
+    let module_4 = Source::Module(snake_protocol::ModuleId::new(4).unwrap());
+    let mut heard = Vec::new();
+    // Each segment's speed, and its node-steps without an answer (the stats count from the start).
+    let mut silent = 0;
+    let mut segment = |seconds: f64| {
+        let r = sil
+            .run_with(
+                seconds,
+                |_| {},
+                |sim| {
+                    crashes.at(sim.time(), &mut nodes).unwrap();
+                    while let Some(f) = listen.recv(Duration::ZERO).unwrap() {
+                        if let Ok(Message::Heartbeat(h)) = Message::decode(f.id().raw(), f.data())
+                            && h.source == module_4
+                        {
+                            heard.push((sim.time(), h.modes));
+                        }
+                    }
+                },
+            )
+            .unwrap();
+        let since = r.stats.dead + r.stats.late - silent;
+        silent = r.stats.dead + r.stats.late;
+        (r.summary.distance / seconds as f32, since)
+    };
+    let before = segment(3.0);
+    let crashed = segment(3.0);
+    let back = segment(1.0);
+    let after = segment(2.0);
+    println!(
+        "module 4 killed at 3 s, restarted at 6 s: {:.3} m/s before, {:.3} m/s crashed ({} silent node-steps), \
+         {:.3} m/s and {} silent node-steps the second after, {:.3} m/s and {} silent the two after that",
+        before.0, crashed.0, crashed.1, back.0, back.1, after.0, after.1
+    );
+    let modes_in = |from: f64, to: f64| -> Vec<[Mode; 2]> {
+        heard.iter().filter(|(t, _)| (from..to).contains(t)).map(|(_, m)| *m).collect()
+    };
+    println!("module 4's heartbeats' modes from 6 s: {:?}", modes_in(6.0, 9.0));
+    assert_eq!(before.1, 0);
+    assert!(crashed.1 > 2500, "the killed node answered nothing for 3 s: {}", crashed.1);
+    assert!(crashed.0 >= 0.15, "the robot crawls on with a passive link: {} m/s", crashed.0);
+    assert!(modes_in(3.1, 6.0).is_empty(), "a killed node says nothing");
+    assert_eq!(after.1, 0, "the restarted node answers every step");
+    let commanded = modes_in(7.0, 9.0);
+    assert!(
+        !commanded.is_empty() && commanded.iter().all(|m| *m != [Mode::Off; 2]),
+        "the brain commands the restarted node: its heartbeats' modes {commanded:?}"
+    );
+    assert!(after.0 >= 0.15, "{} m/s", after.0);
+}
+
 /// `kill -SIGNAL pid`.
 fn signal(signal: &str, pid: u32) {
     let status = Command::new("kill").args([signal, &pid.to_string()]).status().unwrap();
@@ -77,7 +189,7 @@ fn signal(signal: &str, pid: u32) {
 /// figures.
 fn crawl_with_brain_stalls(cfg: &SilConfig, stalls: usize) -> (f32, snake_sil::SilStats) {
     let nodes = start_nodes(cfg.spec.modules);
-    let brain = nodes.brain_pid().unwrap();
+    let brain = nodes.brain_pid();
     let mut sil = SocketSil::new(cfg.clone(), "vcan0", "vcan1", Duration::from_secs(2)).unwrap();
     sil.wait_for_nodes(Duration::from_secs(30)).unwrap();
     let first = sil.run(2.0, |_| {}).unwrap();

@@ -8,8 +8,14 @@
 //! `--posture l-shape-7` (a name from `postures/` or a file) starts that posture at its `start_s`
 //! (and releases it at its `release_s`, if any), counted in periods from the first body state, with
 //! the yaw axis standing still as in `PostureFile::sil_config`; the planner's end (Done, Released,
-//! Aborted) goes to stderr.
+//! Aborted) goes to stderr, as does every change of the chain it drives (a node lost, one that
+//! rejoins, the chain found at boot).
+//!
+//! `--policy FILE` runs that signed policy blob instead of the serpenoid (with `--hz 50`, the rate
+//! policies are trained at), as a brain that found it in its flash at boot; `--policy-key FILE`
+//! is the public key it trusts (`snake keygen`'s `policy.pub`; default: the development key).
 
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Duration;
 
@@ -47,6 +53,13 @@ struct Args {
     /// The path the steered serpenoid follows: `straight` or `arc:RADIUS_M`.
     #[arg(long, default_value = "straight")]
     course: snake_brain::Path,
+    /// A signed policy blob to run instead of the serpenoid.
+    #[arg(long)]
+    policy: Option<PathBuf>,
+    /// The public key the policy must be signed with (64 hex digits in a file); default: the
+    /// development key.
+    #[arg(long)]
+    policy_key: Option<PathBuf>,
     /// Faults the brain injects into what it sends on the robot bus.
     #[command(flatten)]
     faults: FaultArgs,
@@ -79,6 +92,15 @@ fn period_at(seconds: f64, hz: u32) -> u32 {
     (seconds * f64::from(hz) - 1e-9).ceil() as u32
 }
 
+/// The key in `path`, or the development key.
+fn trusted(path: Option<&Path>) -> Result<snake_policy::PolicyKey, String> {
+    let Some(path) = path else { return Ok(snake_policy::PolicyKey::DEVELOPMENT) };
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    snake_policy::signed::parse_hex32(&text)
+        .map(snake_policy::PolicyKey)
+        .ok_or_else(|| format!("{}: expected a public key: 64 hex digits", path.display()))
+}
+
 fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
     let modules = usize::from(args.modules);
     let hz = args.hz.max(1);
@@ -103,17 +125,22 @@ fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
             .steering
             .filter(|_| !args.no_steering)
             .map(|s| snake_brain::Steering { path: args.course, ..s }),
-        policy_key: snake_policy::PolicyKey::DEVELOPMENT,
+        policy_key: trusted(args.policy_key.as_deref())?,
         robot_secret: snake_protocol::auth::RobotSecret::DEVELOPMENT,
         body: snake_sil::lockstep::body_geometry(&cfg.spec),
     });
     let robot =
         FaultySender::new(SocketCanBus::open(&args.bus)?, args.faults.faults()?, args.faults.fault_seed);
     let mut runner = BrainRunner::new(brain, robot);
+    if let Some(path) = &args.policy {
+        let blob = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
+        runner.load_policy(&blob).map_err(|e| format!("{}: refused: {e:?}", path.display()))?;
+    }
     let period = 1.0 / hz as f32;
     let mut periods = 0u32;
     let mut status = runner.brain.planner().status();
     let mut release = pending.as_ref().and_then(|p| p.release);
+    let mut chain = runner.brain.observed().chain;
     loop {
         if runner.pump_until_period(Duration::from_millis(50))? {
             let t = periods as f32 * period;
@@ -138,6 +165,11 @@ fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
                 );
             }
             status = now;
+            let formed = runner.brain.observed().chain;
+            if formed != chain {
+                eprintln!("brain-node: chain at {t:.2} s: {formed}");
+                chain = formed;
+            }
         } else if periods == 0 {
             // Waiting for the simulator: say the brain is there.
             runner.heartbeat()?;

@@ -29,6 +29,10 @@ struct Args {
     /// Control period, s: the simulator's physics step.
     #[arg(long, default_value_t = 0.001)]
     dt: f32,
+    /// Command watchdog, s: no valid command for this long turns torque off; 0: off (default: the
+    /// robot's).
+    #[arg(long)]
+    watchdog: Option<f32>,
     /// Faults this node injects into what it sends on the robot bus.
     #[command(flatten)]
     faults: FaultArgs,
@@ -50,11 +54,17 @@ fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
         return Err(format!("--dt {}: between 0 and 0.01 s", args.dt).into());
     }
     let id = ModuleId::new(args.id).ok_or("--id: 1..=63")?;
+    let mut joint = JointConfig::robot();
+    if let Some(s) = args.watchdog {
+        if !(0.0..=10.0).contains(&s) {
+            return Err(format!("--watchdog {s}: 0 to 10 s").into());
+        }
+        joint.watchdog_s = s;
+    }
     // Every process start is a boot: the clock's nanoseconds make its salt.
     let boot_salt = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH)?.as_nanos() as u64;
     let secret = snake_protocol::auth::RobotSecret::DEVELOPMENT.module(id);
-    let node =
-        Node::new(NodeConfig { id, dt: args.dt, heartbeat_s: 0.1, secret, boot_salt }, JointConfig::robot());
+    let node = Node::new(NodeConfig { id, dt: args.dt, heartbeat_s: 0.1, secret, boot_salt }, joint);
     let faults = args.faults.faults()?;
     let robot = FaultySender::new(
         SocketCanBus::open(&args.bus)?,
