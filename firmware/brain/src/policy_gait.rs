@@ -86,21 +86,14 @@ impl PolicyGait {
     }
 
     /// The yaw torques `policy` commands this period. A shared policy runs on the chain the brain
-    /// drives whatever its length, re-laid on the same weights (`Policy::for_modules`).
+    /// drives whatever its length; a dense one only on its own N.
     pub(crate) fn torques(
         &mut self,
         policy: &Policy<'_>,
         r: &Readings<'_>,
     ) -> Result<Vec<Torque, MAX_ACTIONS>, Fallback> {
-        let relaid;
-        let policy = if policy.layout().modules() == r.modules() {
-            policy
-        } else {
-            relaid = policy.for_modules(r.modules()).map_err(|_| Fallback::WrongModules)?;
-            &relaid
-        };
         let observation = self.observation(r)?;
-        // The observation has the policy's length: both come from the same module count.
+        // The one length a policy refuses is a chain it was not made for.
         let actions = policy.act(&observation, &mut self.scratch).map_err(|_| Fallback::WrongModules)?;
         Ok(actions.iter().map(|&a| action::torque(snake_policy::Q15::from_bits(a))).collect())
     }

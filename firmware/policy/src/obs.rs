@@ -122,6 +122,17 @@ impl Layout {
         Ok(Self { modules })
     }
 
+    /// The layout whose observation is `len` values long, if one is.
+    pub const fn for_observation_len(len: usize) -> Option<Self> {
+        if len % 6 != 3 || len > 6 * MAX_MODULES as usize {
+            return None;
+        }
+        match Self::new(((len + 3) / 6) as u8) {
+            Ok(layout) => Some(layout),
+            Err(_) => None,
+        }
+    }
+
     /// N.
     pub const fn modules(self) -> u8 {
         self.modules

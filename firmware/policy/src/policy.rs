@@ -111,18 +111,7 @@ impl<'w> Policy<'w> {
         Ok(Self { layout, shape, layers })
     }
 
-    /// The same shared actor for a robot of `modules` modules, on the same weights: what the brain
-    /// runs when it finds another chain on the bus. A dense actor has its one N.
-    pub fn for_modules(&self, modules: u8) -> Result<Self, BlobError> {
-        let layout = Layout::new(modules).map_err(|_| BlobError::ModulesOutOfRange)?;
-        match self.shape {
-            Shape::Shared => Ok(Self { layout, ..self.clone() }),
-            Shape::Dense if layout == self.layout => Ok(self.clone()),
-            Shape::Dense => Err(BlobError::WrongModules),
-        }
-    }
-
-    /// The observation and action sizes.
+    /// The observation and action sizes it was loaded for (a shared actor acts on any).
     pub fn layout(&self) -> Layout {
         self.layout
     }
@@ -149,7 +138,9 @@ impl<'w> Policy<'w> {
         self.layers.iter().map(Dense::store_used).sum()
     }
 
-    /// The actions for a Q15 observation (from [`Layout::observe`]), with the portable kernel.
+    /// The actions for a Q15 observation (from [`Layout::observe`]), with the portable kernel. A
+    /// dense actor takes its own N's observation; a shared one any N's (its length, 6N-3, says N):
+    /// the brain runs it on whatever chain it finds, on the same weights.
     pub fn act(&self, observation: &[i16], scratch: &mut Scratch) -> Result<Actions, ObservationLength> {
         self.act_with(&Portable, observation, scratch)
     }
@@ -161,17 +152,18 @@ impl<'w> Policy<'w> {
         observation: &[i16],
         scratch: &mut Scratch,
     ) -> Result<Actions, ObservationLength> {
-        if observation.len() != self.layout.observation_len() {
-            return Err(ObservationLength);
-        }
         match self.shape {
-            Shape::Dense => Ok(self.network(kernel, observation, scratch).iter().copied().collect()),
+            Shape::Dense if observation.len() == self.layout.observation_len() => {
+                Ok(self.network(kernel, observation, scratch).iter().copied().collect())
+            }
+            Shape::Dense => Err(ObservationLength),
             Shape::Shared => {
+                let layout = Layout::for_observation_len(observation.len()).ok_or(ObservationLength)?;
                 // Rows past the robot's last joint read as absent either way: no padding is needed.
-                let rows = modular::observe(self.layout, observation, 0).ok_or(ObservationLength)?;
+                let rows = modular::observe(layout, observation, 0).ok_or(ObservationLength)?;
                 let mut window = [0; Window::SNAKE.inputs()];
                 let mut actions = Actions::new();
-                for joint in 0..self.layout.action_len() {
+                for joint in 0..layout.action_len() {
                     Window::SNAKE.gather(&rows, joint, &mut window);
                     let action = self.network(kernel, &window, scratch).first().copied().unwrap_or(0);
                     actions.push(action).map_err(|_| ObservationLength)?;

@@ -182,6 +182,8 @@ pub struct SnakeEnv {
     substeps: u32,
     /// Observed yaw angle and speed per joint (held through an encoder dropout).
     sensed: Vec<(f32, f32)>,
+    /// Per joint: its encoder never reads (a lost node's), so it is observed as 0.
+    never_read: Vec<bool>,
     /// True yaw angles at the previous step and the mean yaw speeds over it, for A_p.
     angles: Vec<f32>,
     speeds: Vec<f32>,
@@ -226,6 +228,7 @@ impl SnakeEnv {
             sim,
             substeps: substeps as u32,
             sensed: vec![(0.0, 0.0); joints],
+            never_read: vec![false; joints],
             angles: vec![0.0; joints],
             speeds: vec![0.0; joints],
             torques: vec![0.0; joints],
@@ -282,6 +285,7 @@ impl SnakeEnv {
         let stuck: Vec<bool> = (1..=joints)
             .map(|m| spec.faults.iter().any(|f| matches!(f, FaultSpec::Stuck { module, axis, .. } if *module == m && axis.index() == 0)))
             .collect();
+        self.never_read = (1..=joints).map(|m| crate::faults::never_read(&spec.faults, m)).collect();
         let mut angles = vec![[0.0f32; 2]; joints];
         let mut speeds = vec![0.0f32; joints];
         if randomised {
@@ -440,6 +444,12 @@ impl SnakeEnv {
         let m = |i: usize| modules.get(i).copied();
         self.layout
             .observe_si(|signal, i| match signal {
+                // What the brain feeds the policy for a passive link (docs/reconfiguration.md).
+                Signal::JointAngle | Signal::JointSpeed | Signal::PreviousTorque
+                    if self.never_read.get(i) == Some(&true) =>
+                {
+                    0.0
+                }
                 Signal::VelocityX => m(i).map_or(0.0, |m| m.velocity.x),
                 Signal::VelocityY => m(i).map_or(0.0, |m| m.velocity.y),
                 Signal::LateralPosition => m(i).map_or(0.0, |m| m.position.y),

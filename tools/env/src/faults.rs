@@ -8,8 +8,13 @@ use snake_protocol::Axis;
 use snake_sim::FaultSpec;
 
 /// How each episode's yaw-joint faults are drawn: a count uniform in `0..=max_faults` (capped at
-/// the joints), on distinct joints chosen uniformly, each stuck with probability `stuck_share`
-/// (at an angle uniform in ±`stuck_angle_deg`) and otherwise unpowered.
+/// the joints), on distinct joints chosen uniformly, each a lost node with probability
+/// `lost_share`, else stuck with probability `stuck_share` (at an angle uniform in
+/// ±`stuck_angle_deg`) and otherwise unpowered.
+///
+/// A lost node is what the brain makes of a module whose node went silent (a passive link,
+/// docs/reconfiguration.md): both its joints unpowered and no encoder reading ever, so that the
+/// environment observes its angle, speed and torque as 0, as the brain does.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RandomFaults {
@@ -19,12 +24,15 @@ pub struct RandomFaults {
     pub stuck_share: f32,
     /// Stuck angles are uniform in ± this, deg.
     pub stuck_angle_deg: f32,
+    /// Probability that a faulty joint is a lost node.
+    #[serde(default)]
+    pub lost_share: f32,
 }
 
 impl Default for RandomFaults {
     /// Up to three faulty joints, half stuck, anywhere within the serpenoid's ±30 deg.
     fn default() -> Self {
-        Self { max_faults: 3, stuck_share: 0.5, stuck_angle_deg: 30.0 }
+        Self { max_faults: 3, stuck_share: 0.5, stuck_angle_deg: 30.0, lost_share: 0.0 }
     }
 }
 
@@ -35,8 +43,10 @@ const STUCK_TOLERANCE_DEG: f32 = 0.05;
 impl RandomFaults {
     /// Whether the numbers describe a draw.
     pub fn validate(&self) -> Result<(), String> {
-        if !(0.0..=1.0).contains(&self.stuck_share) {
-            return Err(format!("random faults: stuck_share {} is not a probability", self.stuck_share));
+        for (name, p) in [("stuck_share", self.stuck_share), ("lost_share", self.lost_share)] {
+            if !(0.0..=1.0).contains(&p) {
+                return Err(format!("random faults: {name} {p} is not a probability"));
+            }
         }
         if !(self.stuck_angle_deg.is_finite() && (0.0..=90.0).contains(&self.stuck_angle_deg)) {
             return Err(format!("random faults: stuck_angle_deg {} is outside 0..=90", self.stuck_angle_deg));
@@ -56,8 +66,12 @@ impl RandomFaults {
         modules
             .into_iter()
             .take(count)
-            .map(|module| {
-                if rng.random::<f32>() < self.stuck_share {
+            .flat_map(|module| {
+                // Drawn only when asked for: draws without lost nodes stay as they were.
+                if self.lost_share > 0.0 && rng.random::<f32>() < self.lost_share {
+                    return lost_node(module);
+                }
+                let fault = if rng.random::<f32>() < self.stuck_share {
                     let angle_deg = rng.random_range(-1.0..=1.0f32) * self.stuck_angle_deg;
                     FaultSpec::Stuck {
                         module,
@@ -67,10 +81,31 @@ impl RandomFaults {
                     }
                 } else {
                     FaultSpec::Unpowered { module, axis: Axis::Yaw }
-                }
+                };
+                vec![fault]
             })
             .collect()
     }
+}
+
+/// A lost node's module: both joints unpowered, neither encoder ever read.
+pub fn lost_node(module: usize) -> Vec<FaultSpec> {
+    [Axis::Yaw, Axis::Pitch]
+        .into_iter()
+        .flat_map(|axis| {
+            [
+                FaultSpec::Unpowered { module, axis },
+                FaultSpec::EncoderDropout { module, axis, probability: 1.0 },
+            ]
+        })
+        .collect()
+}
+
+/// Whether the joint on `module` is never read (a lost node's): its yaw encoder drops every reading.
+pub fn never_read(faults: &[FaultSpec], module: usize) -> bool {
+    faults.iter().any(|f| {
+        matches!(f, FaultSpec::EncoderDropout { module: m, axis: Axis::Yaw, probability } if *m == module && *probability >= 1.0)
+    })
 }
 
 #[cfg(test)]
@@ -130,5 +165,24 @@ mod tests {
         assert!(RandomFaults { stuck_share: 1.5, ..RandomFaults::default() }.validate().is_err());
         assert!(RandomFaults { stuck_angle_deg: f32::NAN, ..RandomFaults::default() }.validate().is_err());
         assert!(RandomFaults::default().validate().is_ok());
+        assert!(RandomFaults { lost_share: -0.1, ..RandomFaults::default() }.validate().is_err());
+    }
+
+    #[test]
+    fn lost_nodes_are_drawn_whole_both_joints_unpowered_and_never_read() {
+        let lost = RandomFaults { max_faults: 2, lost_share: 1.0, ..RandomFaults::default() };
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let mut counts = [0; 3];
+        for _ in 0..300 {
+            let drawn = lost.draw(&mut rng, 6);
+            assert_eq!(drawn.len() % 4, 0, "{drawn:?}");
+            counts[drawn.len() / 4] += 1;
+            for module in drawn.iter().map(|f| f.joint().0) {
+                assert!(never_read(&drawn, module));
+                assert_eq!(drawn.iter().filter(|f| f.joint().0 == module).count(), 4);
+            }
+        }
+        assert!(counts.iter().all(|c| *c > 70), "{counts:?}");
+        assert!(!never_read(&[FaultSpec::Unpowered { module: 2, axis: Axis::Yaw }], 2));
     }
 }

@@ -22,7 +22,7 @@ mod vector;
 
 pub use course::Course;
 pub use crawl::{End, EnvConfig, EnvError, EnvStep, Episode, SnakeEnv};
-pub use faults::RandomFaults;
+pub use faults::{RandomFaults, lost_node};
 #[cfg(feature = "rl")]
 pub use modular::ModularEnv;
 pub use reward::{CrossingCounter, StepInputs, Terms, Weights};

@@ -23,7 +23,9 @@ pub struct Task {
     /// Plant faults: `none`, `thesis` (section 5.1.5: module 3 stuck at 0 ± 0.05 deg, module 5
     /// unpowered, module 7 stuck at 6.8 ± 0.02 deg; needs 8 or more modules), `random` or
     /// `random:K` (each episode draws 0 to K yaw joints, 3 by default, each stuck at an angle within
-    /// ±30 deg or unpowered, half and half), or a robot spec TOML whose `faults` are taken.
+    /// ±30 deg or unpowered, half and half), `lost:K` (0 to K lost nodes: modules whose joints are
+    /// unpowered and never read, observed as 0 as the brain does a passive link), or a robot spec
+    /// TOML whose `faults` are taken.
     #[cfg_attr(feature = "clap", arg(long, default_value = "none"))]
     pub faults: String,
     /// Surface: `training`, `unseen-1`, `unseen-2`, `unseen-3` (thesis tables 3.3 and 5.1), or
@@ -77,17 +79,21 @@ pub fn thesis_faults() -> Vec<FaultSpec> {
     ]
 }
 
-/// The draw of `random` or `random:K` (K the most faulty joints in an episode); `None` for any
-/// other `faults`.
+/// The draw of `random`, `random:K` or `lost:K` (K the most faulty joints in an episode); `None`
+/// for any other `faults`.
 fn random_faults(arg: &str) -> Result<Option<RandomFaults>, String> {
-    let max_faults = match (arg, arg.strip_prefix("random:")) {
-        ("random", _) => RandomFaults::default().max_faults,
-        (_, Some(k)) => {
-            k.parse().map_err(|_| format!("faults {arg}: K in `random:K` is a count of joints"))?
-        }
+    let (kind, k) = arg.split_once(':').unwrap_or((arg, ""));
+    let lost_share = match kind {
+        "random" => 0.0,
+        "lost" => 1.0,
         _ => return Ok(None),
     };
-    Ok(Some(RandomFaults { max_faults, ..RandomFaults::default() }))
+    let max_faults = match k {
+        "" if kind == "random" => RandomFaults::default().max_faults,
+        "" => 1,
+        _ => k.parse().map_err(|_| format!("faults {arg}: K in `{kind}:K` is a count of joints"))?,
+    };
+    Ok(Some(RandomFaults { max_faults, lost_share, ..RandomFaults::default() }))
 }
 
 impl Task {
@@ -174,6 +180,10 @@ mod tests {
         assert!(random_faults("random:many").unwrap_err().contains("random:many"));
         assert_eq!(random_faults("thesis").unwrap(), None);
         assert_eq!(random_faults("faults/random.toml").unwrap(), None);
+        let lost = random_faults("lost:2").unwrap().unwrap();
+        assert_eq!((lost.max_faults, lost.lost_share), (2, 1.0));
+        assert_eq!(random_faults("lost").unwrap().map(|f| f.max_faults), Some(1));
+        assert_eq!(random_faults("random").unwrap().map(|f| f.lost_share), Some(0.0));
     }
 
     #[test]

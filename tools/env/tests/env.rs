@@ -161,6 +161,31 @@ fn random_faults_are_drawn_per_episode_from_its_seed_and_act_on_the_plant() {
 }
 
 #[test]
+fn a_lost_node_is_limp_and_observed_as_the_brain_observes_a_passive_link() {
+    // Module 3's node lost: both its joints unpowered, and its yaw angle, speed and previous torque
+    // read 0 whatever the joint does, as the brain feeds a policy for a passive link.
+    let mut c = config(7);
+    c.randomise = 1.0;
+    c.robot.faults = snake_env::lost_node(3);
+    let mut env = SnakeEnv::new(c).unwrap();
+    let obs = env.reset(4).unwrap();
+    let (joints, modules) = (env.layout().action_len(), env.layout().modules() as usize);
+    // The yaw angles, speeds and previous torques of joint 3 (index 2) in the 6N-3 layout.
+    let of_joint_3 = [3 * modules + 2, 3 * modules + joints + 2, 3 * modules + 2 * joints + 2];
+    assert!(of_joint_3.iter().all(|&i| obs[i] == 0.0), "{obs:?}");
+    let mut moved = 0.0f32;
+    for _ in 0..50 {
+        let step = env.step(&vec![0.8; joints]);
+        assert!(of_joint_3.iter().all(|&i| step.observation[i] == 0.0));
+        // Its neighbours, commanded, are observed.
+        assert_ne!(step.observation[3 * modules + 2 * joints + 1], 0.0);
+        moved = moved.max(env.sim().joint_state(2).0[0].abs());
+    }
+    // Unpowered, it is swung by its neighbours, not held.
+    assert!(moved > 0.01, "joint 3 moved {moved} rad");
+}
+
+#[test]
 fn random_surfaces_are_drawn_per_episode_from_its_seed_and_the_plant_stands_on_them() {
     let mut c = config(5);
     c.random_surface = Some(RandomSurface::default());

@@ -2,7 +2,10 @@
 //! are checked against `golden/expected.txt` in `tests/goldens.rs`, the x86 side of the Cortex-M4 check.
 
 use crate::blob::{SHARED, decode, encode};
-use crate::{BlobError, Layout, MAX_MODULES, MAX_WEIGHTS, MIN_MODULES, Policy, Scratch, Shape, Signal};
+use crate::{
+    BlobError, Layout, MAX_MODULES, MAX_WEIGHTS, MIN_MODULES, ObservationLength, Policy, Scratch, Shape,
+    Signal,
+};
 
 pub(super) const N5: &[u8] = include_bytes!("../../golden/n5_h16.blob");
 const N9: &[u8] = include_bytes!("../../golden/n9_h32.blob");
@@ -57,13 +60,19 @@ fn a_shared_blob_runs_on_any_length_and_a_dense_one_on_its_own() {
         assert_eq!(actions.len(), usize::from(n - 1));
     }
     assert_eq!(Policy::load(S8, MAX_MODULES + 1, &mut store), Err(BlobError::ModulesOutOfRange));
+    // Loaded for 8, it acts on 13 modules as loaded for 13, and on no length that is not 6N-3.
     let mut other = vec![0; MAX_WEIGHTS];
     let eight = Policy::load(S8, 8, &mut other).unwrap();
     let thirteen = Policy::load(S8, 13, &mut store).unwrap();
-    assert_eq!(eight.for_modules(13).unwrap(), thirteen, "re-laid on the same weights");
+    let obs = spread(thirteen.layout());
+    let mut scratch2 = Scratch::new();
+    assert_eq!(eight.act(&obs, &mut scratch).unwrap(), thirteen.act(&obs, &mut scratch2).unwrap());
+    for len in [0, 8, 10, 6 * usize::from(MAX_MODULES + 1) - 3] {
+        assert_eq!(eight.act(&vec![0; len], &mut scratch), Err(ObservationLength), "{len}");
+    }
     let dense = Policy::load(N5, 5, &mut other).unwrap();
-    assert_eq!(dense.for_modules(5).unwrap(), dense);
-    assert_eq!(dense.for_modules(7), Err(BlobError::WrongModules));
+    assert!(dense.act(&spread(Layout::new(5).unwrap()), &mut scratch).is_ok());
+    assert_eq!(dense.act(&spread(Layout::new(7).unwrap()), &mut scratch), Err(ObservationLength));
 }
 
 /// A joint's action reads its own window only: a change two joints beyond its reach leaves it.
