@@ -162,6 +162,11 @@ impl Task {
         Layout::new(self.modules).map_err(|_| EnvError(format!("{} modules: out of range", self.modules)))
     }
 
+    /// This task on robots of each of `lengths` modules (a modular policy's mix), in that order.
+    pub fn mix(&self, lengths: &[u8]) -> Vec<Task> {
+        lengths.iter().map(|&modules| Task { modules, ..self.clone() }).collect()
+    }
+
     /// `count` environments of this task.
     pub fn envs(&self, count: usize) -> Result<Vec<SnakeEnv>, EnvError> {
         let config = self.config()?;

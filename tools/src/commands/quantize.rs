@@ -75,7 +75,7 @@ pub fn exec(args: &Args) -> Result<(), crate::error::Error> {
     }
     let tasks: Vec<Task> = match args.mix.as_slice() {
         [] => vec![args.task.clone()],
-        mix => mix.iter().map(|&modules| Task { modules, ..args.task.clone() }).collect(),
+        mix => args.task.mix(mix),
     };
     let (mut calibration, mut evaluation) = (Vec::new(), Vec::new());
     for task in &tasks {

@@ -151,10 +151,12 @@ fn mix(args: &Args, task: &Task) -> Result<Vec<u8>, String> {
 /// `count` environments of the lengths of `lengths` in turn, padded to the longest.
 fn modular_envs(task: &Task, lengths: &[u8], count: usize) -> Result<Vec<ModularEnv>, String> {
     let rows = usize::from(lengths.iter().copied().max().unwrap_or(task.modules)).saturating_sub(1);
-    (0..count)
-        .map(|i| {
-            let modules = lengths[i % lengths.len()];
-            let config = Task { modules, ..task.clone() }.config()?;
+    task.mix(lengths)
+        .iter()
+        .cycle()
+        .take(count)
+        .map(|task| {
+            let config = task.config()?;
             let env = SnakeEnv::new(config).map_err(|e| e.to_string())?;
             ModularEnv::new(env, rows).map_err(|e| e.to_string())
         })
@@ -180,9 +182,8 @@ pub fn exec(args: &Args) -> Result<(), crate::error::Error> {
         ActorName::Modular => {
             let trainer = train(args, modular_envs(&task, &lengths, count)?)?;
             // Calibrated and measured on every length it trained on.
-            let tasks: Vec<Task> =
-                lengths.iter().map(|&modules| Task { modules, ..args.learning.task.clone() }).collect();
-            let report = export(&trainer.policy(), &tasks, &args.out, &args.key.signer()?)?;
+            let report =
+                export(&trainer.policy(), &args.learning.task.mix(&lengths), &args.out, &args.key.signer()?)?;
             Ok(finish(args, &trainer, &report)?)
         }
     }
