@@ -182,8 +182,8 @@ pub struct SnakeEnv {
     substeps: u32,
     /// Observed yaw angle and speed per joint (held through an encoder dropout).
     sensed: Vec<(f32, f32)>,
-    /// Per joint: its encoder never reads (a lost node's), so it is observed as 0.
-    never_read: Vec<bool>,
+    /// Per joint: a lost node's (`faults::lost_node`), observed as 0.
+    lost: Vec<bool>,
     /// True yaw angles at the previous step and the mean yaw speeds over it, for A_p.
     angles: Vec<f32>,
     speeds: Vec<f32>,
@@ -228,7 +228,7 @@ impl SnakeEnv {
             sim,
             substeps: substeps as u32,
             sensed: vec![(0.0, 0.0); joints],
-            never_read: vec![false; joints],
+            lost: vec![false; joints],
             angles: vec![0.0; joints],
             speeds: vec![0.0; joints],
             torques: vec![0.0; joints],
@@ -285,7 +285,7 @@ impl SnakeEnv {
         let stuck: Vec<bool> = (1..=joints)
             .map(|m| spec.faults.iter().any(|f| matches!(f, FaultSpec::Stuck { module, axis, .. } if *module == m && axis.index() == 0)))
             .collect();
-        self.never_read = (1..=joints).map(|m| crate::faults::never_read(&spec.faults, m)).collect();
+        self.lost = (1..=joints).map(|m| crate::faults::is_lost(&spec.faults, m)).collect();
         let mut angles = vec![[0.0f32; 2]; joints];
         let mut speeds = vec![0.0f32; joints];
         if randomised {
@@ -446,7 +446,7 @@ impl SnakeEnv {
             .observe_si(|signal, i| match signal {
                 // What the brain feeds the policy for a passive link (docs/reconfiguration.md).
                 Signal::JointAngle | Signal::JointSpeed | Signal::PreviousTorque
-                    if self.never_read.get(i) == Some(&true) =>
+                    if self.lost.get(i) == Some(&true) =>
                 {
                     0.0
                 }

@@ -101,11 +101,15 @@ pub fn lost_node(module: usize) -> Vec<FaultSpec> {
         .collect()
 }
 
-/// Whether the joint on `module` is never read (a lost node's): its yaw encoder drops every reading.
-pub fn never_read(faults: &[FaultSpec], module: usize) -> bool {
-    faults.iter().any(|f| {
+/// Whether `module` is a lost node's ([`lost_node`]): its yaw joint unpowered and never read.
+pub fn is_lost(faults: &[FaultSpec], module: usize) -> bool {
+    let never_read = faults.iter().any(|f| {
         matches!(f, FaultSpec::EncoderDropout { module: m, axis: Axis::Yaw, probability } if *m == module && *probability >= 1.0)
-    })
+    });
+    let unpowered = faults
+        .iter()
+        .any(|f| matches!(f, FaultSpec::Unpowered { module: m, axis: Axis::Yaw } if *m == module));
+    never_read && unpowered
 }
 
 #[cfg(test)]
@@ -178,11 +182,13 @@ mod tests {
             assert_eq!(drawn.len() % 4, 0, "{drawn:?}");
             counts[drawn.len() / 4] += 1;
             for module in drawn.iter().map(|f| f.joint().0) {
-                assert!(never_read(&drawn, module));
+                assert!(is_lost(&drawn, module));
                 assert_eq!(drawn.iter().filter(|f| f.joint().0 == module).count(), 4);
             }
         }
         assert!(counts.iter().all(|c| *c > 70), "{counts:?}");
-        assert!(!never_read(&[FaultSpec::Unpowered { module: 2, axis: Axis::Yaw }], 2));
+        assert!(!is_lost(&[FaultSpec::Unpowered { module: 2, axis: Axis::Yaw }], 2));
+        let dead_encoder = FaultSpec::EncoderDropout { module: 2, axis: Axis::Yaw, probability: 1.0 };
+        assert!(!is_lost(&[dead_encoder], 2), "a dead encoder alone is no lost node");
     }
 }

@@ -23,9 +23,9 @@ pub struct Task {
     /// Plant faults: `none`, `thesis` (section 5.1.5: module 3 stuck at 0 ± 0.05 deg, module 5
     /// unpowered, module 7 stuck at 6.8 ± 0.02 deg; needs 8 or more modules), `random` or
     /// `random:K` (each episode draws 0 to K yaw joints, 3 by default, each stuck at an angle within
-    /// ±30 deg or unpowered, half and half), `lost:K` (0 to K lost nodes: modules whose joints are
-    /// unpowered and never read, observed as 0 as the brain does a passive link), or a robot spec
-    /// TOML whose `faults` are taken.
+    /// ±30 deg or unpowered, half and half), `lost` or `lost:K` (0 to K lost nodes, 1 by default:
+    /// modules whose joints are unpowered and never read, observed as 0 as the brain does a passive
+    /// link), or a robot spec TOML whose `faults` are taken.
     #[cfg_attr(feature = "clap", arg(long, default_value = "none"))]
     pub faults: String,
     /// Surface: `training`, `unseen-1`, `unseen-2`, `unseen-3` (thesis tables 3.3 and 5.1), or
@@ -82,16 +82,15 @@ pub fn thesis_faults() -> Vec<FaultSpec> {
 /// The draw of `random`, `random:K` or `lost:K` (K the most faulty joints in an episode); `None`
 /// for any other `faults`.
 fn random_faults(arg: &str) -> Result<Option<RandomFaults>, String> {
-    let (kind, k) = arg.split_once(':').unwrap_or((arg, ""));
-    let lost_share = match kind {
-        "random" => 0.0,
-        "lost" => 1.0,
+    let (kind, k) = arg.split_once(':').map_or((arg, None), |(kind, k)| (kind, Some(k)));
+    let (lost_share, default) = match kind {
+        "random" => (0.0, RandomFaults::default().max_faults),
+        "lost" => (1.0, 1),
         _ => return Ok(None),
     };
     let max_faults = match k {
-        "" if kind == "random" => RandomFaults::default().max_faults,
-        "" => 1,
-        _ => k.parse().map_err(|_| format!("faults {arg}: K in `{kind}:K` is a count of joints"))?,
+        None => default,
+        Some(k) => k.parse().map_err(|_| format!("faults {arg}: K in `{kind}:K` is a count of joints"))?,
     };
     Ok(Some(RandomFaults { max_faults, lost_share, ..RandomFaults::default() }))
 }
@@ -183,6 +182,7 @@ mod tests {
         assert_eq!(random_faults("random").unwrap().map(|f| f.max_faults), Some(3));
         assert_eq!(random_faults("random:5").unwrap().map(|f| f.max_faults), Some(5));
         assert!(random_faults("random:many").unwrap_err().contains("random:many"));
+        assert!(random_faults("lost:").unwrap_err().contains("lost:K"));
         assert_eq!(random_faults("thesis").unwrap(), None);
         assert_eq!(random_faults("faults/random.toml").unwrap(), None);
         let lost = random_faults("lost:2").unwrap().unwrap();

@@ -161,7 +161,11 @@ fn crash(text: &str) -> Result<Crash, String> {
         Some((a, r)) => (a, Some(r.parse::<f64>().map_err(|_| bad())?)),
         None => (when, None),
     };
-    Ok(Crash { module, at_s: at.parse().map_err(|_| bad())?, restart_s: restart })
+    let at_s: f64 = at.parse().map_err(|_| bad())?;
+    if !(at_s.is_finite() && at_s >= 0.0) || restart.is_some_and(|r| !(r.is_finite() && r > at_s)) {
+        return Err(format!("--crash {text:?}: times are seconds from 0, the restart after the crash"));
+    }
+    Ok(Crash { module, at_s, restart_s: restart })
 }
 
 /// The robot of the run: the spec's (or the thesis robot), with what the flags given override.
@@ -227,13 +231,25 @@ pub fn exec(args: &Args) -> Result<(), crate::error::Error> {
     }
     cfg.robot_faults = args.faults(cfg.spec.seed).faults()?;
     cfg.babbler = args.babble_from.map(|from_s| Babbler { id: 0x07F, from_s, until_s: f64::INFINITY });
-    cfg.crashes = args.crash.iter().map(|c| crash(c)).collect::<Result<_, _>>()?;
+    cfg.crashes =
+        args.crash.iter().map(|c| crash(c)).collect::<Result<_, _>>().map_err(crate::error::Error::input)?;
     if let Some(c) = cfg.crashes.iter().find(|c| !(1..modules).contains(&usize::from(c.module))) {
         return Err(crate::error::Error::input(format!(
             "--crash {}@{}: joint nodes are on modules 1..={}",
             c.module,
             c.at_s,
             modules - 1
+        )));
+    }
+    if let Some((i, c)) =
+        cfg.crashes.iter().enumerate().find(|(i, c)| cfg.crashes[..*i].iter().any(|d| d.module == c.module))
+    {
+        return Err(crate::error::Error::input(format!(
+            "--crash {}@{}: module {} crashes once a run (crash {} names it again)",
+            c.module,
+            c.at_s,
+            c.module,
+            i + 1
         )));
     }
     cfg.knock_over = args.knock_over.map(|at_s| KnockOver { at_s, roll_deg: 90.0 });
@@ -395,6 +411,10 @@ mod sockets {
         let mut node_args: NodeArgs = args.faults(cfg.spec.seed).into();
         std::fs::create_dir_all(&args.out).map_err(|e| e.to_string())?;
         if let Some(blob) = cfg.policy.take() {
+            // Refused here with the in-process run's message, not by a brain process that exits.
+            let mut store = vec![0; snake_policy::MAX_WEIGHTS];
+            snake_policy::Policy::load_signed(&blob, &cfg.policy_key, modules as u8, &mut store)
+                .map_err(|e| snake_sil::SilError::Policy(e).to_string())?;
             // The brain process boots with it, as from its flash.
             let path = args.out.join("policy.blob");
             std::fs::write(&path, blob).map_err(|e| format!("{}: {e}", path.display()))?;
@@ -513,6 +533,10 @@ mod tests {
             "--seconds 0",
             "--crash 9@1",
             "--modules 5 --crash 0@1",
+            "--crash 3@nan",
+            "--crash 3@-1",
+            "--crash 3@5-2",
+            "--crash 3@1 --crash 3@4",
         ] {
             let e = exec(&parse::<Args>(line)).expect_err(line);
             assert_eq!(e.kind, Failure::BadInput, "{line}: {e}");

@@ -138,7 +138,8 @@ impl SilConfig {
 pub struct SilStats {
     /// Node-steps in which a live node's actuator frame missed the deadline.
     pub late: u64,
-    /// Node-steps of a crashed node (zero torque applied).
+    /// Node-steps of a crashed node, zero torque applied (on SocketCAN: of a node taken for gone,
+    /// until it is heard again).
     pub dead: u64,
     /// Control periods the brain did not answer before the deadline (SocketCAN runs: the
     /// simulator waits for each period's Sync; in process the brain is called).
@@ -477,7 +478,7 @@ impl Sil {
 
     fn collect_actuators(&mut self, k: u64, window: Duration) -> Result<Vec<[f32; 2]>, SilError> {
         let awaited = vec![true; self.sim.spec().joints()];
-        let torques = collect_actuators(&awaited, k, &mut self.sim_plant, || window)?;
+        let torques = collect_actuators(&awaited, k, &mut self.sim_plant, || window)?.torques;
         for (slot, t) in self.joints.iter().zip(&torques) {
             match (slot.alive, t) {
                 (false, _) => self.stats.dead += 1,
@@ -570,32 +571,48 @@ pub fn send_sensors(sim: &mut Sim, k: u64, bus: &mut impl CanBus) -> Result<(), 
     Ok(())
 }
 
-/// The torques of the actuator frames answering step `k`, read from `bus` until every module that
-/// `awaited` marks answered or a read waiting `remaining()` got nothing, then whatever else has come
-/// in already; `None` where a module did not answer.
+/// What the actuator frames of one step said.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Answers {
+    /// Per joint module: the torques of its frame answering the step, if one came.
+    pub torques: Vec<Option<[f32; 2]>>,
+    /// Per joint module: whether any frame of its came in, for this step or an earlier one (a
+    /// node that is there, if late).
+    pub heard: Vec<bool>,
+}
+
+/// The actuator frames answering step `k`, read from `bus` until every module that `awaited`
+/// marks answered or a read waiting `remaining()` got nothing, then whatever else has come in
+/// already.
 pub fn collect_actuators(
     awaited: &[bool],
     k: u64,
     bus: &mut impl CanBus,
     mut remaining: impl FnMut() -> Duration,
-) -> Result<Vec<Option<[f32; 2]>>, BusError> {
-    let mut torques = vec![None; awaited.len()];
+) -> Result<Answers, BusError> {
+    let mut answers = Answers { torques: vec![None; awaited.len()], heard: vec![false; awaited.len()] };
     let mut missing = awaited.iter().filter(|a| **a).count();
     loop {
         let wait = if missing > 0 { remaining() } else { Duration::ZERO };
         let Some(frame) = bus.recv(wait)? else { break };
-        if let Ok(PlantMessage::Actuator(a)) = PlantMessage::decode(frame.id().raw(), frame.data())
-            && a.seq == k as u32
-            && let Some(slot) = torques.get_mut(a.module.index())
+        let Ok(PlantMessage::Actuator(a)) = PlantMessage::decode(frame.id().raw(), frame.data()) else {
+            continue;
+        };
+        let j = a.module.index();
+        if let Some(heard) = answers.heard.get_mut(j) {
+            *heard = true;
+        }
+        if a.seq == k as u32
+            && let Some(slot) = answers.torques.get_mut(j)
             && slot.is_none()
         {
             *slot = Some(a.torques.map(|t| t.to_si()));
-            if awaited[a.module.index()] {
+            if awaited.get(j) == Some(&true) {
                 missing -= 1;
             }
         }
     }
-    Ok(torques)
+    Ok(answers)
 }
 
 fn encode_reading(r: JointReading) -> JointSensor {
@@ -604,5 +621,39 @@ fn encode_reading(r: JointReading) -> JointSensor {
         angle: Fixed32::saturating_from_si(r.angle).value,
         speed: Fixed32::saturating_from_si(r.speed).value,
         current: Fixed32::saturating_from_si(r.current).value,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use snake_protocol::plant::ActuatorFrame;
+
+    use super::*;
+
+    #[test]
+    fn a_step_waits_for_the_awaited_nodes_only_and_hears_a_late_one() {
+        let hub = Rc::new(RefCell::new(Hub::new("vcan1", 8_000_000, LinkFaults::default(), 0)));
+        let clock = Clock::default();
+        clock.set(0.0, 1.0);
+        let mut sim = HubPort::attach(&hub, &clock);
+        let mut node = HubPort::attach(&hub, &clock);
+        let answer = |module: u8, seq: u32| {
+            let torque = Fixed32::saturating_from_si(0.5).value;
+            let module = ModuleId::new(module).unwrap();
+            BusFrame::Fd(PlantMessage::Actuator(ActuatorFrame { module, seq, torques: [torque; 2] }).encode())
+        };
+        // Module 2, taken for gone, answers step 4 late; then module 1 answers step 5; module 3 is
+        // silent.
+        node.send(&answer(2, 4)).unwrap();
+        clock.set(0.001, 1.0);
+        node.send(&answer(1, 5)).unwrap();
+        let got = collect_actuators(&[true, false, false], 5, &mut sim, || Duration::from_millis(1)).unwrap();
+        assert_eq!(got.torques, [Some([0.5; 2]), None, None]);
+        assert_eq!(got.heard, [true, true, false], "module 2 is there, if late");
+        // Awaited and silent: the step waits out the window and has no answer from it.
+        node.send(&answer(1, 6)).unwrap();
+        let got = collect_actuators(&[true, true, true], 6, &mut sim, || Duration::from_millis(1)).unwrap();
+        assert_eq!(got.torques, [Some([0.5; 2]), None, None]);
+        assert_eq!(got.heard, [true, false, false]);
     }
 }

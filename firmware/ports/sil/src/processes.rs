@@ -78,8 +78,10 @@ impl NodeProcesses {
         let Some(mut child) = self.joints.get_mut(module.wrapping_sub(1)).and_then(Option::take) else {
             return Ok(());
         };
-        child.kill()?;
-        child.wait().map(drop)
+        // One that exited already cannot be killed, and must still be reaped.
+        let killed = child.kill();
+        child.wait()?;
+        killed
     }
 
     /// Starts module `module`'s joint node again, a fresh boot, if it was killed.

@@ -12,8 +12,8 @@
 //!
 //! A node that misses the deadline is taken for gone (a killed process, a module whose board is
 //! off): from then on the simulator does not wait for it, applies zero torque (an unpowered
-//! joint) and counts its steps as dead; it takes the node's answers again as soon as one comes in
-//! with the other nodes' (a restarted process answers the step's sensor frame at once). Waiting the
+//! joint) and counts its steps as dead. Any frame it sends again, even one answering an earlier
+//! step, makes it awaited again from the next step (a restarted process answers at once). Waiting the
 //! deadline every step for a node that is gone made a crash cost 2 s of wall time per
 //! millisecond simulated.
 
@@ -45,7 +45,7 @@ pub struct SocketSil {
 
 impl SocketSil {
     /// Opens `bus` (robot) and `plant`; a node that has not answered a sensor frame within
-    /// `deadline` gets zero torque for that step.
+    /// `deadline` gets zero torque until it is heard again (the module's docs).
     pub fn new(cfg: SilConfig, bus: &str, plant: &str, deadline: Duration) -> Result<Self, SilError> {
         let sim = Sim::new(cfg.spec.clone()).map_err(SilError::Spec)?;
         if cfg.babbler.is_some() || !cfg.crashes.is_empty() || cfg.robot_faults.any() {
@@ -84,13 +84,16 @@ impl SocketSil {
             let answers = collect_actuators(&vec![true; joints], probe, &mut self.plant, || {
                 Duration::from_millis(100)
             })?;
-            if answers.iter().all(Option::is_some) {
+            if answers.torques.iter().all(Option::is_some) {
                 return Ok(());
             }
         }
-        Err(SilError::Spec(SpecError::Invalid(format!(
-            "the joint nodes did not all answer within {patience:?}"
-        ))))
+        let who = if brain {
+            "the joint nodes did not all answer"
+        } else {
+            "the brain was not heard (no heartbeat)"
+        };
+        Err(SilError::Spec(SpecError::Invalid(format!("{who} within {patience:?}"))))
     }
 
     /// Reads the robot bus until a frame that only the brain sends (its Sync, a setpoint, a group
@@ -116,24 +119,24 @@ impl SocketSil {
     }
 
     /// Step `k`'s actuator frames: waited for until the deadline from the nodes not taken for
-    /// gone, and taken from the others if they came in meanwhile.
+    /// gone, and taken from the others if they came in meanwhile. A gone node heard again, even
+    /// answering an earlier step, is waited for from the next step on.
     fn collect(&mut self, k: u64) -> Result<Vec<Option<[f32; 2]>>, SilError> {
         let until = Instant::now() + self.deadline;
         let awaited: Vec<bool> = self.gone.iter().map(|g| !g).collect();
         let answers = collect_actuators(&awaited, k, &mut self.plant, || {
             until.saturating_duration_since(Instant::now())
         })?;
-        for ((answer, gone), awaited) in answers.iter().zip(&mut self.gone).zip(awaited) {
+        let replies = answers.torques.iter().zip(&answers.heard);
+        for (((answer, heard), gone), awaited) in replies.zip(&mut self.gone).zip(awaited) {
             match (answer.is_some(), awaited) {
-                (true, _) => *gone = false,
-                (false, true) => {
-                    self.stats.late += 1;
-                    *gone = true;
-                }
+                (true, _) => {}
+                (false, true) => self.stats.late += 1,
                 (false, false) => self.stats.dead += 1,
             }
+            *gone = !heard;
         }
-        Ok(answers)
+        Ok(answers.torques)
     }
 
     /// Runs for `seconds` of simulated time.

@@ -81,7 +81,7 @@ const MODULAR: &[u8] = include_bytes!("../../../../experiments/modular-s3/policy
 /// watchdog at three of the policy's periods.
 fn modular_robot() -> (SilConfig, NodeArgs) {
     let cfg = SilConfig { discover: true, ..SilConfig::with_policy(8, MODULAR.to_vec()) };
-    let blob = std::env::temp_dir().join(format!("modular-{}.blob", std::process::id()));
+    let blob = std::env::temp_dir().join("vcan-test-modular-s3.blob");
     std::fs::write(&blob, MODULAR).unwrap();
     let args = NodeArgs {
         brain: ["--discover", "--policy", &blob.display().to_string()].map(String::from).to_vec(),
@@ -172,7 +172,7 @@ fn a_node_process_killed_mid_crawl_leaves_a_passive_link_and_rejoins_when_restar
     assert_eq!(after.1, 0, "the restarted node answers every step");
     let commanded = modes_in(7.0, 9.0);
     assert!(
-        !commanded.is_empty() && commanded.iter().all(|m| *m != [Mode::Off; 2]),
+        !commanded.is_empty() && commanded.iter().all(|m| m[0] == Mode::Torque),
         "the brain commands the restarted node: its heartbeats' modes {commanded:?}"
     );
     assert!(after.0 >= 0.15, "{} m/s", after.0);
