@@ -126,8 +126,9 @@ case "${1:-all}" in
     # Issue 19: one modular actor trained on 5, 7, 9 and 11 modules at once (4 environments each),
     # evaluated on every length from 5 to 13; 6, 8, 10, 12 and 13 it never saw. modular-sS: the
     # modular actor's default exploration (OU sigma 0.3); modular-ou01-sS: the dense actor's (0.1),
-    # which left seeds 1 and 3 stuck. Shipped: modular-s1, modular-s2, modular-s3 and modular-ou01-s2
-    # (docs/reconfiguration.md).
+    # which left seeds 1 and 3 stuck; modular-lost-sS: with 0 or 1 lost node (a passive link) per
+    # episode in the mix, evaluated with them too. Shipped: modular-s1, modular-s2, modular-s3,
+    # modular-ou01-s2 and modular-lost-s1, -s2, -s3 (docs/reconfiguration.md).
     modular() { # NAME ARGS...
       local name=$1; shift
       train fast "$name" --actor modular --mix 5,7,9,11 --steps 600000 "$@"
@@ -138,6 +139,10 @@ case "${1:-all}" in
     for seed in 1 2 3; do
       modular "modular-s$seed" --seed "$seed"
       modular "modular-ou01-s$seed" --seed "$seed" --config experiments/modular-ou01.json
+      modular "modular-lost-s$seed" --seed "$seed" --faults lost:1
+      for n in 5 6 7 8 9 10 11 12 13; do
+        evaluate "modular-lost-s$seed" "eval-n$n-lost-1" --modules "$n" --faults lost:1 --randomise 1 --episodes 20
+      done
     done
     ;;
   quantize)
@@ -152,5 +157,6 @@ case "${1:-all}" in
     requantize td3-n11-defective --modules 11 --faults thesis --randomise 0.5
     # The modular actors, on the lengths they trained on, as `snake train --actor modular` exports them.
     for name in modular-s1 modular-s2 modular-s3 modular-ou01-s2; do requantize "$name" --mix 5,7,9,11; done
+    for s in 1 2 3; do requantize "modular-lost-s$s" --mix 5,7,9,11 --faults lost:1; done
     ;;
 esac

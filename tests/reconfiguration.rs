@@ -9,9 +9,16 @@ use snake_tests::assert_safe;
 /// The shared actor of experiment 10, trained on 5, 7, 9 and 11 modules (docs/reconfiguration.md).
 const MODULAR: &[u8] = include_bytes!("../experiments/modular-s3/policy.blob");
 
+/// The same actor trained with lost nodes in the mix (`--faults lost:1`, docs/reconfiguration.md).
+const MODULAR_LOST: &[u8] = include_bytes!("../experiments/modular-lost-s3/policy.blob");
+
 /// An 8-module robot whose brain discovers its chain and runs the modular policy, with `crashes`.
 fn robot(crashes: Vec<Crash>) -> Sil {
-    let cfg = SilConfig { discover: true, crashes, ..SilConfig::with_policy(8, MODULAR.to_vec()) };
+    robot_on(MODULAR, crashes)
+}
+
+fn robot_on(blob: &[u8], crashes: Vec<Crash>) -> Sil {
+    let cfg = SilConfig { discover: true, crashes, ..SilConfig::with_policy(8, blob.to_vec()) };
     Sil::new(cfg).unwrap()
 }
 
@@ -70,4 +77,26 @@ fn a_node_that_boots_beyond_the_tail_re_forms_the_chain() {
     assert_eq!((chain.modules, chain.reforms), (8, 1));
     assert!(speed >= 0.3, "{speed} m/s on the re-formed chain");
     assert_safe(&sil);
+}
+
+#[test]
+fn a_policy_trained_with_lost_nodes_gets_going_with_a_passive_link_from_boot() {
+    // Module 3's node never boots: the brain forms the chain with module 3 a passive link. The
+    // policy trained without lost nodes never gets going so (0.06 m/s); the one trained with them
+    // crawls.
+    let speeds: Vec<f32> = [MODULAR, MODULAR_LOST]
+        .map(|blob| {
+            let mut sil = robot_on(blob, vec![Crash { module: 3, at_s: 0.0, restart_s: None }]);
+            let speed = crawl(&mut sil, 10.0);
+            assert_eq!(passive(&sil), [3]);
+            assert_safe(&sil);
+            speed
+        })
+        .to_vec();
+    println!(
+        "module 3 passive from boot: {:.3} m/s trained without lost nodes, {:.3} m/s with",
+        speeds[0], speeds[1]
+    );
+    assert!(speeds[1] >= 0.3, "{} m/s", speeds[1]);
+    assert!(speeds[1] > 3.0 * speeds[0], "{speeds:?}");
 }
