@@ -16,9 +16,9 @@ fi
 [[ -x $test_bin ]] || { echo "vcan test binary not found" >&2; exit 1; }
 
 run_in_vm() {
-  # The tests take about 400 s under TCG on a core of their own, more beside CI's other steps (.ci/run runs
-  # them in the background); the VM's default 600 s would leave little for a slower machine.
-  VM_TEST_TIMEOUT=${VM_TEST_TIMEOUT:-1200} bash .ci/vm-test.sh -- sh -c "
+  # The tests take about 660 s under TCG on a core of their own, more beside CI's other steps (.ci/run runs
+  # them in the background); the VM's default 600 s would not do.
+  VM_TEST_TIMEOUT=${VM_TEST_TIMEOUT:-1800} bash .ci/vm-test.sh -- sh -c "
   candump -L vcan0 > /tmp/robot-bus.log & dump=\$!
   $test_bin --ignored --test-threads 1 --nocapture; status=\$?
   kill \$dump
