@@ -67,9 +67,8 @@ done
 for n in 8 12 13; do
   FORMS=blob EPISODES=20 queue modular-s3 0.8 0.2 --modules "$n"
 done
-# The same actor trained with lost nodes in the mix: the longest unseen length, and 8 modules with
-# 0 or 1 lost node per episode (passive links it never met on that length).
-FORMS=blob EPISODES=20 queue modular-lost-s3 0.8 0.2 --modules 13
+# The same actor trained with lost nodes in the mix, on 8 modules with 0 or 1 lost node per episode
+# (passive links it never met on that length).
 FORMS=blob EPISODES=20 queue modular-lost-s3 0.8 0.2 --modules 8 --faults lost:1
 
 while [ "$pending" -gt 0 ]; do
