@@ -114,6 +114,15 @@ pub struct CrashSchedule {
     crashes: Vec<(Crash, bool, bool)>,
 }
 
+/// What a [`CrashSchedule`] does to a module's node process.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum NodeAction {
+    /// Kill it (`kill -9`).
+    Kill(u8),
+    /// Start a fresh one.
+    Restart(u8),
+}
+
 impl CrashSchedule {
     /// The schedule of `crashes`.
     pub fn new(crashes: &[Crash]) -> Self {
@@ -122,17 +131,55 @@ impl CrashSchedule {
 
     /// Kills and restarts the nodes whose times `t` (simulated, s) has reached.
     pub fn at(&mut self, t: f64, nodes: &mut NodeProcesses) -> io::Result<()> {
-        for (crash, killed, restarted) in &mut self.crashes {
-            let module = usize::from(crash.module);
-            if !*killed && t >= crash.at_s {
-                nodes.kill_joint(module)?;
-                *killed = true;
-            }
-            if *killed && !*restarted && crash.restart_s.is_some_and(|r| t >= r) {
-                nodes.restart_joint(module)?;
-                *restarted = true;
+        for action in self.due(t) {
+            match action {
+                NodeAction::Kill(module) => nodes.kill_joint(module.into())?,
+                NodeAction::Restart(module) => nodes.restart_joint(module.into())?,
             }
         }
         Ok(())
+    }
+
+    /// The actions `t` has reached and not yet taken, each once, a kill before its restart (a
+    /// step long enough to pass both does both).
+    pub fn due(&mut self, t: f64) -> Vec<NodeAction> {
+        let mut due = Vec::new();
+        for (crash, killed, restarted) in &mut self.crashes {
+            if !*killed && t >= crash.at_s {
+                due.push(NodeAction::Kill(crash.module));
+                *killed = true;
+            }
+            if *killed && !*restarted && crash.restart_s.is_some_and(|r| t >= r) {
+                due.push(NodeAction::Restart(crash.module));
+                *restarted = true;
+            }
+        }
+        due
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn each_crash_kills_once_then_restarts_once_at_its_times() {
+        let mut schedule = CrashSchedule::new(&[
+            Crash { module: 4, at_s: 3.0, restart_s: Some(6.0) },
+            Crash { module: 2, at_s: 5.0, restart_s: None },
+        ]);
+        assert_eq!(schedule.due(2.999), []);
+        assert_eq!(schedule.due(3.0), [NodeAction::Kill(4)]);
+        assert_eq!(schedule.due(4.0), []);
+        assert_eq!(schedule.due(5.5), [NodeAction::Kill(2)]);
+        assert_eq!(schedule.due(6.0), [NodeAction::Restart(4)]);
+        // Module 2 never comes back, and nothing is done twice.
+        assert_eq!(schedule.due(100.0), []);
+    }
+
+    #[test]
+    fn a_step_past_both_times_kills_before_it_restarts() {
+        let mut schedule = CrashSchedule::new(&[Crash { module: 3, at_s: 1.0, restart_s: Some(1.5) }]);
+        assert_eq!(schedule.due(2.0), [NodeAction::Kill(3), NodeAction::Restart(3)]);
     }
 }
