@@ -8,7 +8,7 @@ use std::path::Path;
 use snake_joint::JointConfig;
 use snake_protocol::{Axis, Fault};
 use snake_sil::{Sil, SilConfig};
-use snake_sim::{FaultSpec, RobotSpec};
+use snake_sim::{FaultSpec, GroundModel, RobotSpec, SurfaceChoice};
 
 /// When each yaw joint first latched a fault, by module, over `seconds`, and the torque it
 /// applied in the period before.
@@ -142,4 +142,36 @@ fn the_defective_robots_faulty_joints_are_flagged_and_left_alone() {
         }
     }
     assert!(report.robot_load < 0.5, "robot bus {:.1} %", report.robot_load * 100.0);
+}
+
+/// The start's stall on a grippy ground (docs/faults.md, The jam at the start): 9 modules on
+/// wheels on unseen-1 (μ 5.5) latch Stuck on two healthy joints as the wave forms. The brain takes
+/// them back once the body moves, and the robot crawls on with every joint; before, it went 1.18 m
+/// in 20 s on the other six.
+#[test]
+fn joints_the_start_stalls_are_taken_back_and_the_robot_crawls_on() {
+    let mut cfg = SilConfig::new(9);
+    cfg.spec.ground = GroundModel::Wheels;
+    cfg.spec.surface = SurfaceChoice::Named("unseen-1".into());
+    let mut sil = Sil::new(cfg).unwrap();
+    let flagged = flag_times(&mut sil, 1.0);
+    let stalled: Vec<usize> = (1..=flagged.len()).filter(|m| flagged[m - 1].is_some()).collect();
+    assert!(!stalled.is_empty(), "the start no longer stalls this robot: the test needs another");
+    let report = sil.run(8.0, |_| {}).unwrap();
+    let observed = sil.brain().observed();
+    assert_eq!(observed.stall_clears as usize, stalled.len(), "modules {stalled:?}");
+    for n in sil.nodes() {
+        assert!(
+            n.joint(Axis::Yaw).faults().is_empty(),
+            "module {}: {:?}",
+            n.id().get(),
+            n.joint(Axis::Yaw).faults()
+        );
+    }
+    // 9 s in all; the unstalled start sweep's robots do about 0.23 m/s.
+    println!(
+        "modules {stalled:?} stalled, taken back; {:.3} m in 8 s after the first second",
+        report.summary.distance
+    );
+    assert!(report.summary.distance > 0.15 * 8.0, "{}", report.summary);
 }

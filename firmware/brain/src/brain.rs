@@ -34,6 +34,9 @@ pub const RAMP_S: f32 = 1.0;
 /// 11-module robot on wheels, at their torque limit against each other and the wheels' grip,
 /// jammed: 1.6 m in 20 s instead of 4.5 (docs/sil.md).
 pub const START_RAMP_S: f32 = 1.0;
+/// How long after the serpenoid's start ramp the joints it stalled are taken back, s
+/// ([`Observed::stall_clears`]): long enough for the body to be moving.
+pub const STALL_SETTLE_S: f32 = 0.5;
 /// After the axes swap roles, the brain re-arms the joints the fall whipped past their over-speed
 /// bound this long later, s, once the body lies still. Knocked onto its side at 10 s, a 7-module
 /// robot's yaw joints latched over-speed 80 ms into the fall at up to 169 deg/s, and held nothing
@@ -92,6 +95,11 @@ pub struct Observed {
     pub swaps: u32,
     /// Joints whose over-speed, latched in a fall, the brain cleared once the body lay still.
     pub fall_clears: u32,
+    /// Joints that latched Stuck alone as the serpenoid's start formed the wave, which the brain
+    /// cleared once, [`STALL_SETTLE_S`] after the ramp. A straight body on a grippy ground stalls its
+    /// middle joints at their torque limit as the wave forms (docs/faults.md), which the joint
+    /// cannot tell from a lock; a stall goes once the body moves, a stuck joint latches again.
+    pub stall_clears: u32,
     /// The configuration sessions the brain opened (and had refused).
     pub sessions: SessionCounts,
     /// The chain it drives: found at boot, re-formed, passive links and rejoins.
@@ -123,6 +131,8 @@ pub struct Brain<const BLOB: usize = POLICY_BLOB_BYTES> {
     steerer: Steerer,
     /// When the joints a fall whipped are re-armed, s ([`FALL_SETTLE_S`] after a swap).
     rearm_at: Option<f32>,
+    /// Where the taking back of the joints the start stalled stands.
+    stall_rearm: StallRearm,
     /// The joint nodes' configuration sessions, and the frames that wait for them.
     sessions: Sessions,
     /// The last period's time, s: the clock of the sessions between periods.
@@ -162,6 +172,7 @@ impl<const BLOB: usize> Brain<BLOB> {
             ramp: None,
             steerer: Steerer::default(),
             rearm_at: None,
+            stall_rearm: StallRearm::Waiting,
             sessions: Sessions::new(config.robot_secret, n),
             now_s: 0.0,
             forming: if config.discover { Forming::Listening(None) } else { Forming::Formed },
@@ -346,9 +357,15 @@ impl<const BLOB: usize> Brain<BLOB> {
             self.send_gait_axis();
             self.hold_straight();
             self.rearm_at = Some(t + FALL_SETTLE_S);
+            // What a fall latched is the fall's to clear.
+            self.stall_rearm = StallRearm::Done;
         } else if self.rearm_at.is_some_and(|at| t >= at) {
             self.rearm_at = None;
             self.rearm_after_fall();
+        } else if matches!(self.stall_rearm, StallRearm::At(at) if t >= at) {
+            self.stall_rearm = StallRearm::Done;
+            let cleared = self.rearm(only_stuck);
+            self.observed.stall_clears = self.observed.stall_clears.saturating_add(cleared);
         }
         self.send(Message::Sync(Sync { counter: self.period as u8 }));
         if self.period.is_multiple_of(HEARTBEAT_PERIODS) {
@@ -364,6 +381,10 @@ impl<const BLOB: usize> Brain<BLOB> {
         };
         match policy.map(|p| self.policy.torques(p, &readings)) {
             Some(Ok(torques)) => {
+                // Only the serpenoid's start stalls a straight body: a policy first, no re-arm.
+                if self.stall_rearm == StallRearm::Waiting {
+                    self.stall_rearm = StallRearm::Done;
+                }
                 let Self { policy, sessions, tx, .. } = self;
                 policy.send(&torques, &readings, rolled, &mut |msg| route(sessions, tx, t, msg));
             }
@@ -399,6 +420,9 @@ impl<const BLOB: usize> Brain<BLOB> {
         let (axis, sign) = (self.lie.gait_axis(), self.lie.sign());
         if self.ramp.is_none() {
             self.start_ramp(t, START_RAMP_S);
+            if self.stall_rearm == StallRearm::Waiting {
+                self.stall_rearm = StallRearm::At(t + START_RAMP_S + STALL_SETTLE_S);
+            }
         }
         let steer = self.steer(t);
         let ramp = self.ramp.as_ref().map(|(at, over, from)| ((t - at) / over, from));
@@ -476,28 +500,35 @@ impl<const BLOB: usize> Brain<BLOB> {
     /// joints back into the gait and the straight hold. Over-speed in a fall is the world's doing; a
     /// joint that latched anything more (stuck, unpowered) stays off.
     fn rearm_after_fall(&mut self) {
-        let mut cleared = 0;
-        for (j, m) in self.modules().enumerate() {
-            let Some(view) = self.joints.get_mut(j) else { continue };
-            let mut whipped = [false; 2];
-            for (f, whipped) in view.faults.iter_mut().zip(&mut whipped) {
-                if only_overspeed(*f) {
-                    // The node's next state confirms it; until then the joint takes commands again.
-                    *f = FaultSet::EMPTY;
-                    *whipped = true;
-                    cleared += 1;
-                }
-            }
-            if let Some(axes) = AxisMask::of(whipped[0], whipped[1]) {
-                self.send(to_module(m, Command::ClearFaults(axes)));
-            }
-        }
+        let cleared = self.rearm(only_overspeed);
         if cleared > 0 {
             self.observed.fall_clears = self.observed.fall_clears.saturating_add(cleared);
             self.hold_straight();
             // Re-enables the gait axis in Torque mode with the policy's switch setpoints.
             self.policy.reenable();
         }
+    }
+
+    /// Clears the faults of every joint axis whose latched set is `latched`'s, on the nodes and in
+    /// its view; returns how many.
+    fn rearm(&mut self, latched: fn(FaultSet) -> bool) -> u32 {
+        let mut cleared = 0;
+        for (j, m) in self.modules().enumerate() {
+            let Some(view) = self.joints.get_mut(j) else { continue };
+            let mut taken = [false; 2];
+            for (f, taken) in view.faults.iter_mut().zip(&mut taken) {
+                if latched(*f) {
+                    // The node's next state confirms it; until then the joint takes commands again.
+                    *f = FaultSet::EMPTY;
+                    *taken = true;
+                    cleared += 1;
+                }
+            }
+            if let Some(axes) = AxisMask::of(taken[0], taken[1]) {
+                self.send(to_module(m, Command::ClearFaults(axes)));
+            }
+        }
+        cleared
     }
 
     fn send_gait_axis(&mut self) {
@@ -641,6 +672,22 @@ fn route(sessions: &mut Sessions, tx: &mut TxQueue<TX_QUEUE>, now_s: f32, msg: M
 /// Whether over-speed is the one fault latched: what a fall leaves on a joint it whipped.
 fn only_overspeed(f: FaultSet) -> bool {
     !f.is_empty() && f.iter().all(|f| f == Fault::OverSpeed)
+}
+
+/// Whether stuck is the one fault latched: what a stall leaves.
+fn only_stuck(f: FaultSet) -> bool {
+    !f.is_empty() && f.iter().all(|f| f == Fault::Stuck)
+}
+
+/// Where taking back the joints the serpenoid's start stalled stands: once per boot.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum StallRearm {
+    /// The serpenoid has not started.
+    Waiting,
+    /// It started; at this time, s.
+    At(f32),
+    /// Done, or never to be.
+    Done,
 }
 
 #[cfg(test)]

@@ -38,7 +38,7 @@ mod tests;
 pub const MAX_JOINTS: usize = 62;
 
 pub use body::{BodyGeometry, Stability};
-pub use brain::{Brain, BrainConfig, FALL_SETTLE_S, Observed, RAMP_S, START_RAMP_S};
+pub use brain::{Brain, BrainConfig, FALL_SETTLE_S, Observed, RAMP_S, STALL_SETTLE_S, START_RAMP_S};
 pub use chain::{ChainReport, DISCOVERY_S};
 pub use planner::{Abort, LAG_GRACE_S, MoveLog, Planner, SETTLE_BAND, Status};
 pub use policy_gait::{Fallback, POLICY_BLOB_BYTES};

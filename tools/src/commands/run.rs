@@ -341,14 +341,15 @@ pub fn exec(args: &Args) -> Result<(), crate::error::Error> {
     );
     let brain = sil.brain().observed();
     println!(
-        "brain            {} fault reports, {} nodes lost, {} undecodable frames, {} periods on the serpenoid for stale inputs, {} axis swaps (lying {:?}), {} joints re-armed after a fall",
+        "brain            {} fault reports, {} nodes lost, {} undecodable frames, {} periods on the serpenoid for stale inputs, {} axis swaps (lying {:?}), {} joints re-armed after a fall, {} after the start stalled them",
         brain.fault_reports,
         brain.lost,
         brain.undecodable,
         brain.fallbacks,
         brain.swaps,
         sil.brain().lie(),
-        brain.fall_clears
+        brain.fall_clears,
+        brain.stall_clears
     );
     println!("chain            {}", brain.chain);
     for n in sil.nodes() {
