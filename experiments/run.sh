@@ -1,15 +1,15 @@
 #!/usr/bin/env bash
-# The thesis's experiments (docs/EXPERIMENTS.md): `bash experiments/run.sh N` runs experiment N (1-9),
+# The thesis's experiments (docs/EXPERIMENTS.md): `bash experiments/run.sh N` runs experiment N (1-11),
 # `bash experiments/run.sh all` every one, `bash experiments/run.sh quantize` re-quantizes every shipped
 # float policy on its training task (after a change of the blob format). Training runs go to target/exp/; what ships (policies,
 # evaluation reports, plots) to experiments/. Experiments 1-5 use the thesis's settings (`--preset
-# thesis`), experiments 6-9 the default `fast` preset with 3 seeds per robot; an interrupted script run
+# thesis`), experiments 6-11 the default `fast` preset with 3 seeds per robot; an interrupted script run
 # again resumes each run from its last checkpoint.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 case "${1:-all}" in
-  [1-9]|10|all|quantize) ;;
-  *) echo "usage: $0 1|2|3|4|5|6|7|8|9|10|all|quantize" >&2; exit 2 ;;
+  [1-9]|10|11|all|quantize) ;;
+  *) echo "usage: $0 1|2|3|4|5|6|7|8|9|10|11|all|quantize" >&2; exit 2 ;;
 esac
 cargo build --release -q -p snake-tools
 snake=target/release/snake
@@ -45,6 +45,14 @@ evaluate() { # NAME OUT ARGS...: K episodes of a shipped policy, float and quant
       continue
     fi
     "$snake" eval --policy "experiments/$name/policy.$form" --out "experiments/$name/$out-$form" "$@"
+  done
+}
+
+modular() { # NAME ARGS...: a modular actor on the mix 5, 7, 9, 11, evaluated on 5 to 13 modules
+  local name=$1; shift
+  train fast "$name" --actor modular --mix 5,7,9,11 --steps 600000 "$@"
+  for n in 5 6 7 8 9 10 11 12 13; do
+    evaluate "$name" "eval-n$n" --modules "$n" --randomise 1 --episodes 20
   done
 }
 
@@ -129,13 +137,6 @@ case "${1:-all}" in
     # which left seeds 1 and 3 stuck; modular-lost-sS: with 0 or 1 lost node (a passive link) per
     # episode in the mix, evaluated with them too. Shipped: modular-s1, modular-s2, modular-s3,
     # modular-ou01-s2 and modular-lost-s1, -s2, -s3 (docs/reconfiguration.md).
-    modular() { # NAME ARGS...
-      local name=$1; shift
-      train fast "$name" --actor modular --mix 5,7,9,11 --steps 600000 "$@"
-      for n in 5 6 7 8 9 10 11 12 13; do
-        evaluate "$name" "eval-n$n" --modules "$n" --randomise 1 --episodes 20
-      done
-    }
     for seed in 1 2 3; do
       modular "modular-s$seed" --seed "$seed"
       modular "modular-ou01-s$seed" --seed "$seed" --config experiments/modular-ou01.json
@@ -143,6 +144,22 @@ case "${1:-all}" in
       for n in 5 6 7 8 9 10 11 12 13; do
         evaluate "modular-lost-s$seed" "eval-n$n-lost-1" --modules "$n" --faults lost:1 --randomise 1 --episodes 20
       done
+    done
+    ;;&
+  11|all)
+    # Issue 15, point 5, again with the modular actor: faults drawn at random in every training
+    # episode of the mix (0-3 yaw joints, each stuck within ±30 deg or unpowered), evaluated on
+    # experiment 7's unseen draws (seeds 1000-1019, 9 modules) and on the thesis's defective robot
+    # (11 modules), and fault-free on 9. The modular actor trained without faults (modular-s3) and
+    # with lost nodes (modular-lost-s3) on the same draws are the baselines.
+    for name in modular-s3 modular-lost-s3; do
+      evaluate "$name" eval-random-faults --modules 9 --faults random --randomise 1 --episodes 20 --seed 1000
+    done
+    for seed in 1 2 3; do
+      train fast "modular-faults-s$seed" --actor modular --mix 5,7,9,11 --steps 600000 --seed "$seed" --faults random
+      evaluate "modular-faults-s$seed" eval-n9 --modules 9 --randomise 1 --episodes 20
+      evaluate "modular-faults-s$seed" eval-random-faults --modules 9 --faults random --randomise 1 --episodes 20 --seed 1000
+      evaluate "modular-faults-s$seed" eval-thesis-faults --modules 11 --faults thesis --randomise 1 --episodes 20
     done
     ;;
   quantize)
@@ -158,5 +175,6 @@ case "${1:-all}" in
     # The modular actors, on the lengths they trained on, as `snake train --actor modular` exports them.
     for name in modular-s1 modular-s2 modular-s3 modular-ou01-s2; do requantize "$name" --mix 5,7,9,11; done
     for s in 1 2 3; do requantize "modular-lost-s$s" --mix 5,7,9,11 --faults lost:1; done
+    for s in 1 2 3; do requantize "modular-faults-s$s" --mix 5,7,9,11 --faults random; done
     ;;
 esac
