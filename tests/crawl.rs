@@ -9,7 +9,7 @@ use snake_sil::{Sil, SilConfig};
 use snake_sim::gait::GaitDriver;
 use snake_sim::run::run_gait;
 use snake_sim::{GroundModel, Sim};
-use snake_tests::assert_safe;
+use snake_tests::{assert_no_faults, assert_safe};
 
 #[test]
 fn nine_modules_crawl_against_the_firmware() {
@@ -28,8 +28,8 @@ fn nine_modules_crawl_against_the_firmware() {
         report.robot.max_latency_s * 1e3,
     );
     assert_eq!(report.stats.late, 0, "every node answered every sensor frame in time");
+    assert_no_faults(&sil);
     for n in sil.nodes() {
-        assert!(n.joint(Axis::Yaw).faults().is_empty() && n.joint(Axis::Pitch).faults().is_empty());
         assert_eq!(n.counters().rejected, 0);
     }
     assert_safe(&sil);
@@ -52,9 +52,7 @@ fn the_ground_models_agree_under_the_firmware() {
             cfg.spec.ground = ground;
             let mut sil = Sil::new(cfg).unwrap();
             let report = sil.run(20.0, |_| {}).unwrap();
-            for n in sil.nodes() {
-                assert!(n.joint(Axis::Yaw).faults().is_empty() && n.joint(Axis::Pitch).faults().is_empty());
-            }
+            assert_no_faults(&sil);
             report.summary
         });
         let (distance, energy) = (fast.distance / wheels.distance, fast.energy / wheels.energy);
@@ -110,13 +108,6 @@ fn the_shipped_policy_crawls_through_the_firmware() {
     assert!((s.energy / 265.7 - 1.0).abs() < 0.2, "energy within 20 % of the environment's: {s}");
     assert_eq!(report.stats.late, 0);
     assert!(sil.brain().observed().fallbacks <= 1);
-    for n in sil.nodes() {
-        assert!(
-            n.joint(Axis::Yaw).faults().is_empty(),
-            "module {}: {:?}",
-            n.id().get(),
-            n.joint(Axis::Yaw).faults()
-        );
-    }
+    assert_no_faults(&sil);
     assert_safe(&sil);
 }

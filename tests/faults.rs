@@ -160,14 +160,7 @@ fn joints_the_start_stalls_are_taken_back_and_the_robot_crawls_on() {
     let report = sil.run(8.0, |_| {}).unwrap();
     let observed = sil.brain().observed();
     assert_eq!(observed.stall_clears as usize, stalled.len(), "modules {stalled:?}");
-    for n in sil.nodes() {
-        assert!(
-            n.joint(Axis::Yaw).faults().is_empty(),
-            "module {}: {:?}",
-            n.id().get(),
-            n.joint(Axis::Yaw).faults()
-        );
-    }
+    snake_tests::assert_no_faults(&sil);
     // 9 s in all; the unstalled start sweep's robots do about 0.23 m/s.
     println!(
         "modules {stalled:?} stalled, taken back; {:.3} m in 8 s after the first second",

@@ -27,8 +27,8 @@ fn reaches(name: &str, seconds: f64) {
     assert_eq!(f.violations(&file, sil.sim().spec()), Vec::<String>::new(), "{name}");
     assert_rests_as_predicted(&file, samples.last().unwrap());
     assert_eq!(sil.sim().clamped(), 0, "{name}: no torque command beyond the limit");
+    snake_tests::assert_no_faults(&sil);
     for n in sil.nodes() {
-        assert!(n.joint(Axis::Pitch).faults().is_empty() && n.joint(Axis::Yaw).faults().is_empty());
         assert_eq!(n.counters().rejected, 0, "{name}: every parameter and setpoint accepted");
     }
 }

@@ -14,7 +14,18 @@
 //! | `signed.rs`, `sessions.rs` | signed policies and authorised configuration |
 //! | `goldens.rs` | bit-exact logs and the golden bits the Cortex-M4 must reproduce |
 
+use snake_protocol::Axis;
 use snake_sil::Sil;
+
+/// No joint of any node has a fault latched.
+pub fn assert_no_faults(sil: &Sil) {
+    for n in sil.nodes() {
+        for axis in Axis::ALL {
+            let faults = n.joint(*axis).faults();
+            assert!(faults.is_empty(), "module {} {axis:?}: {faults:?}", n.id().get());
+        }
+    }
+}
 
 /// The robot's limits with the margins its own transients need (the built-in gait shows them too).
 pub fn assert_safe(sil: &Sil) {
