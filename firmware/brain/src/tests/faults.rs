@@ -18,8 +18,8 @@ fn commanded(b: &mut Brain, t: f32, axis: Axis) -> Vec<u8> {
 }
 
 /// Module `m`'s yaw state with `faults` latched.
-fn state(m: u8, faults: FaultSet) -> snake_protocol::ClassicFrame {
-    Message::JointState(JointState {
+fn yaw_state(m: u8, faults: FaultSet) -> JointState {
+    JointState {
         source: ModuleId::new(m).unwrap(),
         axis: Axis::Yaw,
         angle: Angle::ZERO,
@@ -27,8 +27,12 @@ fn state(m: u8, faults: FaultSet) -> snake_protocol::ClassicFrame {
         torque: Torque::ZERO,
         faults,
         limits: LimitSet::EMPTY,
-    })
-    .encode()
+    }
+}
+
+/// [`yaw_state`] as a frame.
+fn state(m: u8, faults: FaultSet) -> snake_protocol::ClassicFrame {
+    Message::JointState(yaw_state(m, faults)).encode()
 }
 
 #[test]
@@ -69,8 +73,8 @@ fn a_lost_node_is_not_commanded_until_it_speaks_again() {
 }
 
 /// A joint that latched Stuck alone while the serpenoid's start formed the wave is taken back once,
-/// `STALL_SETTLE_S` after the ramp; one that latched more stays off, and a stall the joint latches
-/// again after that stands.
+/// `STALL_SETTLE_S` after the ramp; one that latched more stays off, as does a stuck joint of the
+/// other axis, which the wave does not move, and a stall the joint latches again after that stands.
 #[test]
 fn joints_the_start_stalled_are_taken_back_once() {
     let mut b = Brain::new(crate::tests::config(MODULES));
@@ -92,6 +96,10 @@ fn joints_the_start_stalled_are_taken_back_once() {
         }
         for m in 1..MODULES {
             b.on_frame(&state(m, latched[usize::from(m)]));
+        }
+        if t > 0.305 {
+            let pitch = JointState { axis: Axis::Pitch, faults: stuck, ..yaw_state(1, FaultSet::EMPTY) };
+            b.on_frame(&Message::JointState(pitch).encode());
         }
         b.on_period(t);
         let msgs = drain(&mut b);
