@@ -1,8 +1,9 @@
 """Reads a `snake run --rerun` recording back with the Rerun Python SDK and checks it against the run:
 every module's transform and every joint's series over the whole run, one row per 20 ms, and each
-fault the robot bus carried (its candump log, decoded by `snake decode --function 1`) as a WARN event on
-that joint within 2 ms of its frame (the event is stamped at the end of the physics step that latched it,
-the frame when the bus delivered it).
+fault frame the robot bus carried (its candump log, decoded by `snake decode --function 1`) as an event on
+that joint within 2 ms of its frame: a WARN for a latch, an INFO for the clear of a joint the brain took
+back (the event is stamped at the end of the physics step that latched or cleared it, the frame when the
+bus delivered it).
 
 usage: rerun_check.py RUN.rrd FAULTS.txt MODULES SECONDS
 """

@@ -40,9 +40,13 @@ impl FirmwareWatch {
                 if now.0 != before.0 {
                     recorder.event(t, path(), Level::Info, format!("mode {:?}", now.0));
                 }
+                let module = ModuleId::at_index(j).map_or(0, ModuleId::get);
                 for fault in now.1.since(before.1).iter() {
-                    let module = ModuleId::at_index(j).map_or(0, ModuleId::get);
                     recorder.event(t, path(), Level::Warn, format!("module {module} {axis:?} {fault:?}"));
+                }
+                // The brain took the joint back (after a fall, or a stall at the start).
+                for fault in before.1.since(now.1).iter() {
+                    recorder.event(t, path(), Level::Info, format!("module {module} {axis:?} {fault:?} cleared"));
                 }
                 let engaged = now.2.bits() & !before.2.bits();
                 for limit in Limit::ALL.into_iter().filter(|l| engaged & 1 << *l as u8 != 0) {
