@@ -46,7 +46,12 @@ impl FirmwareWatch {
                 }
                 // The brain took the joint back (after a fall, or a stall at the start).
                 for fault in before.1.since(now.1).iter() {
-                    recorder.event(t, path(), Level::Info, format!("module {module} {axis:?} {fault:?} cleared"));
+                    recorder.event(
+                        t,
+                        path(),
+                        Level::Info,
+                        format!("module {module} {axis:?} {fault:?} cleared"),
+                    );
                 }
                 let engaged = now.2.bits() & !before.2.bits();
                 for limit in Limit::ALL.into_iter().filter(|l| engaged & 1 << *l as u8 != 0) {
