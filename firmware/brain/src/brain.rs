@@ -365,8 +365,11 @@ impl<const BLOB: usize> Brain<BLOB> {
         } else if matches!(self.stall_rearm, StallRearm::At(at) if t >= at) {
             self.stall_rearm = StallRearm::Done;
             // The gait's axis: the start's wave is all it moves.
-            let gait = self.lie.gait_axis().index();
-            let cleared = self.rearm([gait == 0, gait == 1], only_stuck);
+            let gait = match self.lie.gait_axis() {
+                snake_protocol::Axis::Yaw => AxisMask::YAW,
+                snake_protocol::Axis::Pitch => AxisMask::PITCH,
+            };
+            let cleared = self.rearm(gait, only_stuck);
             self.observed.stall_clears = self.observed.stall_clears.saturating_add(cleared);
         }
         self.send(Message::Sync(Sync { counter: self.period as u8 }));
@@ -502,7 +505,7 @@ impl<const BLOB: usize> Brain<BLOB> {
     /// joints back into the gait and the straight hold. Over-speed in a fall is the world's doing; a
     /// joint that latched anything more (stuck, unpowered) stays off.
     fn rearm_after_fall(&mut self) {
-        let cleared = self.rearm([true; 2], only_overspeed);
+        let cleared = self.rearm(AxisMask::BOTH, only_overspeed);
         if cleared > 0 {
             self.observed.fall_clears = self.observed.fall_clears.saturating_add(cleared);
             self.hold_straight();
@@ -511,15 +514,15 @@ impl<const BLOB: usize> Brain<BLOB> {
         }
     }
 
-    /// Clears the faults of every joint axis among `axes` (yaw, pitch) whose latched set is
-    /// `latched`'s, on the nodes and in its view; returns how many.
-    fn rearm(&mut self, axes: [bool; 2], latched: fn(FaultSet) -> bool) -> u32 {
+    /// Clears the faults of every joint axis in `axes` whose latched set is `latched`'s, on the
+    /// nodes and in its view; returns how many.
+    fn rearm(&mut self, axes: AxisMask, latched: fn(FaultSet) -> bool) -> u32 {
         let mut cleared = 0;
         for (j, m) in self.modules().enumerate() {
             let Some(view) = self.joints.get_mut(j) else { continue };
             let mut taken = [false; 2];
-            for ((f, taken), asked) in view.faults.iter_mut().zip(&mut taken).zip(axes) {
-                if asked && latched(*f) {
+            for ((f, taken), axis) in view.faults.iter_mut().zip(&mut taken).zip(snake_protocol::Axis::ALL) {
+                if axes.contains(*axis) && latched(*f) {
                     // The node's next state confirms it; until then the joint takes commands again.
                     *f = FaultSet::EMPTY;
                     *taken = true;
