@@ -69,6 +69,14 @@ impl Fault {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub struct FaultSet(u16);
 
+impl FromIterator<Fault> for FaultSet {
+    fn from_iter<I: IntoIterator<Item = Fault>>(faults: I) -> Self {
+        let mut set = Self::EMPTY;
+        faults.into_iter().for_each(|f| set.insert(f));
+        set
+    }
+}
+
 impl FaultSet {
     /// No fault.
     pub const EMPTY: Self = Self(0);
@@ -203,6 +211,7 @@ mod tests {
         newer.insert(Fault::OverSpeed);
         assert_eq!(newer.since(s).iter().collect::<heapless::Vec<_, 4>>(), [Fault::OverSpeed]);
         assert_eq!(FaultSet::from_bits(1 << 10), None);
+        assert_eq!([Fault::CommandTimeout, Fault::Stuck, Fault::Stuck].into_iter().collect::<FaultSet>(), s);
     }
 
     #[test]

@@ -30,11 +30,7 @@ fn fixed16<U: units::Unit + core::fmt::Debug + 'static>() -> impl Strategy<Value
 }
 
 fn faults() -> impl Strategy<Value = FaultSet> {
-    proptest::collection::vec(pick(&Fault::ALL), 0..4).prop_map(|fs| {
-        let mut set = FaultSet::EMPTY;
-        fs.into_iter().for_each(|f| set.insert(f));
-        set
-    })
+    proptest::collection::vec(pick(&Fault::ALL), 0..4).prop_map(FaultSet::from_iter)
 }
 
 fn finite() -> impl Strategy<Value = f32> {

@@ -2,7 +2,8 @@
 //! brain loads.
 //!
 //! Layout: the postcard encoding of `(magic, version, N, [layer; 3])`, N being [`SHARED`] for an
-//! actor of any length (shared across joints, [`Shape::Shared`]), each layer as
+//! actor of any length (shared across joints, [`Shape::Shared`], its window told by the first
+//! layer's width), each layer as
 //! [`Layer`] (widths, weight bytes, biases, requantisation scales), followed by the CRC-32 of those
 //! bytes, little-endian (the protocol's CRC, the one the segmented transfer also checks). Loading
 //! checks, in order: the magic, the version, the CRC, the encoding (no trailing bytes) ([`decode`]),
@@ -12,6 +13,7 @@ use serde::{Deserialize, Serialize};
 use snake_protocol::transfer::crc32;
 
 use crate::layer::Layer;
+use crate::modular::Window;
 use crate::policy::{LAYERS, Policy, Shape};
 
 /// First bytes of every blob.
@@ -110,7 +112,11 @@ impl<'w> Policy<'w> {
     pub fn load(blob: &[u8], modules: u8, store: &'w mut [i16]) -> Result<Self, BlobError> {
         let (n, layers) = decode(blob)?;
         if n == SHARED {
-            return Policy::new(modules, Shape::Shared, &layers, store);
+            // The first layer's width says which window it reads: a blob has no field for it, so
+            // the blobs written before the fault-aware window load as they did.
+            let [first, ..] = &layers;
+            let window = Window::for_inputs(usize::from(first.inputs)).ok_or(BlobError::BadShape)?;
+            return Policy::new(modules, Shape::Shared(window), &layers, store);
         }
         let policy = Policy::new(n, Shape::Dense, &layers, store)?;
         if n != modules {

@@ -11,7 +11,9 @@
 //! 1. presence: 1 for a joint of the robot, 0 for padding;
 //! 2. place along the body: -1 at the head end, +1 at the tail end ((2j + 1) / (N - 1) - 1);
 //! 3. the joint's angle, 4. speed, 5. previous torque (the flat observation's, [`crate::obs`]);
-//! 6. to 8. `v_x`, `v_y` and `p_y` where the joint is: the mean of its two modules'.
+//! 6. to 8. `v_x`, `v_y` and `p_y` where the joint is: the mean of its two modules';
+//! 9. in the fault-aware observation ([`Window::FAULTS`]) only, the joint's fault flag: 1 for a
+//!    joint the brain no longer drives (a latched fault, or a lost node's), else 0.
 //!
 //! Then [`BODY`] values: the mean `v_x`, `v_y` and `p_y` of all modules.
 //!
@@ -29,8 +31,37 @@ pub const ROW: usize = 8;
 pub const BODY: usize = 3;
 /// Rows on each side of a joint that its network reads.
 pub const REACH: usize = 2;
-/// The longest modular observation: a row per joint of the longest snake, and the body's values.
-pub const MAX_MODULAR: usize = MAX_ACTIONS * ROW + BODY;
+/// Values per joint row of the fault-aware observation: [`ROW`] and the fault flag.
+pub const FAULT_ROW: usize = ROW + 1;
+/// The longest modular observation: a fault-aware row per joint of the longest snake, and the
+/// body's values.
+pub const MAX_MODULAR: usize = MAX_ACTIONS * FAULT_ROW + BODY;
+
+/// The yaw joints the brain no longer drives, bit `j` for joint `j` (module `j + 1`): what the
+/// fault-aware observation flags.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Flagged(pub u16);
+
+impl Flagged {
+    /// None flagged.
+    pub const NONE: Self = Self(0);
+
+    /// Whether joint `j` is flagged.
+    pub const fn contains(self, j: usize) -> bool {
+        j < 16 && self.0 >> j & 1 == 1
+    }
+
+    /// `self` with joint `j` flagged (past the 16th, unchanged).
+    pub const fn with(self, j: usize) -> Self {
+        if j < 16 { Self(self.0 | 1 << j) } else { self }
+    }
+}
+
+impl FromIterator<usize> for Flagged {
+    fn from_iter<I: IntoIterator<Item = usize>>(joints: I) -> Self {
+        joints.into_iter().fold(Self::NONE, Self::with)
+    }
+}
 
 /// The shape of a modular observation as a network reads it: rows of `row` values, then `body`
 /// values; each joint's input is the rows within `reach` of its own, then the body's.
@@ -47,6 +78,16 @@ pub struct Window {
 impl Window {
     /// This crate's observation.
     pub const SNAKE: Self = Self { row: ROW, reach: REACH, body: BODY };
+    /// This crate's observation with each joint's fault flag.
+    pub const FAULTS: Self = Self { row: FAULT_ROW, reach: REACH, body: BODY };
+    /// The windows a shared policy can read.
+    pub const SHARED: [Self; 2] = [Self::SNAKE, Self::FAULTS];
+
+    /// The shared window a network of `inputs` inputs reads, if any does: a blob tells its window
+    /// by its first layer's width alone.
+    pub fn for_inputs(inputs: usize) -> Option<Self> {
+        Self::SHARED.into_iter().find(|w| w.inputs() == inputs)
+    }
 
     /// One joint's inputs: `2 reach + 1` rows and the body's values.
     pub const fn inputs(self) -> usize {
@@ -139,9 +180,17 @@ pub type Modular<T> = heapless::Vec<T, MAX_MODULAR>;
 
 /// The modular observation of `layout`'s robot from its flat observation (6N-3 values in layout
 /// order), padded with absent rows to `rows` rows (at least the N-1 joints; more than
-/// [`MAX_ACTIONS`] are not padded). A flat observation of another length gives `None`.
-pub fn observe<T: Sample>(layout: Layout, flat: &[T], rows: usize) -> Option<Modular<T>> {
-    if flat.len() != layout.observation_len() {
+/// [`MAX_ACTIONS`] are not padded), with rows of `window`'s width: [`Window::FAULTS`] appends
+/// each joint's flag from `flagged`, [`Window::SNAKE`] ignores it. A flat observation of another
+/// length, or a window of neither width, gives `None`.
+pub fn observe<T: Sample>(
+    window: Window,
+    layout: Layout,
+    flat: &[T],
+    flagged: Flagged,
+    rows: usize,
+) -> Option<Modular<T>> {
+    if flat.len() != layout.observation_len() || !Window::SHARED.contains(&window) {
         return None;
     }
     let (n, joints) = (usize::from(layout.modules()), layout.action_len());
@@ -155,10 +204,11 @@ pub fn observe<T: Sample>(layout: Layout, flat: &[T], rows: usize) -> Option<Mod
                 let s = signal(k);
                 T::mid(s.get(j).copied().unwrap_or_default(), s.get(j + 1).copied().unwrap_or_default())
             };
-            let row = [T::ONE, place, joint(0, j), joint(1, j), joint(2, j), at(0), at(1), at(2)];
-            out.extend_from_slice(&row).ok()?;
+            let flag = if flagged.contains(j) { T::ONE } else { T::default() };
+            let row = [T::ONE, place, joint(0, j), joint(1, j), joint(2, j), at(0), at(1), at(2), flag];
+            out.extend_from_slice(row.get(..window.row)?).ok()?;
         } else {
-            out.extend_from_slice(&[T::default(); ROW]).ok()?;
+            out.extend_from_slice([T::default(); FAULT_ROW].get(..window.row)?).ok()?;
         }
     }
     for k in 0..BODY {
@@ -188,7 +238,7 @@ mod tests {
 
     #[test]
     fn rows_hold_each_joints_own_values_and_its_modules_means() {
-        let obs = observe(layout(5), &flat(5), 6).unwrap();
+        let obs = observe(Window::SNAKE, layout(5), &flat(5), Flagged::NONE, 6).unwrap();
         assert_eq!(obs.len(), 6 * ROW + BODY);
         let row = |j: usize| &obs[j * ROW..(j + 1) * ROW];
         // Joint 1 sits between modules 1 and 2 of 5; the place runs -0.75, -0.25, 0.25, 0.75.
@@ -198,13 +248,13 @@ mod tests {
         assert!(row(4).iter().chain(row(5)).all(|&v| v == 0.0), "padding");
         let body = &obs[6 * ROW..];
         [0.12, 0.22, 0.32].iter().zip(body).for_each(|(a, b)| assert!((a - b).abs() < 1e-6, "{body:?}"));
-        assert_eq!(observe(layout(5), &flat(6), 6), None);
+        assert_eq!(observe(Window::SNAKE, layout(5), &flat(6), Flagged::NONE, 6), None);
     }
 
     #[test]
     fn a_window_past_the_ends_reads_absent_rows() {
         let w = Window::SNAKE;
-        let obs = observe(layout(4), &flat(4), 3).unwrap();
+        let obs = observe(Window::SNAKE, layout(4), &flat(4), Flagged::NONE, 3).unwrap();
         assert_eq!(w.rows(obs.len()), Some(3));
         let mut input = [9.0f32; Window::SNAKE.inputs()];
         w.gather(&obs, 0, &mut input);
@@ -214,19 +264,49 @@ mod tests {
         w.gather(&obs, 2, &mut input);
         assert_eq!(&input[..3 * ROW], &obs[..3 * ROW]);
         assert!(input[3 * ROW..5 * ROW].iter().all(|&v| v == 0.0));
-        assert!(w.present(&obs, 2) && !w.present(&observe(layout(4), &flat(4), 5).unwrap(), 3));
+        assert!(
+            w.present(&obs, 2)
+                && !w.present(&observe(Window::SNAKE, layout(4), &flat(4), Flagged::NONE, 5).unwrap(), 3)
+        );
         assert_eq!(w.rows(obs.len() + 1), None);
     }
 
     #[test]
     fn the_brains_integers_see_the_trainers_floats() {
-        for n in [4u8, 7, 13] {
+        let flagged = Flagged(0b101);
+        for (n, w) in [(4u8, Window::SNAKE), (7, Window::FAULTS), (13, Window::FAULTS)] {
             let float = flat(n);
             let q15: Vec<i16> = float.iter().map(|&x| (x * 32768.0).round() as i16).collect();
-            let (a, b) = (observe(layout(n), &float, 0).unwrap(), observe(layout(n), &q15, 0).unwrap());
+            let (a, b) = (
+                observe(w, layout(n), &float, flagged, 0).unwrap(),
+                observe(w, layout(n), &q15, flagged, 0).unwrap(),
+            );
             for (x, q) in a.iter().zip(&b) {
                 assert!((f64::from(*x) * 32768.0 - f64::from(*q)).abs() <= 1.5, "{n}: {x} {q}");
             }
         }
+    }
+
+    #[test]
+    fn the_fault_aware_rows_end_in_the_flag() {
+        let (plain, flagged) = (Flagged::NONE, [1usize, 3].into_iter().collect::<Flagged>());
+        assert_eq!(flagged, Flagged(0b1010));
+        let snake = observe(Window::SNAKE, layout(5), &flat(5), flagged, 6).unwrap();
+        let faults = observe(Window::FAULTS, layout(5), &flat(5), flagged, 6).unwrap();
+        assert_eq!(faults.len(), 6 * FAULT_ROW + BODY);
+        for r in 0..6 {
+            let row = &faults[r * FAULT_ROW..(r + 1) * FAULT_ROW];
+            assert_eq!(&row[..ROW], &snake[r * ROW..(r + 1) * ROW], "the same values before the flag");
+            assert_eq!(row[ROW], if r == 1 || r == 3 { 1.0 } else { 0.0 }, "row {r}");
+        }
+        assert_eq!(&faults[6 * FAULT_ROW..], &snake[6 * ROW..]);
+        let unflagged = observe(Window::FAULTS, layout(5), &flat(5), plain, 6).unwrap();
+        assert!(unflagged.iter().skip(ROW).step_by(FAULT_ROW).all(|&f| f == 0.0));
+        let mut input = [9.0f32; Window::FAULTS.inputs()];
+        Window::FAULTS.gather(&faults, 1, &mut input);
+        assert_eq!(&input[FAULT_ROW..4 * FAULT_ROW], &faults[..3 * FAULT_ROW]);
+        let odd = Window { row: 7, ..Window::SNAKE };
+        assert_eq!(observe(odd, layout(5), &flat(5), plain, 6), None);
+        assert!(!Flagged::NONE.with(20).contains(20));
     }
 }

@@ -6,7 +6,7 @@
 use crate::blob::BlobError;
 use crate::kernel::{Kernel, Portable};
 use crate::layer::{Activation, Dense, Layer, MAX_HIDDEN, stride};
-use crate::modular::{self, Window};
+use crate::modular::{self, Flagged, Window};
 use crate::obs::{Layout, MAX_ACTIONS, MAX_OBSERVATION};
 
 /// Layers of the actor: two hidden and the output.
@@ -57,9 +57,9 @@ impl Default for Scratch {
 pub enum Shape {
     /// The whole observation (6N-3) to every action (N-1): the thesis's actor, for one N.
     Dense,
-    /// One joint's [`Window::SNAKE`] of the modular observation to that joint's action, run once per
-    /// joint: one network for any N.
-    Shared,
+    /// One joint's window of the modular observation ([`Window::SNAKE`], or [`Window::FAULTS`] with
+    /// the joints' fault flags) to that joint's action, run once per joint: one network for any N.
+    Shared(Window),
 }
 
 impl Shape {
@@ -67,7 +67,7 @@ impl Shape {
     const fn widths(self, layout: Layout) -> (usize, usize) {
         match self {
             Shape::Dense => (layout.observation_len(), layout.action_len()),
-            Shape::Shared => (Window::SNAKE.inputs(), 1),
+            Shape::Shared(window) => (window.inputs(), 1),
         }
     }
 }
@@ -129,7 +129,7 @@ impl<'w> Policy<'w> {
             self.layers.iter().map(|l| core::mem::replace(&mut inputs, l.outputs()) * l.outputs()).sum();
         match self.shape {
             Shape::Dense => network,
-            Shape::Shared => network * self.layout.action_len(),
+            Shape::Shared(_) => network * self.layout.action_len(),
         }
     }
 
@@ -141,15 +141,28 @@ impl<'w> Policy<'w> {
     /// The actions for a Q15 observation (from [`Layout::observe`]), with the portable kernel. A
     /// dense actor takes its own N's observation; a shared one any N's (its length, 6N-3, says N):
     /// the brain runs it on whatever chain it finds, on the same weights.
+    /// No joint is flagged: [`Policy::act_flagged`] says which are.
     pub fn act(&self, observation: &[i16], scratch: &mut Scratch) -> Result<Actions, ObservationLength> {
-        self.act_with(&Portable, observation, scratch)
+        self.act_with(&Portable, observation, Flagged::NONE, scratch)
     }
 
-    /// [`Policy::act`] with a port's own multiply-accumulate kernel.
+    /// [`Policy::act`] with the joints the brain no longer drives, which a shared actor over
+    /// [`Window::FAULTS`] reads (the others ignore them).
+    pub fn act_flagged(
+        &self,
+        observation: &[i16],
+        flagged: Flagged,
+        scratch: &mut Scratch,
+    ) -> Result<Actions, ObservationLength> {
+        self.act_with(&Portable, observation, flagged, scratch)
+    }
+
+    /// [`Policy::act_flagged`] with a port's own multiply-accumulate kernel.
     pub fn act_with(
         &self,
         kernel: &impl Kernel,
         observation: &[i16],
+        flagged: Flagged,
         scratch: &mut Scratch,
     ) -> Result<Actions, ObservationLength> {
         match self.shape {
@@ -157,15 +170,17 @@ impl<'w> Policy<'w> {
                 Ok(self.network(kernel, observation, scratch).iter().copied().collect())
             }
             Shape::Dense => Err(ObservationLength),
-            Shape::Shared => {
+            Shape::Shared(window) => {
                 let layout = Layout::for_observation_len(observation.len()).ok_or(ObservationLength)?;
                 // Rows past the robot's last joint read as absent either way: no padding is needed.
-                let rows = modular::observe(layout, observation, 0).ok_or(ObservationLength)?;
-                let mut window = [0; Window::SNAKE.inputs()];
+                let rows =
+                    modular::observe(window, layout, observation, flagged, 0).ok_or(ObservationLength)?;
+                let mut inputs = [0; Window::FAULTS.inputs()];
+                let inputs = inputs.get_mut(..window.inputs()).ok_or(ObservationLength)?;
                 let mut actions = Actions::new();
                 for joint in 0..layout.action_len() {
-                    Window::SNAKE.gather(&rows, joint, &mut window);
-                    let action = self.network(kernel, &window, scratch).first().copied().unwrap_or(0);
+                    window.gather(&rows, joint, inputs);
+                    let action = self.network(kernel, inputs, scratch).first().copied().unwrap_or(0);
                     actions.push(action).map_err(|_| ObservationLength)?;
                 }
                 Ok(actions)

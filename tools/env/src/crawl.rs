@@ -6,6 +6,7 @@ use rand_chacha::ChaCha8Rng;
 use rapier3d::math::Vector;
 use serde::{Deserialize, Serialize};
 use snake_joint::{JointConfig, Limits};
+use snake_policy::modular::Flagged;
 use snake_policy::{Layout, Signal};
 
 use snake_sim::gait::Pd;
@@ -184,6 +185,8 @@ pub struct SnakeEnv {
     sensed: Vec<(f32, f32)>,
     /// Per joint: a lost node's (`faults::lost_node`), observed as 0.
     lost: Vec<bool>,
+    /// The yaw joints stuck or unpowered this episode: those the brain stops driving.
+    flagged: Flagged,
     /// True yaw angles at the previous step and the mean yaw speeds over it, for A_p.
     angles: Vec<f32>,
     speeds: Vec<f32>,
@@ -229,6 +232,7 @@ impl SnakeEnv {
             substeps: substeps as u32,
             sensed: vec![(0.0, 0.0); joints],
             lost: vec![false; joints],
+            flagged: Flagged::NONE,
             angles: vec![0.0; joints],
             speeds: vec![0.0; joints],
             torques: vec![0.0; joints],
@@ -245,6 +249,12 @@ impl SnakeEnv {
     /// The observation layout.
     pub fn layout(&self) -> Layout {
         self.layout
+    }
+
+    /// The yaw joints the brain would no longer drive this episode: each stuck or unpowered one,
+    /// flagged from the start (the firmware flags it within 300 ms, docs/faults.md).
+    pub fn flagged(&self) -> Flagged {
+        self.flagged
     }
 
     /// The configuration.
@@ -286,6 +296,7 @@ impl SnakeEnv {
             .map(|m| spec.faults.iter().any(|f| matches!(f, FaultSpec::Stuck { module, axis, .. } if *module == m && axis.index() == 0)))
             .collect();
         self.lost = (1..=joints).map(|m| crate::faults::is_lost(&spec.faults, m)).collect();
+        self.flagged = crate::faults::flagged(&spec.faults, joints);
         let mut angles = vec![[0.0f32; 2]; joints];
         let mut speeds = vec![0.0f32; joints];
         if randomised {

@@ -3,6 +3,7 @@
 
 use rand::Rng;
 use serde::{Deserialize, Serialize};
+use snake_policy::modular::Flagged;
 use snake_protocol::Axis;
 
 use snake_sim::FaultSpec;
@@ -112,6 +113,21 @@ pub fn is_lost(faults: &[FaultSpec], module: usize) -> bool {
     never_read && unpowered
 }
 
+/// The yaw joints of modules 1..=`joints` that `faults` leave stuck or unpowered (bit `j` for
+/// module `j + 1`): the joints the firmware latches and the brain stops driving.
+pub fn flagged(faults: &[FaultSpec], joints: usize) -> Flagged {
+    faults
+        .iter()
+        .filter_map(|f| match f {
+            FaultSpec::Stuck { module, axis: Axis::Yaw, .. }
+            | FaultSpec::Unpowered { module, axis: Axis::Yaw } => {
+                module.checked_sub(1).filter(|&j| j < joints)
+            }
+            _ => None,
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use rand::SeedableRng;
@@ -162,6 +178,20 @@ mod tests {
         let mut rng = ChaCha8Rng::seed_from_u64(1);
         let faults = RandomFaults { max_faults: 5, ..RandomFaults::default() };
         assert!((0..200).all(|_| faults.draw(&mut rng, 2).len() <= 2));
+    }
+
+    #[test]
+    fn stuck_unpowered_and_lost_yaw_joints_are_flagged_and_nothing_else() {
+        let mut faults = vec![
+            FaultSpec::Stuck { module: 2, axis: Axis::Yaw, angle_deg: 10.0, tolerance_deg: 0.05 },
+            FaultSpec::Unpowered { module: 5, axis: Axis::Yaw },
+            FaultSpec::Unpowered { module: 3, axis: Axis::Pitch },
+            FaultSpec::EncoderDropout { module: 4, axis: Axis::Yaw, probability: 0.5 },
+            FaultSpec::Unpowered { module: 9, axis: Axis::Yaw },
+        ];
+        faults.extend(lost_node(7));
+        assert_eq!(flagged(&faults, 8), Flagged(0b0101_0010), "modules 2, 5 and 7 of 8 joints");
+        assert_eq!(flagged(&[], 8), Flagged::NONE);
     }
 
     #[test]

@@ -4,26 +4,32 @@
 //! dropped.
 
 use snake_policy::MAX_ACTIONS;
-use snake_policy::modular::{BODY, ROW, observe};
+use snake_policy::modular::{Window, observe};
 
 use crate::{EnvError, Episode, SnakeEnv};
 
-/// A [`SnakeEnv`] whose observation is padded to `rows` joint rows.
+/// A [`SnakeEnv`] whose observation is padded to `rows` joint rows of `window`'s width.
 pub struct ModularEnv {
     env: SnakeEnv,
     rows: usize,
+    window: Window,
 }
 
 impl ModularEnv {
-    /// `env` padded to `rows` rows, which must hold its joints and be at most [`MAX_ACTIONS`].
-    pub fn new(env: SnakeEnv, rows: usize) -> Result<Self, EnvError> {
+    /// `env` padded to `rows` rows, which must hold its joints and be at most [`MAX_ACTIONS`], of
+    /// `window`'s (one of [`Window::SHARED`]: [`Window::FAULTS`] adds the joints' fault flags,
+    /// [`SnakeEnv::flagged`]).
+    pub fn new(env: SnakeEnv, rows: usize, window: Window) -> Result<Self, EnvError> {
         let joints = env.layout().action_len();
         if rows < joints || rows > MAX_ACTIONS {
             return Err(EnvError(format!(
                 "{rows} modular rows for {joints} joints: need {joints}..={MAX_ACTIONS}"
             )));
         }
-        Ok(Self { env, rows })
+        if !Window::SHARED.contains(&window) {
+            return Err(EnvError(format!("{window:?}: the modular observation has {:?}", Window::SHARED)));
+        }
+        Ok(Self { env, rows, window })
     }
 
     pub fn env(&self) -> &SnakeEnv {
@@ -32,7 +38,9 @@ impl ModularEnv {
 
     fn modular(&self, flat: &[f32]) -> Vec<f32> {
         // The flat observation is the environment's own layout's and `rows` was checked against it.
-        observe(self.env.layout(), flat, self.rows).map(|m| m.to_vec()).unwrap_or_default()
+        observe(self.window, self.env.layout(), flat, self.env.flagged(), self.rows)
+            .map(|m| m.to_vec())
+            .unwrap_or_default()
     }
 }
 
@@ -40,7 +48,7 @@ impl snake_rl::Env for ModularEnv {
     type Episode = Episode;
 
     fn observation_len(&self) -> usize {
-        self.rows * ROW + BODY
+        self.rows * self.window.row + self.window.body
     }
 
     fn action_len(&self) -> usize {
@@ -67,14 +75,16 @@ impl snake_rl::Env for ModularEnv {
 mod tests {
     use snake_rl::Env;
 
+    use snake_policy::modular::{BODY, FAULT_ROW, ROW};
+
     use super::*;
-    use crate::Task;
+    use crate::{RandomFaults, Task};
 
     #[test]
     fn robots_of_several_lengths_share_one_padded_size() {
         let env = |modules| {
             let task = Task { modules, episode_seconds: 1.0, ..Task::default() };
-            ModularEnv::new(SnakeEnv::new(task.config().unwrap()).unwrap(), 10).unwrap()
+            ModularEnv::new(SnakeEnv::new(task.config().unwrap()).unwrap(), 10, Window::SNAKE).unwrap()
         };
         let (mut five, mut eleven) = (env(5), env(11));
         assert_eq!(
@@ -88,6 +98,25 @@ mod tests {
         assert_eq!(step.observation.len(), obs.len());
         assert!(eleven.reset(3).iter().step_by(ROW).take(10).all(|&p| p == 1.0));
         let task = Task { modules: 13, ..Task::default() };
-        assert!(ModularEnv::new(SnakeEnv::new(task.config().unwrap()).unwrap(), 10).is_err());
+        assert!(ModularEnv::new(SnakeEnv::new(task.config().unwrap()).unwrap(), 10, Window::SNAKE).is_err());
+    }
+
+    #[test]
+    fn the_fault_aware_rows_flag_the_episodes_faulty_joints() {
+        let task = Task { modules: 9, episode_seconds: 1.0, ..Task::default() };
+        let mut config = task.config().unwrap();
+        config.random_faults = Some(RandomFaults { max_faults: 3, ..RandomFaults::default() });
+        let mut env = ModularEnv::new(SnakeEnv::new(config).unwrap(), 10, Window::FAULTS).unwrap();
+        assert_eq!(env.observation_len(), 10 * FAULT_ROW + BODY);
+        let mut seen = 0;
+        for seed in 0..8 {
+            let obs = env.reset(seed);
+            let flagged = env.env().flagged();
+            let flags: Vec<bool> = (0..10).map(|r| obs[r * FAULT_ROW + ROW] == 1.0).collect();
+            assert_eq!(flags, (0..10).map(|j| flagged.contains(j)).collect::<Vec<_>>(), "seed {seed}");
+            assert_eq!(flagged.0.count_ones() as usize, env.episode().faults.len(), "seed {seed}");
+            seen += flagged.0.count_ones();
+        }
+        assert!(seen > 0, "some draws have faults");
     }
 }

@@ -30,6 +30,10 @@ pub struct Args {
     /// (i mod K)-th (default: --modules alone).
     #[arg(long, value_delimiter = ',', value_parser = clap::value_parser!(u8))]
     mix: Vec<u8>,
+    /// A modular actor that also reads each joint's fault flag: whether the brain still drives it
+    /// (`snake_policy::modular::Window::FAULTS`), as the brain feeds it.
+    #[arg(long)]
+    fault_flags: bool,
     /// The run's transitions, summed over the environments; a resumed run trains up to it.
     #[arg(long, default_value_t = 100_000)]
     steps: u64,
@@ -115,7 +119,7 @@ fn config(args: &Args) -> Result<Config, String> {
     if args.actor == ActorName::Modular {
         match &mut config.algorithm {
             Algorithm::Td3(td3) => {
-                td3.actor = ActorShape::Shared(Window::SNAKE);
+                td3.actor = ActorShape::Shared(window(args));
                 if args.config.is_none() {
                     td3.exploration = MODULAR_EXPLORATION;
                 }
@@ -132,8 +136,16 @@ fn config(args: &Args) -> Result<Config, String> {
 /// gaits differ along the body only as much as the noise makes them (docs/reconfiguration.md).
 const MODULAR_EXPLORATION: NoiseConfig = NoiseConfig::OrnsteinUhlenbeck { sigma: 0.3, theta: 0.15, dt: 0.01 };
 
+/// The modular actor's window: with the fault flags if asked for.
+fn window(args: &Args) -> Window {
+    if args.fault_flags { Window::FAULTS } else { Window::SNAKE }
+}
+
 /// The lengths of `--mix`, or the task's alone.
 fn mix(args: &Args, task: &Task) -> Result<Vec<u8>, String> {
+    if args.fault_flags && args.actor == ActorName::Dense {
+        return Err("--fault-flags are read by the modular actor: it needs --actor modular".into());
+    }
     match (args.actor, args.mix.is_empty()) {
         (ActorName::Dense, false) => {
             Err("--mix trains several lengths at once: it needs --actor modular".into())
@@ -148,8 +160,14 @@ fn mix(args: &Args, task: &Task) -> Result<Vec<u8>, String> {
     }
 }
 
-/// `count` environments of the lengths of `lengths` in turn, padded to the longest.
-fn modular_envs(task: &Task, lengths: &[u8], count: usize) -> Result<Vec<ModularEnv>, String> {
+/// `count` environments of the lengths of `lengths` in turn, padded to the longest, observed through
+/// `window`.
+fn modular_envs(
+    task: &Task,
+    lengths: &[u8],
+    count: usize,
+    window: Window,
+) -> Result<Vec<ModularEnv>, String> {
     let rows = usize::from(lengths.iter().copied().max().unwrap_or(task.modules)).saturating_sub(1);
     task.mix(lengths)
         .iter()
@@ -158,7 +176,7 @@ fn modular_envs(task: &Task, lengths: &[u8], count: usize) -> Result<Vec<Modular
         .map(|task| {
             let config = task.config()?;
             let env = SnakeEnv::new(config).map_err(|e| e.to_string())?;
-            ModularEnv::new(env, rows).map_err(|e| e.to_string())
+            ModularEnv::new(env, rows, window).map_err(|e| e.to_string())
         })
         .collect()
 }
@@ -180,7 +198,7 @@ pub fn exec(args: &Args) -> Result<(), crate::error::Error> {
             Ok(finish(args, &trainer, &report)?)
         }
         ActorName::Modular => {
-            let trainer = train(args, modular_envs(&task, &lengths, count)?)?;
+            let trainer = train(args, modular_envs(&task, &lengths, count, window(args))?)?;
             // Calibrated and measured on every length it trained on.
             let report =
                 export(&trainer.policy(), &args.learning.task.mix(&lengths), &args.out, &args.key.signer()?)?;

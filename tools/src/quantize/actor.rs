@@ -3,9 +3,9 @@
 //! `l1.bias` [H1], `l2.*`, `l3.weight` [outputs, H2], `l3.bias` [outputs]; ReLU after l1 and l2, tanh
 //! after l3). A dense actor reads an N-module robot's whole observation (6N-3 inputs, N-1 outputs); a
 //! shared one reads one joint's window of the modular observation (`snake_policy::modular`, 43 inputs,
-//! 1 output) and runs once per joint on a robot of any length.
+//! or 48 with the joints' fault flags; 1 output) and runs once per joint on a robot of any length.
 
-use snake_policy::modular::{self, Window};
+use snake_policy::modular::{self, Flagged, Window};
 use snake_policy::{LAYERS, Layout};
 use snake_rl::{ActorShape, Layer, Mlp, Policy};
 
@@ -16,8 +16,8 @@ use super::rng::Rng;
 pub enum Input {
     /// The whole observation of this robot.
     Dense(Layout),
-    /// One joint's [`Window::SNAKE`], on any robot.
-    Shared,
+    /// One joint's window ([`Window::SHARED`]), on any robot.
+    Shared(Window),
 }
 
 /// A trained or random actor.
@@ -27,11 +27,15 @@ pub struct FloatActor {
     pub layers: [Layer; LAYERS],
 }
 
-/// Normalised observations of one robot, as `snake_env` gives them.
+/// A normalised observation, as `snake_env` gives it, with the joints flagged as it was made
+/// (`SnakeEnv::flagged`).
+pub type Seen = (Vec<f32>, Flagged);
+
+/// Normalised observations of one robot.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Observations {
     pub layout: Layout,
-    pub values: Vec<Vec<f32>>,
+    pub values: Vec<Seen>,
 }
 
 impl FloatActor {
@@ -40,7 +44,7 @@ impl FloatActor {
         let mut rng = Rng::new(seed);
         let (first, last) = match input {
             Input::Dense(layout) => (layout.observation_len(), layout.action_len()),
-            Input::Shared => (Window::SNAKE.inputs(), 1),
+            Input::Shared(window) => (window.inputs(), 1),
         };
         let widths = [first, hidden[0], hidden[1], last];
         let layers = std::array::from_fn(|l| {
@@ -54,16 +58,17 @@ impl FloatActor {
     }
 
     /// Reads a policy file (snake-rl's checks: dtypes, shapes that chain, the actor's shape) and
-    /// checks a dense actor's sizes against `layout`; a shared actor must read this crate's window.
+    /// checks a dense actor's sizes against `layout`; a shared actor must read one of this crate's
+    /// windows.
     pub fn from_safetensors(bytes: &[u8], layout: Layout) -> Result<Self, String> {
         let policy = Policy::from_safetensors(bytes).map_err(|e| e.to_string())?;
         let (inputs, outputs) = (policy.observation_len(), policy.action_len());
         let input = match policy.shape {
-            ActorShape::Shared(window) if window == Window::SNAKE => Input::Shared,
+            ActorShape::Shared(window) if Window::SHARED.contains(&window) => Input::Shared(window),
             ActorShape::Shared(window) => {
                 return Err(format!(
                     "a shared actor over windows {window:?}; the firmware reads {:?}",
-                    Window::SNAKE
+                    Window::SHARED
                 ));
             }
             ActorShape::Dense if inputs != layout.observation_len() => {
@@ -89,7 +94,7 @@ impl FloatActor {
     pub fn to_safetensors(&self) -> Result<Vec<u8>, String> {
         let shape = match self.input {
             Input::Dense(_) => ActorShape::Dense,
-            Input::Shared => ActorShape::Shared(Window::SNAKE),
+            Input::Shared(window) => ActorShape::Shared(window),
         };
         Policy { mlp: Mlp { layers: self.layers.clone() }, shape }.to_safetensors().map_err(|e| e.to_string())
     }
@@ -104,18 +109,18 @@ impl FloatActor {
         }
     }
 
-    /// The network's inputs for one normalised observation of `layout`'s robot: the observation
-    /// itself, or each joint's window.
-    pub fn inputs(&self, layout: Layout, observation: &[f32]) -> Vec<Vec<f32>> {
+    /// The network's inputs for one normalised observation of `layout`'s robot with `flagged`
+    /// joints: the observation itself, or each joint's window.
+    pub fn inputs(&self, layout: Layout, observation: &[f32], flagged: Flagged) -> Vec<Vec<f32>> {
         match self.input {
             Input::Dense(_) => vec![observation.to_vec()],
-            Input::Shared => {
-                let rows = modular::observe(layout, observation, 0).unwrap_or_default();
+            Input::Shared(window) => {
+                let rows = modular::observe(window, layout, observation, flagged, 0).unwrap_or_default();
                 (0..layout.action_len())
                     .map(|joint| {
-                        let mut window = vec![0.0; Window::SNAKE.inputs()];
-                        Window::SNAKE.gather(&rows, joint, &mut window);
-                        window
+                        let mut inputs = vec![0.0; window.inputs()];
+                        window.gather(&rows, joint, &mut inputs);
+                        inputs
                     })
                     .collect()
             }
@@ -137,9 +142,9 @@ impl FloatActor {
         })
     }
 
-    /// The actions in [-1, 1] for a normalised observation of `layout`'s robot.
-    pub fn act(&self, layout: Layout, observation: &[f32]) -> Vec<f32> {
-        self.inputs(layout, observation)
+    /// The actions in [-1, 1] for a normalised observation of `layout`'s robot with `flagged` joints.
+    pub fn act(&self, layout: Layout, observation: &[f32], flagged: Flagged) -> Vec<f32> {
+        self.inputs(layout, observation, flagged)
             .iter()
             .flat_map(|input| {
                 let [_, _, actions] = self.activations(input);
@@ -162,22 +167,25 @@ mod tests {
         let err = FloatActor::from_safetensors(&bytes, Layout::new(6).unwrap()).unwrap_err();
         assert!(err.contains("l1.weight"), "{err}");
         assert!(FloatActor::from_safetensors(&bytes[..bytes.len() - 1], five).is_err());
-        let shared = FloatActor::random(Input::Shared, [8, 6], 3);
-        let bytes = shared.to_safetensors().unwrap();
-        assert_eq!(FloatActor::from_safetensors(&bytes, Layout::new(11).unwrap()).unwrap(), shared);
+        for window in Window::SHARED {
+            let shared = FloatActor::random(Input::Shared(window), [8, 6], 3);
+            let bytes = shared.to_safetensors().unwrap();
+            assert_eq!(FloatActor::from_safetensors(&bytes, Layout::new(11).unwrap()).unwrap(), shared);
+        }
     }
 
     /// The quantizer's shared actor is the trainer's: the same actions on any length.
     #[test]
     fn a_shared_actor_acts_as_snake_rl_runs_it_on_any_length() {
-        let actor = FloatActor::random(Input::Shared, [16, 16], 4);
-        let policy = Policy::from_safetensors(&actor.to_safetensors().unwrap()).unwrap();
-        for n in [5u8, 8, 13] {
+        let flagged = Flagged(0b1001);
+        for (n, window) in [(5u8, Window::SNAKE), (8, Window::FAULTS), (13, Window::FAULTS)] {
+            let actor = FloatActor::random(Input::Shared(window), [16, 16], 4);
+            let policy = Policy::from_safetensors(&actor.to_safetensors().unwrap()).unwrap();
             let layout = Layout::new(n).unwrap();
             let obs: Vec<f32> =
                 (0..layout.observation_len()).map(|i| ((i * 37) % 19) as f32 / 9.5 - 1.0).collect();
-            let rows = modular::observe(layout, &obs, 12).unwrap();
-            let (ours, theirs) = (actor.act(layout, &obs), policy.act(&rows));
+            let rows = modular::observe(window, layout, &obs, flagged, 12).unwrap();
+            let (ours, theirs) = (actor.act(layout, &obs, flagged), policy.act(&rows));
             assert_eq!(ours.len(), layout.action_len());
             ours.iter().zip(&theirs).for_each(|(a, b)| assert!((a - b).abs() < 1e-6, "{n}: {a} {b}"));
             assert!(theirs[ours.len()..].iter().all(|&a| a == 0.0), "padding acts 0");

@@ -4,6 +4,7 @@
 
 use std::path::PathBuf;
 
+use snake_policy::modular::{Flagged, Window};
 use snake_policy::{Layout, MAX_WEIGHTS, Scratch};
 
 use super::actor::{FloatActor, Input};
@@ -14,19 +15,34 @@ use super::random_observations;
 struct Golden {
     name: &'static str,
     modules: u8,
-    /// A shared actor (its blob for any N), else a dense one for `modules`.
-    shared: bool,
+    /// A shared actor's window (its blob for any N), else a dense one for `modules`.
+    window: Option<Window>,
     hidden: [usize; 2],
     seed: u64,
     /// Gain on the output layer: a large one drives tanh into saturation.
     gain: f32,
 }
 
-const GOLDENS: [Golden; 3] = [
-    Golden { name: "n5_h16", modules: 5, shared: false, hidden: [16, 16], seed: 5, gain: 1.0 },
-    Golden { name: "n9_h32", modules: 9, shared: false, hidden: [32, 32], seed: 9, gain: 20.0 },
-    Golden { name: "s8_h64", modules: 8, shared: true, hidden: [64, 64], seed: 8, gain: 4.0 },
+const GOLDENS: [Golden; 4] = [
+    Golden { name: "n5_h16", modules: 5, window: None, hidden: [16, 16], seed: 5, gain: 1.0 },
+    Golden { name: "n9_h32", modules: 9, window: None, hidden: [32, 32], seed: 9, gain: 20.0 },
+    Golden { name: "s8_h64", modules: 8, window: Some(Window::SNAKE), hidden: [64, 64], seed: 8, gain: 4.0 },
+    Golden {
+        name: "f8_h64",
+        modules: 8,
+        window: Some(Window::FAULTS),
+        hidden: [64, 64],
+        seed: 11,
+        gain: 4.0,
+    },
 ];
+
+/// The joints flagged in a fault-aware golden's observation `i` (`NAME.flags`, a little-endian u16
+/// each): three of the 7 joints, a different three each time.
+fn flags(i: usize) -> Flagged {
+    let three = 0b010_0101u16;
+    Flagged(((three << (i % 7)) | (three >> (7 - i % 7))) & 0x7f)
+}
 /// Observations per golden: all -1, all +1, all 0, then random ones.
 const OBSERVATIONS: usize = 8;
 
@@ -38,28 +54,35 @@ fn dir() -> PathBuf {
 fn generate() -> (Vec<(String, Vec<u8>)>, String) {
     let mut files = Vec::new();
     let mut expected = String::new();
-    for Golden { name, modules, shared, hidden, seed, gain } in GOLDENS {
+    for Golden { name, modules, window, hidden, seed, gain } in GOLDENS {
         let layout = Layout::new(modules).unwrap();
-        let input = if shared { Input::Shared } else { Input::Dense(layout) };
+        let input = window.map_or(Input::Dense(layout), Input::Shared);
         let mut actor = FloatActor::random(input, hidden, seed);
         actor.layers[2].weight.iter_mut().for_each(|w| *w *= gain);
         let q = quantize(&actor, &[random_observations(layout, 256, seed + 100)]).unwrap();
         let n = layout.observation_len();
         let mut observations = vec![vec![-1.0; n], vec![1.0; n], vec![0.0; n]];
-        observations.extend(random_observations(layout, OBSERVATIONS - 3, seed + 200).values);
+        observations.extend(
+            random_observations(layout, OBSERVATIONS - 3, seed + 200).values.into_iter().map(|o| o.0),
+        );
         let mut store = vec![0; MAX_WEIGHTS];
         let policy = q.policy(modules, &mut store).unwrap();
         let mut scratch = Scratch::new();
-        let mut obs_bytes = Vec::new();
+        let (mut obs_bytes, mut flag_bytes) = (Vec::new(), Vec::new());
         for (i, obs) in observations.iter().enumerate() {
             let fixed: Vec<i16> = obs.iter().map(|&x| to_q15(x)).collect();
             obs_bytes.extend(fixed.iter().flat_map(|v| v.to_le_bytes()));
-            let actions = policy.act(&fixed, &mut scratch).unwrap();
+            let flagged = if window == Some(Window::FAULTS) { flags(i) } else { Flagged::NONE };
+            flag_bytes.extend(flagged.0.to_le_bytes());
+            let actions = policy.act_flagged(&fixed, flagged, &mut scratch).unwrap();
             let hex: Vec<String> = actions.iter().map(|a| format!("{:04x}", *a as u16)).collect();
             expected.push_str(&format!("golden {name} {i} {}\n", hex.join(" ")));
         }
         files.push((format!("{name}.blob"), q.blob().unwrap()));
         files.push((format!("{name}.obs"), obs_bytes));
+        if window == Some(Window::FAULTS) {
+            files.push((format!("{name}.flags"), flag_bytes));
+        }
     }
     (files, expected)
 }

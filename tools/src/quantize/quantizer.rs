@@ -2,6 +2,7 @@
 //! come from a calibration set, int64 biases, TFLM multipliers.
 
 use snake_policy::blob::{SHARED, encode};
+use snake_policy::modular::Window;
 use snake_policy::requant::{MANTISSA_MIN, SHIFT_MAX, SHIFT_MIN};
 use snake_policy::{BIAS_LIMIT, LAYERS, Layer, MAX_WEIGHTS, Policy, Requant, Scratch, Shape};
 
@@ -92,7 +93,7 @@ pub fn quantize(actor: &FloatActor, calibration: &[Observations]) -> Result<Quan
         if let Some(why) = actor.misfit(set.layout) {
             return Err(format!("calibration observations: {why}"));
         }
-        for input in set.values.iter().flat_map(|obs| actor.inputs(set.layout, obs)) {
+        for input in set.values.iter().flat_map(|(obs, flagged)| actor.inputs(set.layout, obs, *flagged)) {
             for (peak, out) in peaks.iter_mut().zip(actor.activations(&input)) {
                 *peak = out.iter().fold(*peak, |p, &v| p.max(f64::from(v.abs())));
             }
@@ -146,7 +147,7 @@ pub fn quantize(actor: &FloatActor, calibration: &[Observations]) -> Result<Quan
         .collect::<Result<_, String>>()?;
     let modules = match actor.input {
         Input::Dense(layout) => layout.modules(),
-        Input::Shared => SHARED,
+        Input::Shared(_) => SHARED,
     };
     Ok(Quantized { modules, layers })
 }
@@ -167,9 +168,14 @@ impl Quantized {
         layers.try_into().map_err(|_| format!("the actor has {LAYERS} layers"))
     }
 
-    /// Whether the actor is dense or shared.
+    /// Whether the actor is dense or shared, and then over which window: the first layer's width
+    /// says, as it does when the blob loads.
     pub fn shape(&self) -> Shape {
-        if self.modules == SHARED { Shape::Shared } else { Shape::Dense }
+        let inputs = self.layers.first().map_or(0, |l| l.inputs);
+        match Window::for_inputs(inputs) {
+            Some(window) if self.modules == SHARED => Shape::Shared(window),
+            _ => Shape::Dense,
+        }
     }
 
     /// The checked policy for a robot of `modules` modules, its weights unpacked into `store`.
@@ -257,10 +263,12 @@ pub fn action_error(
     let (mut sum, mut max, mut actions) = (0f64, 0f64, 0usize);
     for set in observations {
         let policy = quantized.policy(set.layout.modules(), &mut store)?;
-        for obs in &set.values {
+        for (obs, flagged) in &set.values {
             let q: Vec<i16> = obs.iter().map(|&x| to_q15(x)).collect();
-            let fixed = policy.act(&q, &mut scratch).map_err(|_| "observation length".to_string())?;
-            for (f, &i) in actor.act(set.layout, obs).iter().zip(&fixed) {
+            let fixed = policy
+                .act_flagged(&q, *flagged, &mut scratch)
+                .map_err(|_| "observation length".to_string())?;
+            for (f, &i) in actor.act(set.layout, obs, *flagged).iter().zip(&fixed) {
                 let e = (f64::from(*f) - f64::from(i) / 32768.0).abs();
                 sum += e;
                 max = max.max(e);
@@ -276,6 +284,7 @@ mod tests {
     use super::super::random_observations;
     use super::*;
     use snake_policy::Layout;
+    use snake_policy::modular::{FAULT_ROW, Flagged, ROW};
 
     #[test]
     fn multipliers_are_tflm_multipliers() {
@@ -310,7 +319,7 @@ mod tests {
     #[test]
     fn a_shared_actor_quantizes_within_the_bound_on_lengths_it_was_not_calibrated_on() {
         let layout = |n| Layout::new(n).unwrap();
-        let actor = FloatActor::random(Input::Shared, [64, 64], 7);
+        let actor = FloatActor::random(Input::Shared(Window::SNAKE), [64, 64], 7);
         let calibration = [random_observations(layout(5), 300, 1), random_observations(layout(13), 300, 2)];
         let evaluation = [random_observations(layout(8), 1000, 3), random_observations(layout(11), 1000, 4)];
         let checked = quantize_checked(&actor, &calibration, &evaluation, MAX_ACTION_ERROR).unwrap();
@@ -321,5 +330,49 @@ mod tests {
         assert_eq!(checked.macs, vec![(8, 7 * 6912), (11, 10 * 6912)]);
         let dense = FloatActor::random(Input::Dense(layout(9)), [8, 8], 1);
         assert!(quantize(&dense, &calibration).unwrap_err().contains("dense actor for 9 modules"));
+    }
+
+    /// The fault-aware actor: its blob loads as one, and the firmware's integers read the flags as
+    /// the float network does (a wrong flag would move the actions far past the bound).
+    #[test]
+    fn a_fault_aware_actor_quantizes_within_the_bound_and_its_blob_reads_the_flags() {
+        let layout = |n| Layout::new(n).unwrap();
+        let mut actor = FloatActor::random(Input::Shared(Window::FAULTS), [64, 64], 9);
+        // Make the flag matter: its weights are those of a strong input.
+        let row = actor.layers[0].inputs;
+        for (k, w) in actor.layers[0].weight.iter_mut().enumerate() {
+            if (k % row) % FAULT_ROW == ROW && k % row < 5 * FAULT_ROW {
+                *w *= 20.0;
+            }
+        }
+        let flag = |set: Observations| Observations {
+            values: set
+                .values
+                .into_iter()
+                .enumerate()
+                .map(|(i, (o, _))| (o, Flagged(i as u16 * 37)))
+                .collect(),
+            ..set
+        };
+        let calibration = [flag(random_observations(layout(9), 300, 1))];
+        let evaluation = [flag(random_observations(layout(11), 500, 2))];
+        let checked = quantize_checked(&actor, &calibration, &evaluation, MAX_ACTION_ERROR).unwrap();
+        println!("{:?}", checked.error);
+        assert_eq!(checked.quantized.shape(), Shape::Shared(Window::FAULTS));
+        let mut store = vec![0; MAX_WEIGHTS];
+        let policy = Policy::load(&checked.blob, 11, &mut store).unwrap();
+        assert_eq!(policy.shape(), Shape::Shared(Window::FAULTS));
+        let (obs, _) = &evaluation[0].values[3];
+        let q: Vec<i16> = obs.iter().map(|&x| to_q15(x)).collect();
+        let (none, some) = (Flagged::NONE, Flagged(0b10));
+        let mut scratch = Scratch::new();
+        let unflagged = policy.act_flagged(&q, none, &mut scratch).unwrap();
+        let flagged = policy.act_flagged(&q, some, &mut scratch).unwrap();
+        for (j, (a, b)) in unflagged.iter().zip(&flagged).enumerate() {
+            let float = actor.act(layout(11), obs, some)[j];
+            assert!((f64::from(float) - f64::from(*b) / 32768.0).abs() < MAX_ACTION_ERROR, "joint {j}");
+            // Joints 0 to 3 see joint 1's flag; the others do not.
+            assert_eq!(j >= 4, a == b, "joint {j}: {a} {b}");
+        }
     }
 }

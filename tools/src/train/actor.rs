@@ -4,7 +4,8 @@
 
 use std::path::Path;
 
-use snake_policy::{Layout, MAX_WEIGHTS, Policy, PolicyKey, Scratch, modular};
+use snake_policy::modular::{self, Flagged};
+use snake_policy::{Layout, MAX_WEIGHTS, Policy, PolicyKey, Scratch};
 use snake_rl::ActorShape;
 
 use crate::quantize::quantizer::to_q15;
@@ -34,43 +35,49 @@ impl Actor {
         }
     }
 
-    /// Calls `f` with the actor as a function from a normalised observation to actions in [-1, 1],
-    /// checked against `layout`.
+    /// Calls `f` with the actor as a function from a normalised observation and the joints flagged
+    /// (which a fault-aware actor reads) to actions in [-1, 1], checked against `layout`.
     pub fn with<R>(
         &self,
         layout: Layout,
-        f: impl FnOnce(&mut dyn FnMut(&[f32]) -> Vec<f32>) -> R,
+        f: impl FnOnce(&mut dyn FnMut(&[f32], Flagged) -> Vec<f32>) -> R,
     ) -> Result<R, String> {
         match self {
-            Actor::Float(p) if matches!(p.shape, ActorShape::Shared(_)) => {
-                // The shared actor runs on any length: padding to the robot's own joints adds nothing.
-                let rows = layout.action_len();
-                Ok(f(&mut |obs| {
-                    modular::observe(layout, obs, rows).map_or_else(|| vec![0.0; rows], |m| p.act(&m))
-                }))
-            }
-            Actor::Float(p) => {
-                if (p.observation_len(), p.action_len()) != (layout.observation_len(), layout.action_len()) {
-                    return Err(format!(
-                        "the policy takes {} observations and gives {} actions; {} modules need {} and {}",
-                        p.observation_len(),
-                        p.action_len(),
-                        layout.modules(),
-                        layout.observation_len(),
-                        layout.action_len()
-                    ));
+            Actor::Float(p) => match p.shape {
+                ActorShape::Shared(window) => {
+                    // The shared actor runs on any length: padding to the robot's own joints adds
+                    // nothing.
+                    let rows = layout.action_len();
+                    Ok(f(&mut |obs, flagged| {
+                        modular::observe(window, layout, obs, flagged, rows)
+                            .map_or_else(|| vec![0.0; rows], |m| p.act(&m))
+                    }))
                 }
-                Ok(f(&mut |obs| p.act(obs)))
-            }
+                ActorShape::Dense => {
+                    if (p.observation_len(), p.action_len())
+                        != (layout.observation_len(), layout.action_len())
+                    {
+                        return Err(format!(
+                            "the policy takes {} observations and gives {} actions; {} modules need {} and {}",
+                            p.observation_len(),
+                            p.action_len(),
+                            layout.modules(),
+                            layout.observation_len(),
+                            layout.action_len()
+                        ));
+                    }
+                    Ok(f(&mut |obs, _| p.act(obs)))
+                }
+            },
             Actor::Quantized(blob) => {
                 let mut store = vec![0; MAX_WEIGHTS];
                 let policy = Policy::load(blob, layout.modules(), &mut store)
                     .map_err(|e| format!("the blob is refused for {} modules: {e:?}", layout.modules()))?;
                 let mut scratch = Scratch::new();
-                Ok(f(&mut |obs| {
+                Ok(f(&mut |obs, flagged| {
                     let q: Vec<i16> = obs.iter().map(|&x| to_q15(x)).collect();
                     // The layout was checked when the blob loaded, so the length matches.
-                    policy.act(&q, &mut scratch).map_or_else(
+                    policy.act_flagged(&q, flagged, &mut scratch).map_or_else(
                         |_| vec![0.0; layout.action_len()],
                         |a| a.iter().map(|&v| f32::from(v) / 32768.0).collect(),
                     )

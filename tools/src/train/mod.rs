@@ -5,8 +5,9 @@ pub mod log;
 pub mod preset;
 
 use snake_env::{Episode, SnakeEnv};
+use snake_policy::modular::Flagged;
 
-use crate::quantize::actor::{FloatActor, Observations};
+use crate::quantize::actor::{FloatActor, Observations, Seen};
 use crate::quantize::quantizer::{MAX_ACTION_ERROR, quantize_checked};
 
 /// The task: robot, faults, surface, initial states and path; the environment crate's, which the
@@ -18,14 +19,15 @@ pub use snake_env::Task;
 pub fn rollout(
     env: &mut SnakeEnv,
     seed: u64,
-    act: &mut dyn FnMut(&[f32]) -> Vec<f32>,
+    act: &mut dyn FnMut(&[f32], Flagged) -> Vec<f32>,
     mut each: impl FnMut(&SnakeEnv),
-) -> Result<(Episode, Vec<Vec<f32>>), String> {
+) -> Result<(Episode, Vec<Seen>), String> {
     let mut observation = env.reset(seed).map_err(|e| e.to_string())?;
     let mut seen = Vec::new();
     loop {
-        let step = env.step(&act(&observation));
-        seen.push(std::mem::replace(&mut observation, step.observation));
+        let flagged = env.flagged();
+        let step = env.step(&act(&observation, flagged));
+        seen.push((std::mem::replace(&mut observation, step.observation), flagged));
         each(env);
         if step.end.is_some() {
             return Ok((env.episode().clone(), seen));
@@ -48,7 +50,8 @@ pub fn rollout_observations(
         let mut env =
             SnakeEnv::new(Task { randomise, ..task.clone() }.config()?).map_err(|e| e.to_string())?;
         for seed in seeds.clone() {
-            values.extend(rollout(&mut env, seed, &mut |o| actor.act(layout, o), |_| {})?.1);
+            values
+                .extend(rollout(&mut env, seed, &mut |o, flagged| actor.act(layout, o, flagged), |_| {})?.1);
         }
     }
     Ok(Observations { layout, values })

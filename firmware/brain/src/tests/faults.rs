@@ -78,11 +78,7 @@ fn a_lost_node_is_not_commanded_until_it_speaks_again() {
 #[test]
 fn joints_the_start_stalled_are_taken_back_once() {
     let mut b = Brain::new(crate::tests::config(MODULES));
-    let set = |faults: &[Fault]| {
-        let mut set = FaultSet::EMPTY;
-        faults.iter().for_each(|f| set.insert(*f));
-        set
-    };
+    let set = |faults: &[Fault]| faults.iter().copied().collect::<FaultSet>();
     let (stuck, also_unpowered) = (set(&[Fault::Stuck]), set(&[Fault::Stuck, Fault::Unpowered]));
     let rearm = START_RAMP_S + STALL_SETTLE_S;
     // Module 2 stalls at 0.3 s and module 3 latches more; each latch stands on the node until cleared.

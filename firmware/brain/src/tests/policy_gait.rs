@@ -7,9 +7,11 @@ use snake_policy::{
 use snake_protocol::transfer::{AckStatus, TransferKind, segments};
 use snake_protocol::units::{Angle, Position, Roll, Speed, Torque, Velocity};
 use snake_protocol::{
-    Axis, BodyState, Command, Destination, FaultSet, GroupTorque, Heartbeat, JointState, LimitSet, Message,
-    Mode, ModuleId, NodeCommand, NodeState, Setpoint, Source,
+    Axis, BodyState, Command, Destination, Fault, FaultSet, GroupTorque, Heartbeat, JointState, LimitSet,
+    Message, Mode, ModuleId, NodeCommand, NodeState, Setpoint, Source,
 };
+
+use snake_policy::modular::Flagged;
 
 use super::drain;
 use crate::{Brain, Fallback, Lie, POLICY_BLOB_BYTES};
@@ -17,6 +19,8 @@ use snake_policy::PolicyKey;
 
 const N5: &[u8] = include_bytes!("../../../policy/golden/n5_h16.blob");
 const N9: &[u8] = include_bytes!("../../../policy/golden/n9_h32.blob");
+/// A fault-aware shared actor (`Window::FAULTS`).
+const F8: &[u8] = include_bytes!("../../../policy/golden/f8_h64.blob");
 const MODULES: u8 = 5;
 const JOINTS: usize = MODULES as usize - 1;
 
@@ -209,6 +213,41 @@ fn a_loaded_blob_drives_torque_commands_with_the_policys_actions() {
         assert_eq!(pitch, k == 0, "pitch joints are put at 0 once, in Position mode");
     }
     assert_eq!(b.observed().fallbacks, 0);
+}
+
+/// A fault-aware actor reads which joints the brain stopped driving: a latched fault's, from the
+/// period its joint reports it.
+#[test]
+fn a_fault_aware_policy_is_told_the_joints_the_brain_no_longer_drives() {
+    let mut b = brain();
+    let mut store = vec![0; MAX_WEIGHTS];
+    let policy = b.load_policy(&signed(F8), &mut store).unwrap();
+    let stuck = FaultSet::from_iter([Fault::Stuck]);
+    for k in 0..3 {
+        feed(&mut b, &Inputs::nth(k), None, None);
+        heartbeats(&mut b, [Mode::Torque, Mode::Position]);
+        if k == 2 {
+            let state = JointState {
+                source: module(1),
+                axis: Axis::Yaw,
+                angle: Angle::from_raw(Inputs::nth(k).joints[1][0]),
+                speed: Speed::from_raw(Inputs::nth(k).joints[1][1]),
+                torque: Torque::ZERO,
+                faults: stuck,
+                limits: LimitSet::EMPTY,
+            };
+            b.on_frame(&Message::JointState(state).encode());
+        }
+        let observation = b.observation().unwrap();
+        let flagged = Flagged(if k == 2 { 0b10 } else { 0 });
+        let actions = policy.act_flagged(&observation, flagged, &mut Scratch::new()).unwrap();
+        let unflagged = policy.act(&observation, &mut Scratch::new()).unwrap();
+        assert_eq!(actions == unflagged, k < 2, "period {k}: the flag moves the actions");
+        let expected: Vec<Torque> =
+            actions.iter().map(|&a| action::torque(snake_policy::Q15::from_bits(a))).collect();
+        b.on_period_with(k as f32 * 0.01, Some(&policy));
+        assert_eq!(torques_sent(&drain(&mut b), Axis::Yaw), expected, "period {k}");
+    }
 }
 
 fn send_blob(b: &mut Brain, blob: &[u8], corrupt_segment: bool) -> Vec<AckStatus> {

@@ -140,11 +140,7 @@ fn rolled_onto_its_side_the_pitch_joints_take_the_gait_without_a_jump() {
 fn after_a_fall_the_brain_rearms_joints_that_only_overspeed_latched() {
     let mut b = brain();
     let angles = [[0.0f32; 2]; JOINTS];
-    let set = |faults: &[Fault]| {
-        let mut set = FaultSet::EMPTY;
-        faults.iter().for_each(|f| set.insert(*f));
-        set
-    };
+    let set = |faults: &[Fault]| faults.iter().copied().collect::<FaultSet>();
     // The fall latched: yaw 1 over-speed; yaw 2 over-speed and stuck; pitch 3 stuck.
     let latched = [
         (0, Axis::Yaw, set(&[Fault::OverSpeed])),

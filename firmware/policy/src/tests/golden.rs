@@ -2,6 +2,7 @@
 //! are checked against `golden/expected.txt` in `tests/goldens.rs`, the x86 side of the Cortex-M4 check.
 
 use crate::blob::{SHARED, decode, encode};
+use crate::modular::{Flagged, Window};
 use crate::{
     BlobError, Layout, MAX_MODULES, MAX_WEIGHTS, MIN_MODULES, ObservationLength, Policy, Scratch, Shape,
     Signal,
@@ -12,6 +13,8 @@ const N9: &[u8] = include_bytes!("../../golden/n9_h32.blob");
 const N9_OBS: &[u8] = include_bytes!("../../golden/n9_h32.obs");
 /// A shared actor, 64x64 hidden: its goldens run it on 8 modules.
 const S8: &[u8] = include_bytes!("../../golden/s8_h64.blob");
+/// A fault-aware shared actor, 64x64 hidden.
+const F8: &[u8] = include_bytes!("../../golden/f8_h64.blob");
 
 #[test]
 fn encode_reproduces_the_blob() {
@@ -37,9 +40,9 @@ fn any_exact_kernel_gives_the_golden_bits() {
     let policy = Policy::load(N9, 9, &mut store).unwrap();
     let obs: Vec<i16> = N9_OBS[..2 * 51].chunks_exact(2).map(|b| i16::from_le_bytes([b[0], b[1]])).collect();
     let mut scratch = Scratch::new();
-    assert_eq!(policy.act_with(&Naive, &obs, &mut scratch), policy.act(&obs, &mut scratch));
+    assert_eq!(policy.act_with(&Naive, &obs, Flagged::NONE, &mut scratch), policy.act(&obs, &mut scratch));
     let shared = Policy::load(S8, 9, &mut store).unwrap();
-    assert_eq!(shared.act_with(&Naive, &obs, &mut scratch), shared.act(&obs, &mut scratch));
+    assert_eq!(shared.act_with(&Naive, &obs, Flagged::NONE, &mut scratch), shared.act(&obs, &mut scratch));
 }
 
 /// An observation whose values are spread over the whole Q15 range.
@@ -54,7 +57,7 @@ fn a_shared_blob_runs_on_any_length_and_a_dense_one_on_its_own() {
     let mut scratch = Scratch::new();
     for n in [MIN_MODULES, 5, 8, 13, MAX_MODULES] {
         let policy = Policy::load(S8, n, &mut store).unwrap();
-        assert_eq!((policy.shape(), policy.layout().modules()), (Shape::Shared, n));
+        assert_eq!((policy.shape(), policy.layout().modules()), (Shape::Shared(Window::SNAKE), n));
         assert_eq!(policy.macs(), usize::from(n - 1) * (43 * 64 + 64 * 64 + 64));
         let actions = policy.act(&spread(policy.layout()), &mut scratch).unwrap();
         assert_eq!(actions.len(), usize::from(n - 1));
@@ -73,6 +76,26 @@ fn a_shared_blob_runs_on_any_length_and_a_dense_one_on_its_own() {
     let dense = Policy::load(N5, 5, &mut other).unwrap();
     assert!(dense.act(&spread(Layout::new(5).unwrap()), &mut scratch).is_ok());
     assert_eq!(dense.act(&spread(Layout::new(7).unwrap()), &mut scratch), Err(ObservationLength));
+}
+
+/// The first layer's width tells the window, and a flag reaches the joints whose window holds it.
+#[test]
+fn a_fault_aware_blob_reads_the_flags_of_the_joints_in_its_window() {
+    let mut store = vec![0; MAX_WEIGHTS];
+    let policy = Policy::load(F8, 8, &mut store).unwrap();
+    assert_eq!(policy.shape(), Shape::Shared(Window::FAULTS));
+    assert_eq!(policy.macs(), 7 * (48 * 64 + 64 * 64 + 64));
+    let obs = spread(policy.layout());
+    let mut scratch = Scratch::new();
+    let unflagged = policy.act(&obs, &mut scratch).unwrap();
+    assert_eq!(policy.act_flagged(&obs, Flagged::NONE, &mut scratch).unwrap(), unflagged);
+    let flagged = policy.act_flagged(&obs, Flagged(1 << 5), &mut scratch).unwrap();
+    for j in 0..7 {
+        assert_eq!(unflagged[j] != flagged[j], (3..=6).contains(&j), "joint {j}");
+    }
+    // The shared actor without flags ignores them.
+    let shared = Policy::load(S8, 8, &mut store).unwrap();
+    assert_eq!(shared.act_flagged(&obs, Flagged(0x7f), &mut scratch), shared.act(&obs, &mut scratch));
 }
 
 /// A joint's action reads its own window only: a change two joints beyond its reach leaves it.

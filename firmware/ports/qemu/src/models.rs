@@ -2,7 +2,6 @@
 //! so integers from a xorshift stand in for a trained network, encoded and loaded like any blob.
 
 use snake_policy::blob::{SHARED, encode};
-use snake_policy::modular::Window;
 use snake_policy::{LAYERS, Layer, Layout, MAX_ACTIONS, MAX_OBSERVATION, Requant, Shape};
 
 /// Hidden width of the cost figures.
@@ -33,7 +32,7 @@ pub fn random_blob(modules: u8, shape: Shape, blob: &mut [u8]) -> usize {
     bytes.iter_mut().for_each(|b| *b = rng.next() as u8);
     let (widths, n) = match shape {
         Shape::Dense => ([layout.observation_len(), HIDDEN, HIDDEN, layout.action_len()], modules),
-        Shape::Shared => ([Window::SNAKE.inputs(), HIDDEN, HIDDEN, 1], SHARED),
+        Shape::Shared(window) => ([window.inputs(), HIDDEN, HIDDEN, 1], SHARED),
     };
     let mut rest: &[u8] = &bytes;
     let layers: [Layer<'_>; LAYERS] = core::array::from_fn(|l| {

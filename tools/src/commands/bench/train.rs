@@ -86,7 +86,7 @@ fn evaluate(args: &Args, policy: &snake_rl::Policy) -> Result<Summary, String> {
     let mut env = SnakeEnv::new(Task { physics_ms: None, ..args.learning.task.clone() }.config()?)
         .map_err(|e| e.to_string())?;
     let episodes = (0..EVAL_EPISODES)
-        .map(|k| rollout(&mut env, 1_000_000 + k, &mut |o| policy.act(o), |_| {}).map(|r| r.0))
+        .map(|k| rollout(&mut env, 1_000_000 + k, &mut |o, _| policy.act(o), |_| {}).map(|r| r.0))
         .collect::<Result<Vec<_>, _>>()?;
     Ok(Summary::of(&episodes))
 }
