@@ -109,6 +109,7 @@ impl Window {
 
     /// Writes joint `joint`'s inputs from `observation` (rows then body values) into `out`, which
     /// must hold [`Window::inputs`] values: rows outside the observation are zeros.
+    #[inline]
     pub fn gather<T: Sample>(self, observation: &[T], joint: usize, out: &mut [T]) {
         let rows = self.rows(observation.len()).unwrap_or(0);
         let body = observation.get(rows * self.row..).unwrap_or(&[]);
@@ -183,6 +184,7 @@ pub type Modular<T> = heapless::Vec<T, MAX_MODULAR>;
 /// [`MAX_ACTIONS`] are not padded), with rows of `window`'s width: [`Window::FAULTS`] appends
 /// each joint's flag from `flagged`, [`Window::SNAKE`] ignores it. A flat observation of another
 /// length, or a window of neither width, gives `None`.
+#[inline]
 pub fn observe<T: Sample>(
     window: Window,
     layout: Layout,
