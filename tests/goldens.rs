@@ -4,7 +4,7 @@
 //! beside it, in `snake-joint`). `SNAKE_BLESS=1` rewrites the golden files after a deliberate change
 //! of the arithmetic.
 
-use snake_policy::modular::Flagged;
+use snake_policy::modular::{Context, Flagged};
 use snake_policy::{MAX_WEIGHTS, Policy, Scratch};
 use snake_sil::hub::LinkFaults;
 use snake_sil::record::write_candump;
@@ -45,20 +45,23 @@ fn check_golden(path: &str, lines: &[String]) {
 fn the_policy_goldens_give_the_expected_bits() {
     let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../firmware/policy/golden/");
     let mut lines = Vec::new();
-    // s8_h64 is a shared actor (its blob's N is 0), run on 8 modules; f8_h64 a fault-aware one, with
-    // the joints flagged for each observation in its `.flags`.
-    for (name, modules) in [("n5_h16", 5), ("n9_h32", 9), ("s8_h64", 8), ("f8_h64", 8)] {
+    // s8_h64 is a shared actor (its blob's N is 0), run on 8 modules; f8_h64 a fault-aware one and
+    // c8_h64 one with the clock too, with each observation's context (flags, tick) in `.context`.
+    for (name, modules) in [("n5_h16", 5), ("n9_h32", 9), ("s8_h64", 8), ("f8_h64", 8), ("c8_h64", 8)] {
         let blob = std::fs::read(format!("{dir}{name}.blob")).unwrap();
         let obs = std::fs::read(format!("{dir}{name}.obs")).unwrap();
-        let flags = std::fs::read(format!("{dir}{name}.flags")).unwrap_or_default();
-        let flagged = |i: usize| {
-            flags.get(2 * i..2 * i + 2).map_or(Flagged::NONE, |b| Flagged(u16::from_le_bytes([b[0], b[1]])))
+        let contexts = std::fs::read(format!("{dir}{name}.context")).unwrap_or_default();
+        let context = |i: usize| {
+            contexts.get(6 * i..6 * i + 6).map_or(Context::NONE, |b| Context {
+                flagged: Flagged(u16::from_le_bytes([b[0], b[1]])),
+                tick: u32::from_le_bytes([b[2], b[3], b[4], b[5]]),
+            })
         };
         let mut store = vec![0; MAX_WEIGHTS];
         let policy = Policy::load(&blob, modules, &mut store).unwrap();
         let values: Vec<i16> = obs.chunks_exact(2).map(|b| i16::from_le_bytes([b[0], b[1]])).collect();
         for (i, o) in values.chunks_exact(policy.layout().observation_len()).enumerate() {
-            let actions = policy.act_flagged(o, flagged(i), &mut Scratch::new()).unwrap();
+            let actions = policy.act_in(o, context(i), &mut Scratch::new()).unwrap();
             let hex: Vec<String> = actions.iter().map(|a| format!("{:04x}", *a as u16)).collect();
             lines.push(format!("golden {name} {i} {}", hex.join(" ")));
         }

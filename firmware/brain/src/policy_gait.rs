@@ -11,7 +11,7 @@
 //! Where the policy comes from is `loader.rs`'s part.
 
 use heapless::Vec;
-use snake_policy::modular::Flagged;
+use snake_policy::modular::{Context, Flagged};
 use snake_policy::{Layout, MAX_ACTIONS, Observation, Policy, Scratch, Signal, action};
 use snake_protocol::units::Torque;
 use snake_protocol::{GROUP_SIZE, GroupIndex, GroupTorque, Message, Mode, ModuleId};
@@ -94,13 +94,13 @@ impl PolicyGait {
         r: &Readings<'_>,
     ) -> Result<Vec<Torque, MAX_ACTIONS>, Fallback> {
         let observation = self.observation(r)?;
-        // What a fault-aware actor reads: the joints this brain no longer drives.
+        // What a fault-aware actor reads: the joints this brain no longer drives, and its clock.
         let axis = r.lie.gait_axis();
         let flagged: Flagged = (0..r.joints.len()).filter(|&j| !r.commandable(j, axis)).collect();
+        let context = Context { flagged, tick: r.period };
         // The one length a policy refuses is a chain it was not made for.
-        let actions = policy
-            .act_flagged(&observation, flagged, &mut self.scratch)
-            .map_err(|_| Fallback::WrongModules)?;
+        let actions =
+            policy.act_in(&observation, context, &mut self.scratch).map_err(|_| Fallback::WrongModules)?;
         Ok(actions.iter().map(|&a| action::torque(snake_policy::Q15::from_bits(a))).collect())
     }
 

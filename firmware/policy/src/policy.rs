@@ -6,7 +6,7 @@
 use crate::blob::BlobError;
 use crate::kernel::{Kernel, Portable};
 use crate::layer::{Activation, Dense, Layer, MAX_HIDDEN, stride};
-use crate::modular::{self, Flagged, Window};
+use crate::modular::{self, Context, Window};
 use crate::obs::{Layout, MAX_ACTIONS, MAX_OBSERVATION};
 
 /// Layers of the actor: two hidden and the output.
@@ -57,8 +57,9 @@ impl Default for Scratch {
 pub enum Shape {
     /// The whole observation (6N-3) to every action (N-1): the thesis's actor, for one N.
     Dense,
-    /// One joint's window of the modular observation ([`Window::SNAKE`], or [`Window::FAULTS`] with
-    /// the joints' fault flags) to that joint's action, run once per joint: one network for any N.
+    /// One joint's window of the modular observation ([`Window::SNAKE`], [`Window::FAULTS`] with the
+    /// joints' fault flags, or [`Window::CLOCK`] with the flags and the clock) to that joint's action,
+    /// run once per joint: one network for any N.
     Shared(Window),
 }
 
@@ -141,28 +142,29 @@ impl<'w> Policy<'w> {
     /// The actions for a Q15 observation (from [`Layout::observe`]), with the portable kernel. A
     /// dense actor takes its own N's observation; a shared one any N's (its length, 6N-3, says N):
     /// the brain runs it on whatever chain it finds, on the same weights.
-    /// No joint is flagged: [`Policy::act_flagged`] says which are.
+    /// No joint is flagged and the clock is at 0: [`Policy::act_in`] says otherwise.
     pub fn act(&self, observation: &[i16], scratch: &mut Scratch) -> Result<Actions, ObservationLength> {
-        self.act_with(&Portable, observation, Flagged::NONE, scratch)
+        self.act_with(&Portable, observation, Context::NONE, scratch)
     }
 
-    /// [`Policy::act`] with the joints the brain no longer drives, which a shared actor over
-    /// [`Window::FAULTS`] reads (the others ignore them).
-    pub fn act_flagged(
+    /// [`Policy::act`] in `context`: the joints the brain no longer drives, which a shared actor over
+    /// [`Window::FAULTS`] or [`Window::CLOCK`] reads, and the clock's tick, which the latter reads
+    /// (the others ignore them).
+    pub fn act_in(
         &self,
         observation: &[i16],
-        flagged: Flagged,
+        context: Context,
         scratch: &mut Scratch,
     ) -> Result<Actions, ObservationLength> {
-        self.act_with(&Portable, observation, flagged, scratch)
+        self.act_with(&Portable, observation, context, scratch)
     }
 
-    /// [`Policy::act_flagged`] with a port's own multiply-accumulate kernel.
+    /// [`Policy::act_in`] with a port's own multiply-accumulate kernel.
     pub fn act_with(
         &self,
         kernel: &impl Kernel,
         observation: &[i16],
-        flagged: Flagged,
+        context: Context,
         scratch: &mut Scratch,
     ) -> Result<Actions, ObservationLength> {
         match self.shape {
@@ -172,8 +174,11 @@ impl<'w> Policy<'w> {
             Shape::Dense => Err(ObservationLength),
             // Each window a constant of its own call, so that the row loops compile for its width
             // (3 % of a 9-module inference on the Cortex-M4 when the width is read at run time).
-            Shape::Shared(Window::SNAKE) => self.shared(kernel, Window::SNAKE, observation, flagged, scratch),
-            Shape::Shared(_) => self.shared(kernel, Window::FAULTS, observation, flagged, scratch),
+            Shape::Shared(Window::SNAKE) => self.shared(kernel, Window::SNAKE, observation, context, scratch),
+            Shape::Shared(Window::FAULTS) => {
+                self.shared(kernel, Window::FAULTS, observation, context, scratch)
+            }
+            Shape::Shared(_) => self.shared(kernel, Window::CLOCK, observation, context, scratch),
         }
     }
 
@@ -183,13 +188,13 @@ impl<'w> Policy<'w> {
         kernel: &impl Kernel,
         window: Window,
         observation: &[i16],
-        flagged: Flagged,
+        context: Context,
         scratch: &mut Scratch,
     ) -> Result<Actions, ObservationLength> {
         let layout = Layout::for_observation_len(observation.len()).ok_or(ObservationLength)?;
         // Rows past the robot's last joint read as absent either way: no padding is needed.
-        let rows = modular::observe(window, layout, observation, flagged, 0).ok_or(ObservationLength)?;
-        let mut inputs = [0; Window::FAULTS.inputs()];
+        let rows = modular::observe(window, layout, observation, context, 0).ok_or(ObservationLength)?;
+        let mut inputs = [0; Window::CLOCK.inputs()];
         let inputs = inputs.get_mut(..window.inputs()).ok_or(ObservationLength)?;
         let mut actions = Actions::new();
         for joint in 0..layout.action_len() {

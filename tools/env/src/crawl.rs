@@ -6,7 +6,7 @@ use rand_chacha::ChaCha8Rng;
 use rapier3d::math::Vector;
 use serde::{Deserialize, Serialize};
 use snake_joint::{JointConfig, Limits};
-use snake_policy::modular::Flagged;
+use snake_policy::modular::{CLOCK_TICKS, Context, Flagged};
 use snake_policy::{Layout, Signal};
 
 use snake_sim::gait::Pd;
@@ -187,6 +187,8 @@ pub struct SnakeEnv {
     lost: Vec<bool>,
     /// The yaw joints stuck or unpowered this episode: those the brain stops driving.
     flagged: Flagged,
+    /// The clock's tick at the episode's start (from its seed: the brain's clock starts anywhere).
+    clock_start: u32,
     /// True yaw angles at the previous step and the mean yaw speeds over it, for A_p.
     angles: Vec<f32>,
     speeds: Vec<f32>,
@@ -233,6 +235,7 @@ impl SnakeEnv {
             sensed: vec![(0.0, 0.0); joints],
             lost: vec![false; joints],
             flagged: Flagged::NONE,
+            clock_start: 0,
             angles: vec![0.0; joints],
             speeds: vec![0.0; joints],
             torques: vec![0.0; joints],
@@ -251,10 +254,12 @@ impl SnakeEnv {
         self.layout
     }
 
-    /// The yaw joints the brain would no longer drive this episode: each stuck or unpowered one,
-    /// flagged from the start (the firmware flags it within 300 ms, docs/faults.md).
-    pub fn flagged(&self) -> Flagged {
-        self.flagged
+    /// What a modular observation reads besides this one's: the yaw joints the brain would no
+    /// longer drive this episode (each stuck or unpowered one, flagged from the start; the firmware
+    /// flags it within 300 ms, docs/faults.md) and the clock's tick, one per control period from a
+    /// start the episode's seed draws.
+    pub fn context(&self) -> Context {
+        Context { flagged: self.flagged, tick: self.clock_start.wrapping_add(self.episode.steps) }
     }
 
     /// The configuration.
@@ -297,6 +302,8 @@ impl SnakeEnv {
             .collect();
         self.lost = (1..=joints).map(|m| crate::faults::is_lost(&spec.faults, m)).collect();
         self.flagged = crate::faults::flagged(&spec.faults, joints);
+        // From the seed, not the generator, so that every other draw stays as it was.
+        self.clock_start = (seed % u64::from(CLOCK_TICKS)) as u32;
         let mut angles = vec![[0.0f32; 2]; joints];
         let mut speeds = vec![0.0f32; joints];
         if randomised {

@@ -18,7 +18,7 @@ pub struct ModularEnv {
 impl ModularEnv {
     /// `env` padded to `rows` rows, which must hold its joints and be at most [`MAX_ACTIONS`], of
     /// `window`'s (one of [`Window::SHARED`]: [`Window::FAULTS`] adds the joints' fault flags,
-    /// [`SnakeEnv::flagged`]).
+    /// [`Window::CLOCK`] the flags and the clock, [`SnakeEnv::context`]).
     pub fn new(env: SnakeEnv, rows: usize, window: Window) -> Result<Self, EnvError> {
         let joints = env.layout().action_len();
         if rows < joints || rows > MAX_ACTIONS {
@@ -38,7 +38,7 @@ impl ModularEnv {
 
     fn modular(&self, flat: &[f32]) -> Vec<f32> {
         // The flat observation is the environment's own layout's and `rows` was checked against it.
-        observe(self.window, self.env.layout(), flat, self.env.flagged(), self.rows)
+        observe(self.window, self.env.layout(), flat, self.env.context(), self.rows)
             .map(|m| m.to_vec())
             .unwrap_or_default()
     }
@@ -75,7 +75,7 @@ impl snake_rl::Env for ModularEnv {
 mod tests {
     use snake_rl::Env;
 
-    use snake_policy::modular::{BODY, FAULT_ROW, ROW};
+    use snake_policy::modular::{BODY, CLOCK_ROW, FAULT_ROW, ROW};
 
     use super::*;
     use crate::{RandomFaults, Task};
@@ -111,12 +111,28 @@ mod tests {
         let mut seen = 0;
         for seed in 0..8 {
             let obs = env.reset(seed);
-            let flagged = env.env().flagged();
+            let flagged = env.env().context().flagged;
             let flags: Vec<bool> = (0..10).map(|r| obs[r * FAULT_ROW + ROW] == 1.0).collect();
             assert_eq!(flags, (0..10).map(|j| flagged.contains(j)).collect::<Vec<_>>(), "seed {seed}");
             assert_eq!(flagged.0.count_ones() as usize, env.episode().faults.len(), "seed {seed}");
             seen += flagged.0.count_ones();
         }
         assert!(seen > 0, "some draws have faults");
+    }
+
+    #[test]
+    fn the_clock_ticks_once_a_period_from_where_the_seed_starts_it() {
+        let task = Task { modules: 5, episode_seconds: 1.0, ..Task::default() };
+        let mut env =
+            ModularEnv::new(SnakeEnv::new(task.config().unwrap()).unwrap(), 4, Window::CLOCK).unwrap();
+        let obs = env.reset(1234);
+        assert_eq!(env.env().context().tick, 34);
+        let clock = |obs: &[f32], j: usize| obs[j * CLOCK_ROW + FAULT_ROW..(j + 1) * CLOCK_ROW].to_vec();
+        let first = clock(&obs, 0);
+        let step = env.step(&[0.0; 4]);
+        assert_eq!(env.env().context().tick, 35);
+        assert_ne!(clock(&step.observation, 0), first);
+        let [s, c] = env.env().context().clock(0);
+        assert_eq!(clock(&step.observation, 0), vec![f32::from(s) / 32768.0, f32::from(c) / 32768.0]);
     }
 }

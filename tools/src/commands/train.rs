@@ -34,6 +34,11 @@ pub struct Args {
     /// (`snake_policy::modular::Window::FAULTS`), as the brain feeds it.
     #[arg(long)]
     fault_flags: bool,
+    /// A modular actor that reads the fault flags and a clock: each joint's phase of a travelling
+    /// wave at 0.5 Hz (`snake_policy::modular::Window::CLOCK`), which the brain counts in control
+    /// periods.
+    #[arg(long)]
+    clock: bool,
     /// The run's transitions, summed over the environments; a resumed run trains up to it.
     #[arg(long, default_value_t = 100_000)]
     steps: u64,
@@ -136,15 +141,21 @@ fn config(args: &Args) -> Result<Config, String> {
 /// gaits differ along the body only as much as the noise makes them (docs/reconfiguration.md).
 const MODULAR_EXPLORATION: NoiseConfig = NoiseConfig::OrnsteinUhlenbeck { sigma: 0.3, theta: 0.15, dt: 0.01 };
 
-/// The modular actor's window: with the fault flags if asked for.
+/// The modular actor's window: with the fault flags, or the flags and the clock, if asked for.
 fn window(args: &Args) -> Window {
-    if args.fault_flags { Window::FAULTS } else { Window::SNAKE }
+    match (args.clock, args.fault_flags) {
+        (true, _) => Window::CLOCK,
+        (false, true) => Window::FAULTS,
+        (false, false) => Window::SNAKE,
+    }
 }
 
 /// The lengths of `--mix`, or the task's alone.
 fn mix(args: &Args, task: &Task) -> Result<Vec<u8>, String> {
-    if args.fault_flags && args.actor == ActorName::Dense {
-        return Err("--fault-flags are read by the modular actor: it needs --actor modular".into());
+    if (args.fault_flags || args.clock) && args.actor == ActorName::Dense {
+        return Err(
+            "--fault-flags and --clock are read by the modular actor: they need --actor modular".into()
+        );
     }
     match (args.actor, args.mix.is_empty()) {
         (ActorName::Dense, false) => {

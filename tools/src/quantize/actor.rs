@@ -5,7 +5,7 @@
 //! shared one reads one joint's window of the modular observation (`snake_policy::modular`, 43 inputs,
 //! or 48 with the joints' fault flags; 1 output) and runs once per joint on a robot of any length.
 
-use snake_policy::modular::{self, Flagged, Window};
+use snake_policy::modular::{self, Context, Window};
 use snake_policy::{LAYERS, Layout};
 use snake_rl::{ActorShape, Layer, Mlp, Policy};
 
@@ -27,9 +27,9 @@ pub struct FloatActor {
     pub layers: [Layer; LAYERS],
 }
 
-/// A normalised observation, as `snake_env` gives it, with the joints flagged as it was made
-/// (`SnakeEnv::flagged`).
-pub type Seen = (Vec<f32>, Flagged);
+/// A normalised observation, as `snake_env` gives it, with the context it was made in
+/// (`SnakeEnv::context`: the joints flagged, the clock).
+pub type Seen = (Vec<f32>, Context);
 
 /// Normalised observations of one robot.
 #[derive(Clone, Debug, PartialEq)]
@@ -109,13 +109,13 @@ impl FloatActor {
         }
     }
 
-    /// The network's inputs for one normalised observation of `layout`'s robot with `flagged`
-    /// joints: the observation itself, or each joint's window.
-    pub fn inputs(&self, layout: Layout, observation: &[f32], flagged: Flagged) -> Vec<Vec<f32>> {
+    /// The network's inputs for one normalised observation of `layout`'s robot in `context`: the
+    /// observation itself, or each joint's window.
+    pub fn inputs(&self, layout: Layout, observation: &[f32], context: Context) -> Vec<Vec<f32>> {
         match self.input {
             Input::Dense(_) => vec![observation.to_vec()],
             Input::Shared(window) => {
-                let rows = modular::observe(window, layout, observation, flagged, 0).unwrap_or_default();
+                let rows = modular::observe(window, layout, observation, context, 0).unwrap_or_default();
                 (0..layout.action_len())
                     .map(|joint| {
                         let mut inputs = vec![0.0; window.inputs()];
@@ -142,9 +142,9 @@ impl FloatActor {
         })
     }
 
-    /// The actions in [-1, 1] for a normalised observation of `layout`'s robot with `flagged` joints.
-    pub fn act(&self, layout: Layout, observation: &[f32], flagged: Flagged) -> Vec<f32> {
-        self.inputs(layout, observation, flagged)
+    /// The actions in [-1, 1] for a normalised observation of `layout`'s robot in `context`.
+    pub fn act(&self, layout: Layout, observation: &[f32], context: Context) -> Vec<f32> {
+        self.inputs(layout, observation, context)
             .iter()
             .flat_map(|input| {
                 let [_, _, actions] = self.activations(input);
@@ -177,15 +177,15 @@ mod tests {
     /// The quantizer's shared actor is the trainer's: the same actions on any length.
     #[test]
     fn a_shared_actor_acts_as_snake_rl_runs_it_on_any_length() {
-        let flagged = Flagged(0b1001);
-        for (n, window) in [(5u8, Window::SNAKE), (8, Window::FAULTS), (13, Window::FAULTS)] {
+        let context = Context { flagged: snake_policy::modular::Flagged(0b1001), tick: 41 };
+        for (n, window) in [(5u8, Window::SNAKE), (8, Window::FAULTS), (13, Window::CLOCK)] {
             let actor = FloatActor::random(Input::Shared(window), [16, 16], 4);
             let policy = Policy::from_safetensors(&actor.to_safetensors().unwrap()).unwrap();
             let layout = Layout::new(n).unwrap();
             let obs: Vec<f32> =
                 (0..layout.observation_len()).map(|i| ((i * 37) % 19) as f32 / 9.5 - 1.0).collect();
-            let rows = modular::observe(window, layout, &obs, flagged, 12).unwrap();
-            let (ours, theirs) = (actor.act(layout, &obs, flagged), policy.act(&rows));
+            let rows = modular::observe(window, layout, &obs, context, 12).unwrap();
+            let (ours, theirs) = (actor.act(layout, &obs, context), policy.act(&rows));
             assert_eq!(ours.len(), layout.action_len());
             ours.iter().zip(&theirs).for_each(|(a, b)| assert!((a - b).abs() < 1e-6, "{n}: {a} {b}"));
             assert!(theirs[ours.len()..].iter().all(|&a| a == 0.0), "padding acts 0");

@@ -4,7 +4,7 @@
 
 use std::path::PathBuf;
 
-use snake_policy::modular::{Flagged, Window};
+use snake_policy::modular::{Context, Flagged, Window};
 use snake_policy::{Layout, MAX_WEIGHTS, Scratch};
 
 use super::actor::{FloatActor, Input};
@@ -23,7 +23,7 @@ struct Golden {
     gain: f32,
 }
 
-const GOLDENS: [Golden; 4] = [
+const GOLDENS: [Golden; 5] = [
     Golden { name: "n5_h16", modules: 5, window: None, hidden: [16, 16], seed: 5, gain: 1.0 },
     Golden { name: "n9_h32", modules: 9, window: None, hidden: [32, 32], seed: 9, gain: 20.0 },
     Golden { name: "s8_h64", modules: 8, window: Some(Window::SNAKE), hidden: [64, 64], seed: 8, gain: 4.0 },
@@ -35,13 +35,16 @@ const GOLDENS: [Golden; 4] = [
         seed: 11,
         gain: 4.0,
     },
+    Golden { name: "c8_h64", modules: 8, window: Some(Window::CLOCK), hidden: [64, 64], seed: 12, gain: 4.0 },
 ];
 
-/// The joints flagged in a fault-aware golden's observation `i` (`NAME.flags`, a little-endian u16
-/// each): three of the 7 joints, a different three each time.
-fn flags(i: usize) -> Flagged {
+/// A fault-aware golden's observation `i`'s context (`NAME.context`: the flags as a little-endian
+/// u16, then the tick as a little-endian u32, each): three of the 7 joints flagged, a different
+/// three each time, and the clock anywhere in its cycle.
+fn context(i: usize) -> Context {
     let three = 0b010_0101u16;
-    Flagged(((three << (i % 7)) | (three >> (7 - i % 7))) & 0x7f)
+    let flagged = Flagged(((three << (i % 7)) | (three >> (7 - i % 7))) & 0x7f);
+    Context { flagged, tick: 13 * i as u32 + 5 }
 }
 /// Observations per golden: all -1, all +1, all 0, then random ones.
 const OBSERVATIONS: usize = 8;
@@ -68,20 +71,22 @@ fn generate() -> (Vec<(String, Vec<u8>)>, String) {
         let mut store = vec![0; MAX_WEIGHTS];
         let policy = q.policy(modules, &mut store).unwrap();
         let mut scratch = Scratch::new();
-        let (mut obs_bytes, mut flag_bytes) = (Vec::new(), Vec::new());
+        let (mut obs_bytes, mut context_bytes) = (Vec::new(), Vec::new());
         for (i, obs) in observations.iter().enumerate() {
             let fixed: Vec<i16> = obs.iter().map(|&x| to_q15(x)).collect();
             obs_bytes.extend(fixed.iter().flat_map(|v| v.to_le_bytes()));
-            let flagged = if window == Some(Window::FAULTS) { flags(i) } else { Flagged::NONE };
-            flag_bytes.extend(flagged.0.to_le_bytes());
-            let actions = policy.act_flagged(&fixed, flagged, &mut scratch).unwrap();
+            let aware = window.is_some_and(|w| w != Window::SNAKE);
+            let context = if aware { context(i) } else { Context::NONE };
+            context_bytes.extend(context.flagged.0.to_le_bytes());
+            context_bytes.extend(context.tick.to_le_bytes());
+            let actions = policy.act_in(&fixed, context, &mut scratch).unwrap();
             let hex: Vec<String> = actions.iter().map(|a| format!("{:04x}", *a as u16)).collect();
             expected.push_str(&format!("golden {name} {i} {}\n", hex.join(" ")));
         }
         files.push((format!("{name}.blob"), q.blob().unwrap()));
         files.push((format!("{name}.obs"), obs_bytes));
-        if window == Some(Window::FAULTS) {
-            files.push((format!("{name}.flags"), flag_bytes));
+        if window.is_some_and(|w| w != Window::SNAKE) {
+            files.push((format!("{name}.context"), context_bytes));
         }
     }
     (files, expected)

@@ -93,7 +93,7 @@ pub fn quantize(actor: &FloatActor, calibration: &[Observations]) -> Result<Quan
         if let Some(why) = actor.misfit(set.layout) {
             return Err(format!("calibration observations: {why}"));
         }
-        for input in set.values.iter().flat_map(|(obs, flagged)| actor.inputs(set.layout, obs, *flagged)) {
+        for input in set.values.iter().flat_map(|(obs, context)| actor.inputs(set.layout, obs, *context)) {
             for (peak, out) in peaks.iter_mut().zip(actor.activations(&input)) {
                 *peak = out.iter().fold(*peak, |p, &v| p.max(f64::from(v.abs())));
             }
@@ -263,12 +263,11 @@ pub fn action_error(
     let (mut sum, mut max, mut actions) = (0f64, 0f64, 0usize);
     for set in observations {
         let policy = quantized.policy(set.layout.modules(), &mut store)?;
-        for (obs, flagged) in &set.values {
+        for (obs, context) in &set.values {
             let q: Vec<i16> = obs.iter().map(|&x| to_q15(x)).collect();
-            let fixed = policy
-                .act_flagged(&q, *flagged, &mut scratch)
-                .map_err(|_| "observation length".to_string())?;
-            for (f, &i) in actor.act(set.layout, obs, *flagged).iter().zip(&fixed) {
+            let fixed =
+                policy.act_in(&q, *context, &mut scratch).map_err(|_| "observation length".to_string())?;
+            for (f, &i) in actor.act(set.layout, obs, *context).iter().zip(&fixed) {
                 let e = (f64::from(*f) - f64::from(i) / 32768.0).abs();
                 sum += e;
                 max = max.max(e);
@@ -284,7 +283,7 @@ mod tests {
     use super::super::random_observations;
     use super::*;
     use snake_policy::Layout;
-    use snake_policy::modular::{FAULT_ROW, Flagged, ROW};
+    use snake_policy::modular::{Context, FAULT_ROW, Flagged, ROW};
 
     #[test]
     fn multipliers_are_tflm_multipliers() {
@@ -350,7 +349,7 @@ mod tests {
                 .values
                 .into_iter()
                 .enumerate()
-                .map(|(i, (o, _))| (o, Flagged(i as u16 * 37)))
+                .map(|(i, (o, _))| (o, Context::flagged(Flagged(i as u16 * 37))))
                 .collect(),
             ..set
         };
@@ -364,10 +363,10 @@ mod tests {
         assert_eq!(policy.shape(), Shape::Shared(Window::FAULTS));
         let (obs, _) = &evaluation[0].values[3];
         let q: Vec<i16> = obs.iter().map(|&x| to_q15(x)).collect();
-        let (none, some) = (Flagged::NONE, Flagged(0b10));
+        let (none, some) = (Context::NONE, Context::flagged(Flagged(0b10)));
         let mut scratch = Scratch::new();
-        let unflagged = policy.act_flagged(&q, none, &mut scratch).unwrap();
-        let flagged = policy.act_flagged(&q, some, &mut scratch).unwrap();
+        let unflagged = policy.act_in(&q, none, &mut scratch).unwrap();
+        let flagged = policy.act_in(&q, some, &mut scratch).unwrap();
         for (j, (a, b)) in unflagged.iter().zip(&flagged).enumerate() {
             let float = actor.act(layout(11), obs, some)[j];
             assert!((f64::from(float) - f64::from(*b) / 32768.0).abs() < MAX_ACTION_ERROR, "joint {j}");

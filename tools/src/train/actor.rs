@@ -4,7 +4,7 @@
 
 use std::path::Path;
 
-use snake_policy::modular::{self, Flagged};
+use snake_policy::modular::{self, Context};
 use snake_policy::{Layout, MAX_WEIGHTS, Policy, PolicyKey, Scratch};
 use snake_rl::ActorShape;
 
@@ -35,12 +35,13 @@ impl Actor {
         }
     }
 
-    /// Calls `f` with the actor as a function from a normalised observation and the joints flagged
-    /// (which a fault-aware actor reads) to actions in [-1, 1], checked against `layout`.
+    /// Calls `f` with the actor as a function from a normalised observation and its context (the
+    /// joints flagged and the clock, which the fault-aware actors read) to actions in [-1, 1], checked
+    /// against `layout`.
     pub fn with<R>(
         &self,
         layout: Layout,
-        f: impl FnOnce(&mut dyn FnMut(&[f32], Flagged) -> Vec<f32>) -> R,
+        f: impl FnOnce(&mut dyn FnMut(&[f32], Context) -> Vec<f32>) -> R,
     ) -> Result<R, String> {
         match self {
             Actor::Float(p) => match p.shape {
@@ -48,8 +49,8 @@ impl Actor {
                     // The shared actor runs on any length: padding to the robot's own joints adds
                     // nothing.
                     let rows = layout.action_len();
-                    Ok(f(&mut |obs, flagged| {
-                        modular::observe(window, layout, obs, flagged, rows)
+                    Ok(f(&mut |obs, context| {
+                        modular::observe(window, layout, obs, context, rows)
                             .map_or_else(|| vec![0.0; rows], |m| p.act(&m))
                     }))
                 }
@@ -74,10 +75,10 @@ impl Actor {
                 let policy = Policy::load(blob, layout.modules(), &mut store)
                     .map_err(|e| format!("the blob is refused for {} modules: {e:?}", layout.modules()))?;
                 let mut scratch = Scratch::new();
-                Ok(f(&mut |obs, flagged| {
+                Ok(f(&mut |obs, context| {
                     let q: Vec<i16> = obs.iter().map(|&x| to_q15(x)).collect();
                     // The layout was checked when the blob loaded, so the length matches.
-                    policy.act_flagged(&q, flagged, &mut scratch).map_or_else(
+                    policy.act_in(&q, context, &mut scratch).map_or_else(
                         |_| vec![0.0; layout.action_len()],
                         |a| a.iter().map(|&v| f32::from(v) / 32768.0).collect(),
                     )

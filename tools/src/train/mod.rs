@@ -5,7 +5,7 @@ pub mod log;
 pub mod preset;
 
 use snake_env::{Episode, SnakeEnv};
-use snake_policy::modular::Flagged;
+use snake_policy::modular::Context;
 
 use crate::quantize::actor::{FloatActor, Observations, Seen};
 use crate::quantize::quantizer::{MAX_ACTION_ERROR, quantize_checked};
@@ -19,15 +19,15 @@ pub use snake_env::Task;
 pub fn rollout(
     env: &mut SnakeEnv,
     seed: u64,
-    act: &mut dyn FnMut(&[f32], Flagged) -> Vec<f32>,
+    act: &mut dyn FnMut(&[f32], Context) -> Vec<f32>,
     mut each: impl FnMut(&SnakeEnv),
 ) -> Result<(Episode, Vec<Seen>), String> {
     let mut observation = env.reset(seed).map_err(|e| e.to_string())?;
     let mut seen = Vec::new();
     loop {
-        let flagged = env.flagged();
-        let step = env.step(&act(&observation, flagged));
-        seen.push((std::mem::replace(&mut observation, step.observation), flagged));
+        let context = env.context();
+        let step = env.step(&act(&observation, context));
+        seen.push((std::mem::replace(&mut observation, step.observation), context));
         each(env);
         if step.end.is_some() {
             return Ok((env.episode().clone(), seen));
@@ -51,7 +51,7 @@ pub fn rollout_observations(
             SnakeEnv::new(Task { randomise, ..task.clone() }.config()?).map_err(|e| e.to_string())?;
         for seed in seeds.clone() {
             values
-                .extend(rollout(&mut env, seed, &mut |o, flagged| actor.act(layout, o, flagged), |_| {})?.1);
+                .extend(rollout(&mut env, seed, &mut |o, context| actor.act(layout, o, context), |_| {})?.1);
         }
     }
     Ok(Observations { layout, values })

@@ -11,7 +11,7 @@ use snake_protocol::{
     Message, Mode, ModuleId, NodeCommand, NodeState, Setpoint, Source,
 };
 
-use snake_policy::modular::Flagged;
+use snake_policy::modular::{Context, Flagged};
 
 use super::drain;
 use crate::{Brain, Fallback, Lie, POLICY_BLOB_BYTES};
@@ -240,7 +240,7 @@ fn a_fault_aware_policy_is_told_the_joints_the_brain_no_longer_drives() {
         }
         let observation = b.observation().unwrap();
         let flagged = Flagged(if k == 2 { 0b10 } else { 0 });
-        let actions = policy.act_flagged(&observation, flagged, &mut Scratch::new()).unwrap();
+        let actions = policy.act_in(&observation, Context::flagged(flagged), &mut Scratch::new()).unwrap();
         let unflagged = policy.act(&observation, &mut Scratch::new()).unwrap();
         assert_eq!(actions == unflagged, k < 2, "period {k}: the flag moves the actions");
         let expected: Vec<Torque> =

@@ -2,7 +2,7 @@
 //! are checked against `golden/expected.txt` in `tests/goldens.rs`, the x86 side of the Cortex-M4 check.
 
 use crate::blob::{SHARED, decode, encode};
-use crate::modular::{Flagged, Window};
+use crate::modular::{CLOCK_TICKS, Context, Flagged, Window};
 use crate::{
     BlobError, Layout, MAX_MODULES, MAX_WEIGHTS, MIN_MODULES, ObservationLength, Policy, Scratch, Shape,
     Signal,
@@ -15,6 +15,8 @@ const N9_OBS: &[u8] = include_bytes!("../../golden/n9_h32.obs");
 const S8: &[u8] = include_bytes!("../../golden/s8_h64.blob");
 /// A fault-aware shared actor, 64x64 hidden.
 const F8: &[u8] = include_bytes!("../../golden/f8_h64.blob");
+/// A shared actor that reads the fault flags and the clock, 64x64 hidden.
+const C8: &[u8] = include_bytes!("../../golden/c8_h64.blob");
 
 #[test]
 fn encode_reproduces_the_blob() {
@@ -40,9 +42,9 @@ fn any_exact_kernel_gives_the_golden_bits() {
     let policy = Policy::load(N9, 9, &mut store).unwrap();
     let obs: Vec<i16> = N9_OBS[..2 * 51].chunks_exact(2).map(|b| i16::from_le_bytes([b[0], b[1]])).collect();
     let mut scratch = Scratch::new();
-    assert_eq!(policy.act_with(&Naive, &obs, Flagged::NONE, &mut scratch), policy.act(&obs, &mut scratch));
+    assert_eq!(policy.act_with(&Naive, &obs, Context::NONE, &mut scratch), policy.act(&obs, &mut scratch));
     let shared = Policy::load(S8, 9, &mut store).unwrap();
-    assert_eq!(shared.act_with(&Naive, &obs, Flagged::NONE, &mut scratch), shared.act(&obs, &mut scratch));
+    assert_eq!(shared.act_with(&Naive, &obs, Context::NONE, &mut scratch), shared.act(&obs, &mut scratch));
 }
 
 /// An observation whose values are spread over the whole Q15 range.
@@ -88,14 +90,33 @@ fn a_fault_aware_blob_reads_the_flags_of_the_joints_in_its_window() {
     let obs = spread(policy.layout());
     let mut scratch = Scratch::new();
     let unflagged = policy.act(&obs, &mut scratch).unwrap();
-    assert_eq!(policy.act_flagged(&obs, Flagged::NONE, &mut scratch).unwrap(), unflagged);
-    let flagged = policy.act_flagged(&obs, Flagged(1 << 5), &mut scratch).unwrap();
+    assert_eq!(policy.act_in(&obs, Context::NONE, &mut scratch).unwrap(), unflagged);
+    let flagged = policy.act_in(&obs, Context::flagged(Flagged(1 << 5)), &mut scratch).unwrap();
     for j in 0..7 {
         assert_eq!(unflagged[j] != flagged[j], (3..=6).contains(&j), "joint {j}");
     }
     // The shared actor without flags ignores them.
     let shared = Policy::load(S8, 8, &mut store).unwrap();
-    assert_eq!(shared.act_flagged(&obs, Flagged(0x7f), &mut scratch), shared.act(&obs, &mut scratch));
+    assert_eq!(
+        shared.act_in(&obs, Context::flagged(Flagged(0x7f)), &mut scratch),
+        shared.act(&obs, &mut scratch)
+    );
+}
+
+/// The clock moves every joint's action, and a whole cycle later gives the same bits.
+#[test]
+fn a_clocked_blob_reads_the_clock() {
+    let mut store = vec![0; MAX_WEIGHTS];
+    let policy = Policy::load(C8, 8, &mut store).unwrap();
+    assert_eq!(policy.shape(), Shape::Shared(Window::CLOCK));
+    let obs = spread(policy.layout());
+    let mut scratch = Scratch::new();
+    let at = |tick, scratch: &mut Scratch| {
+        policy.act_in(&obs, Context { flagged: Flagged::NONE, tick }, scratch).unwrap()
+    };
+    let (start, quarter) = (at(3, &mut scratch), at(28, &mut scratch));
+    assert!(start.iter().zip(&quarter).all(|(a, b)| a != b), "{start:?} {quarter:?}");
+    assert_eq!(at(3 + CLOCK_TICKS, &mut scratch), start);
 }
 
 /// A joint's action reads its own window only: a change two joints beyond its reach leaves it.

@@ -16,7 +16,7 @@ mod models;
 use cortex_m_rt::entry;
 use cortex_m_semihosting::{debug, hprint, hprintln};
 use panic_semihosting as _;
-use snake_policy::modular::{Flagged, Window};
+use snake_policy::modular::{Context, Flagged, Window};
 use snake_policy::{Kernel, MAX_WEIGHTS, Observation, Policy, Portable, Scratch, Shape};
 
 use clock::Clock;
@@ -28,24 +28,25 @@ struct Golden {
     modules: u8,
     blob: &'static [u8],
     observations: &'static [u8],
-    /// For a fault-aware actor, the joints flagged in each observation (a little-endian u16 each).
-    flags: &'static [u8],
+    /// For a fault-aware actor, each observation's context: the joints flagged (a little-endian
+    /// u16) and the clock's tick (a little-endian u32).
+    contexts: &'static [u8],
 }
 
-const GOLDENS: [Golden; 4] = [
+const GOLDENS: [Golden; 5] = [
     Golden {
         name: "n5_h16",
         modules: 5,
         blob: include_bytes!("../../../policy/golden/n5_h16.blob"),
         observations: include_bytes!("../../../policy/golden/n5_h16.obs"),
-        flags: &[],
+        contexts: &[],
     },
     Golden {
         name: "n9_h32",
         modules: 9,
         blob: include_bytes!("../../../policy/golden/n9_h32.blob"),
         observations: include_bytes!("../../../policy/golden/n9_h32.obs"),
-        flags: &[],
+        contexts: &[],
     },
     // A shared actor (any N), run on 8 modules.
     Golden {
@@ -53,7 +54,7 @@ const GOLDENS: [Golden; 4] = [
         modules: 8,
         blob: include_bytes!("../../../policy/golden/s8_h64.blob"),
         observations: include_bytes!("../../../policy/golden/s8_h64.obs"),
-        flags: &[],
+        contexts: &[],
     },
     // A shared actor that reads the fault flags.
     Golden {
@@ -61,7 +62,15 @@ const GOLDENS: [Golden; 4] = [
         modules: 8,
         blob: include_bytes!("../../../policy/golden/f8_h64.blob"),
         observations: include_bytes!("../../../policy/golden/f8_h64.obs"),
-        flags: include_bytes!("../../../policy/golden/f8_h64.flags"),
+        contexts: include_bytes!("../../../policy/golden/f8_h64.context"),
+    },
+    // One that reads the fault flags and the clock.
+    Golden {
+        name: "c8_h64",
+        modules: 8,
+        blob: include_bytes!("../../../policy/golden/c8_h64.blob"),
+        observations: include_bytes!("../../../policy/golden/c8_h64.obs"),
+        contexts: include_bytes!("../../../policy/golden/c8_h64.context"),
     },
 ];
 
@@ -79,15 +88,16 @@ fn act(
     kernel: &impl Kernel,
     policy: &Policy<'_>,
     observation: &[i16],
-    flagged: Flagged,
+    context: Context,
     scratch: &mut Scratch,
 ) -> snake_policy::Actions {
-    policy.act_with(kernel, observation, flagged, scratch).expect("observations are sized by the layout")
+    policy.act_with(kernel, observation, context, scratch).expect("observations are sized by the layout")
 }
 
-/// The shared actor, and the one that also reads each joint's fault flag.
+/// The shared actor, the one that also reads each joint's fault flag, and the one with the clock.
 const SHARED: Shape = Shape::Shared(Window::SNAKE);
 const FAULTS: Shape = Shape::Shared(Window::FAULTS);
+const CLOCK: Shape = Shape::Shared(Window::CLOCK);
 
 /// Weight store, 4-byte aligned for the DSP kernel's `LDM`.
 #[repr(align(4))]
@@ -95,17 +105,18 @@ struct Store([i16; MAX_WEIGHTS]);
 
 fn goldens(clock: &Clock, store: &mut [i16]) {
     let mut scratch = Scratch::new();
-    for Golden { name, modules, blob, observations, flags } in GOLDENS {
+    for Golden { name, modules, blob, observations, contexts } in GOLDENS {
         let policy = load(blob, modules, store).expect("a golden blob loads");
         let len = policy.layout().observation_len();
         for (i, raw) in observations.chunks_exact(2 * len).enumerate() {
             let obs: Observation = raw.chunks_exact(2).map(|b| i16::from_le_bytes([b[0], b[1]])).collect();
-            let flagged = flags
-                .get(2 * i..2 * i + 2)
-                .map_or(Flagged::NONE, |b| Flagged(u16::from_le_bytes([b[0], b[1]])));
+            let context = contexts.get(6 * i..6 * i + 6).map_or(Context::NONE, |b| Context {
+                flagged: Flagged(u16::from_le_bytes([b[0], b[1]])),
+                tick: u32::from_le_bytes([b[2], b[3], b[4], b[5]]),
+            });
             let (actions, portable) =
-                clock.instructions(|| act(&Portable, &policy, &obs, flagged, &mut scratch));
-            let (dsp_actions, dsp) = clock.instructions(|| act(&Dsp, &policy, &obs, flagged, &mut scratch));
+                clock.instructions(|| act(&Portable, &policy, &obs, context, &mut scratch));
+            let (dsp_actions, dsp) = clock.instructions(|| act(&Dsp, &policy, &obs, context, &mut scratch));
             assert_eq!(actions, dsp_actions, "the DSP kernel gives the portable kernel's bits");
             hprint!("golden {} {}", name, i);
             for a in &actions {
@@ -146,9 +157,9 @@ fn cost(clock: &Clock, modules: u8, shape: Shape, store: &mut [i16]) {
             per_mac_milli % 1000
         );
     };
-    let flagged = Flagged::NONE;
-    measure("portable", &|s| act(&Portable, &policy, core::hint::black_box(&obs), flagged, s));
-    measure("dsp", &|s| act(&Dsp, &policy, core::hint::black_box(&obs), flagged, s));
+    let context = Context::NONE;
+    measure("portable", &|s| act(&Portable, &policy, core::hint::black_box(&obs), context, s));
+    measure("dsp", &|s| act(&Dsp, &policy, core::hint::black_box(&obs), context, s));
     if modules == 11 && shape == Shape::Dense {
         hprintln!(
             "memory n=11 blob bytes={} weight store bytes={} Policy bytes={} Scratch bytes={}",
@@ -235,9 +246,15 @@ fn main() -> ! {
     // Stack, not a static: the image needs no `static mut` and so no unsafe beyond the clock.
     let mut store = Store([0; MAX_WEIGHTS]);
     goldens(&clock, &mut store.0);
-    for (modules, shape) in
-        [(9, Shape::Dense), (11, Shape::Dense), (9, SHARED), (11, SHARED), (13, SHARED), (9, FAULTS)]
-    {
+    for (modules, shape) in [
+        (9, Shape::Dense),
+        (11, Shape::Dense),
+        (9, SHARED),
+        (11, SHARED),
+        (13, SHARED),
+        (9, FAULTS),
+        (9, CLOCK),
+    ] {
         cost(&clock, modules, shape, &mut store.0);
     }
     joint_tick(&clock);
