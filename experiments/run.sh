@@ -56,6 +56,17 @@ modular() { # NAME ARGS...: a modular actor on the mix 5, 7, 9, 11, evaluated on
   done
 }
 
+random_faults() { # NAME ARGS...: a modular actor trained with faults drawn at random (seeds 1-3),
+  # evaluated fault-free on 9 modules, on experiment 7's unseen draws and on the defective robot
+  local name=$1 seed; shift
+  for seed in 1 2 3; do
+    train fast "$name-s$seed" --actor modular --mix 5,7,9,11 --steps 600000 --seed "$seed" --faults random "$@"
+    evaluate "$name-s$seed" eval-n9 --modules 9 --randomise 1 --episodes 20
+    evaluate "$name-s$seed" eval-random-faults --modules 9 --faults random --randomise 1 --episodes 20 --seed 1000
+    evaluate "$name-s$seed" eval-thesis-faults --modules 11 --faults thesis --randomise 1 --episodes 20
+  done
+}
+
 case "${1:-all}" in
   1|all)
     train thesis td3-n9-zero --algorithm td3 --modules 9 --randomise 0 --steps 150000 --seed 1
@@ -155,33 +166,18 @@ case "${1:-all}" in
     for name in modular-s3 modular-lost-s3; do
       evaluate "$name" eval-random-faults --modules 9 --faults random --randomise 1 --episodes 20 --seed 1000
     done
-    for seed in 1 2 3; do
-      train fast "modular-faults-s$seed" --actor modular --mix 5,7,9,11 --steps 600000 --seed "$seed" --faults random
-      evaluate "modular-faults-s$seed" eval-n9 --modules 9 --randomise 1 --episodes 20
-      evaluate "modular-faults-s$seed" eval-random-faults --modules 9 --faults random --randomise 1 --episodes 20 --seed 1000
-      evaluate "modular-faults-s$seed" eval-thesis-faults --modules 11 --faults thesis --randomise 1 --episodes 20
-    done
+    random_faults modular-faults
     ;;&
   12|all)
     # Issue 15, point 5, a third time: experiment 11 with the fault-aware modular actor, whose rows
     # end in each joint's fault flag (stuck or unpowered: what the brain stops driving), evaluated
     # on the same draws.
-    for seed in 1 2 3; do
-      train fast "modular-flags-s$seed" --actor modular --fault-flags --mix 5,7,9,11 --steps 600000 --seed "$seed" --faults random
-      evaluate "modular-flags-s$seed" eval-n9 --modules 9 --randomise 1 --episodes 20
-      evaluate "modular-flags-s$seed" eval-random-faults --modules 9 --faults random --randomise 1 --episodes 20 --seed 1000
-      evaluate "modular-flags-s$seed" eval-thesis-faults --modules 11 --faults thesis --randomise 1 --episodes 20
-    done
+    random_faults modular-flags --fault-flags
     ;;&
   13|all)
     # Issue 15, point 5, a fourth time: the modular actor with the fault flags and a clock (each
     # joint's phase of a 0.5 Hz travelling wave), on the same draws.
-    for seed in 1 2 3; do
-      train fast "modular-clock-s$seed" --actor modular --clock --mix 5,7,9,11 --steps 600000 --seed "$seed" --faults random
-      evaluate "modular-clock-s$seed" eval-n9 --modules 9 --randomise 1 --episodes 20
-      evaluate "modular-clock-s$seed" eval-random-faults --modules 9 --faults random --randomise 1 --episodes 20 --seed 1000
-      evaluate "modular-clock-s$seed" eval-thesis-faults --modules 11 --faults thesis --randomise 1 --episodes 20
-    done
+    random_faults modular-clock --clock
     ;;
   quantize)
     requantize() { # NAME TASK...: the blob again from the shipped float weights, as `snake train` exports it
