@@ -71,6 +71,11 @@ done
 # (passive links it never met on that length).
 FORMS=blob EPISODES=20 queue modular-lost-s3 0.8 0.2 --modules 8 --faults lost:1
 
+# Issue 15, point 5: the residual actor on experiment 7's 20 unseen fault draws (0 to 3 joints stuck
+# or unpowered), at least 70 % success at 0.15 m/s or more. One seed's blob, to keep CI under 30
+# minutes (the three seeds' rows come from `bash experiments/run.sh 14`).
+FORMS=blob EPISODES=20 queue modular-residual-s2 0.7 0.15 --modules 9 --faults random
+
 while [ "$pending" -gt 0 ]; do
   wait -n || failed=1
   pending=$((pending - 1))

@@ -1,15 +1,15 @@
 #!/usr/bin/env bash
-# The thesis's experiments (docs/EXPERIMENTS.md): `bash experiments/run.sh N` runs experiment N (1-13),
+# The thesis's experiments (docs/EXPERIMENTS.md): `bash experiments/run.sh N` runs experiment N (1-14),
 # `bash experiments/run.sh all` every one, `bash experiments/run.sh quantize` re-quantizes every shipped
 # float policy on its training task (after a change of the blob format). Training runs go to target/exp/; what ships (policies,
 # evaluation reports, plots) to experiments/. Experiments 1-5 use the thesis's settings (`--preset
-# thesis`), experiments 6-13 the default `fast` preset with 3 seeds per robot; an interrupted script run
+# thesis`), experiments 6-14 the default `fast` preset with 3 seeds per robot; an interrupted script run
 # again resumes each run from its last checkpoint.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 case "${1:-all}" in
-  [1-9]|1[0-3]|all|quantize) ;;
-  *) echo "usage: $0 1|2|3|4|5|6|7|8|9|10|11|12|13|all|quantize" >&2; exit 2 ;;
+  [1-9]|1[0-4]|all|quantize) ;;
+  *) echo "usage: $0 1|2|3|4|5|6|7|8|9|10|11|12|13|14|all|quantize" >&2; exit 2 ;;
 esac
 cargo build --release -q -p snake-tools
 snake=target/release/snake
@@ -178,6 +178,11 @@ case "${1:-all}" in
     # Issue 15, point 5, a fourth time: the modular actor with the fault flags and a clock (each
     # joint's phase of a 0.5 Hz travelling wave), on the same draws.
     random_faults modular-clock --clock
+    ;;&
+  14|all)
+    # Issue 15, point 5, a fifth time: a residual actor, its torques added to the steered serpenoid's
+    # at the clock's phase, with the flags and the clock, on the same draws.
+    random_faults modular-residual --clock --residual
     ;;
   quantize)
     requantize() { # NAME TASK...: the blob again from the shipped float weights, as `snake train` exports it
@@ -195,5 +200,7 @@ case "${1:-all}" in
     for s in 1 2 3; do requantize "modular-faults-s$s" --mix 5,7,9,11 --faults random; done
     for s in 1 2 3; do requantize "modular-flags-s$s" --mix 5,7,9,11 --faults random; done
     for s in 1 2 3; do requantize "modular-clock-s$s" --mix 5,7,9,11 --faults random; done
+    # A residual actor is quantized on its base, which its float file names.
+    for s in 1 2 3; do requantize "modular-residual-s$s" --mix 5,7,9,11 --faults random; done
     ;;
 esac

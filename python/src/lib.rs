@@ -55,6 +55,7 @@ fn task(
         course,
         episode_seconds: episode_seconds as f32,
         physics_ms: physics_ms.map(|ms| ms as f32),
+        residual: false,
     })
 }
 

@@ -376,6 +376,8 @@ impl<const BLOB: usize> Brain<BLOB> {
         if self.period.is_multiple_of(HEARTBEAT_PERIODS) {
             self.heartbeat();
         }
+        // A residual policy's base steers as the serpenoid does.
+        let offset = if policy.and_then(Policy::base).is_some() { self.steer(t) } else { 0.0 };
         // Field by field, so the policy gait can be borrowed beside them.
         let readings = Readings {
             joints: &self.joints,
@@ -384,7 +386,7 @@ impl<const BLOB: usize> Brain<BLOB> {
             lie: self.lie,
             lost_after: self.config.lost_after,
         };
-        match policy.map(|p| self.policy.torques(p, &readings)) {
+        match policy.map(|p| self.policy.torques(p, &readings, offset)) {
             Some(Ok(torques)) => {
                 // Only the serpenoid's start stalls a straight body: a policy first, no re-arm.
                 if self.stall_rearm == StallRearm::Waiting {

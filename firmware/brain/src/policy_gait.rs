@@ -13,7 +13,7 @@
 use heapless::Vec;
 use snake_policy::modular::{Context, Flagged};
 use snake_policy::{Layout, MAX_ACTIONS, Observation, Policy, Scratch, Signal, action};
-use snake_protocol::units::Torque;
+use snake_protocol::units::{Angle, Speed, Torque};
 use snake_protocol::{GROUP_SIZE, GroupIndex, GroupTorque, Message, Mode, ModuleId};
 
 use crate::messages;
@@ -21,7 +21,7 @@ use crate::roles::Lie;
 use crate::view::{Heard, JointView, Readings};
 
 /// Bus inbox of [`Brain::new`](crate::Brain::new): the largest blob (16 modules, 64x64 hidden
-/// layers, every varint at its longest) is 23,903 bytes (test).
+/// layers, every varint at its longest, a residual base) is 23,915 bytes (test).
 pub const POLICY_BLOB_BYTES: usize = 24 * 1024;
 
 /// Why a period with a policy ran the serpenoid.
@@ -87,11 +87,14 @@ impl PolicyGait {
     }
 
     /// The yaw torques `policy` commands this period. A shared policy runs on the chain the brain
-    /// drives whatever its length; a dense one only on its own N.
+    /// drives whatever its length; a dense one only on its own N. A residual policy's torques are
+    /// added to its base's, which tracks the serpenoid with the steering's `offset` (rad) from the
+    /// joints' readings (`snake_policy::residual`).
     pub(crate) fn torques(
         &mut self,
         policy: &Policy<'_>,
         r: &Readings<'_>,
+        offset: f32,
     ) -> Result<Vec<Torque, MAX_ACTIONS>, Fallback> {
         let observation = self.observation(r)?;
         // What a fault-aware actor reads: the joints this brain no longer drives, and its clock.
@@ -101,7 +104,18 @@ impl PolicyGait {
         // The one length a policy refuses is a chain it was not made for.
         let actions =
             policy.act_in(&observation, context, &mut self.scratch).map_err(|_| Fallback::WrongModules)?;
-        Ok(actions.iter().map(|&a| action::torque(snake_policy::Q15::from_bits(a))).collect())
+        let own = actions.iter().map(|&a| action::torque(snake_policy::Q15::from_bits(a)));
+        let Some(base) = policy.base() else { return Ok(own.collect()) };
+        Ok(own
+            .enumerate()
+            .map(|(j, torque)| {
+                let (angle, speed) = reading(r, j);
+                // The sum saturates at the type's ±32.8 N m only where the joint's limiter (its
+                // torque limit is at most 10 N m) would clamp it anyway.
+                Torque::saturating_from_si(torque.to_si() + base.torque(j, context, offset, angle, speed))
+                    .value
+            })
+            .collect())
     }
 
     /// Hands `send` the policy's torques on the gait axis (in its sense, `Lie::sign`): Torque-mode
@@ -156,6 +170,16 @@ impl PolicyGait {
     pub(crate) fn reenable(&mut self) {
         self.torque_mode = false;
     }
+}
+
+/// Joint `j`'s gait-axis angle and speed (rad, rad/s) in the upright robot's sense; a passive
+/// link's, or one never heard, read 0 as its observation does.
+fn reading(r: &Readings<'_>, j: usize) -> (f32, f32) {
+    let gait = r.lie.gait_axis().index();
+    let Some(v) = r.joints.get(j).filter(|_| !r.passive(j)) else { return (0.0, 0.0) };
+    let angle = v.angle.get(gait).map_or(0.0, |a| Angle::from_raw(in_sense(r.lie, a.raw())).to_si());
+    let speed = v.speed.get(gait).map_or(0.0, |s| Speed::from_raw(in_sense(r.lie, s.raw())).to_si());
+    (angle, speed)
 }
 
 /// A gait-axis count between the upright robot's sense and the joint's (`Lie::sign`).

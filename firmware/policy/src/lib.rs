@@ -30,6 +30,7 @@ pub mod modular;
 pub mod obs;
 mod policy;
 pub mod requant;
+pub mod residual;
 pub mod signed;
 pub mod tanh;
 

@@ -8,6 +8,7 @@ use crate::kernel::{Kernel, Portable};
 use crate::layer::{Activation, Dense, Layer, MAX_HIDDEN, stride};
 use crate::modular::{self, Context, Window};
 use crate::obs::{Layout, MAX_ACTIONS, MAX_OBSERVATION};
+use crate::residual::Base;
 
 /// Layers of the actor: two hidden and the output.
 pub const LAYERS: usize = 3;
@@ -80,6 +81,7 @@ pub struct Policy<'w> {
     layout: Layout,
     shape: Shape,
     layers: [Dense<'w>; LAYERS],
+    base: Option<Base>,
 }
 
 impl<'w> Policy<'w> {
@@ -109,7 +111,17 @@ impl<'w> Policy<'w> {
         let (s2, rest) = rest.split_at_mut_checked(Dense::store_len(l2)).ok_or(BlobError::NoRoom)?;
         let (s3, _) = rest.split_at_mut_checked(Dense::store_len(l3)).ok_or(BlobError::NoRoom)?;
         let layers = [Dense::unpack(l1, s1), Dense::unpack(l2, s2), Dense::unpack(l3, s3)];
-        Ok(Self { layout, shape, layers })
+        Ok(Self { layout, shape, layers, base: None })
+    }
+
+    /// The same actor, residual over `base` (or not).
+    pub fn with_base(self, base: Option<Base>) -> Self {
+        Self { base, ..self }
+    }
+
+    /// A residual actor's base: the serpenoid whose torques the brain adds its actions to.
+    pub fn base(&self) -> Option<Base> {
+        self.base
     }
 
     /// The observation and action sizes it was loaded for (a shared actor acts on any).

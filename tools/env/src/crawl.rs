@@ -5,8 +5,10 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rapier3d::math::Vector;
 use serde::{Deserialize, Serialize};
+use snake_brain::{Steerer, Steering};
 use snake_joint::{JointConfig, Limits};
 use snake_policy::modular::{CLOCK_TICKS, Context, Flagged};
+use snake_policy::residual::Base;
 use snake_policy::{Layout, Signal};
 
 use snake_sim::gait::Pd;
@@ -48,6 +50,9 @@ pub struct EnvConfig {
     pub limits: Limits,
     /// The pitch joints hold 0 with this PD (N m/rad, N m s/rad), as the planner's Position mode would.
     pub pitch_hold: Pd,
+    /// A residual actor's base: the action's torques are added to this serpenoid's, steered onto
+    /// the line as the brain steers it (`snake_policy::residual`).
+    pub residual: Option<Base>,
     /// Termination: the central module this far off the line, m (section 4.7).
     pub max_lateral_m: f32,
     /// Termination: fewer than this fraction of the modules touching the ground.
@@ -73,6 +78,7 @@ impl Default for EnvConfig {
             weights: Weights::default(),
             limits: robot_limits(),
             pitch_hold: Pd::GAIT,
+            residual: None,
             max_lateral_m: 1.5,
             min_contact_fraction: 4.0 / 9.0,
             min_speed_m_s: 0.15,
@@ -193,6 +199,8 @@ pub struct SnakeEnv {
     angles: Vec<f32>,
     speeds: Vec<f32>,
     torques: Vec<f32>,
+    /// The residual base's steering.
+    steerer: Steerer,
     crossings: CrossingCounter,
     slow_for: f32,
     lateral2: f64,
@@ -239,6 +247,7 @@ impl SnakeEnv {
             angles: vec![0.0; joints],
             speeds: vec![0.0; joints],
             torques: vec![0.0; joints],
+            steerer: Steerer::default(),
             crossings: CrossingCounter::default(),
             slow_for: 0.0,
             lateral2: 0.0,
@@ -326,6 +335,7 @@ impl SnakeEnv {
         self.angles = angles.iter().map(|a| a[0]).collect();
         self.speeds = speeds;
         self.torques = vec![0.0; joints];
+        self.steerer = Steerer::default();
         let lateral: Vec<f32> = self.sim.modules().iter().map(|m| m.position.y).collect();
         self.crossings = CrossingCounter::default();
         self.crossings.update(lateral.into_iter());
@@ -338,10 +348,17 @@ impl SnakeEnv {
     /// Applies `action` (N-1 values in [-1, 1], scaled to the torque limit) for one control period.
     /// A non-finite action counts as 0; the length is the caller's contract (extra values are
     /// ignored, missing ones are 0).
+    /// With a residual base, the action's torques are added to the base's.
     pub fn step(&mut self, action: &[f32]) -> EnvStep {
+        let base = self.base_torques();
         let yaw: Vec<f32> = (0..self.layout.action_len())
             .map(|j| {
-                action.get(j).copied().filter(|a| a.is_finite()).map_or(0.0, snake_policy::action::torque_si)
+                let u = action
+                    .get(j)
+                    .copied()
+                    .filter(|a| a.is_finite())
+                    .map_or(0.0, snake_policy::action::torque_si);
+                u + base.get(j).copied().unwrap_or(0.0)
             })
             .collect();
         self.step_with(|j, _, _, _| yaw.get(j).copied().unwrap_or(0.0))
@@ -431,6 +448,25 @@ impl SnakeEnv {
             self.observe()
         };
         EnvStep { observation, reward: terms.total() as f32, terms, end }
+    }
+
+    /// The residual base's torques for this period, from what the brain would read: the joints'
+    /// last readings and the modules' mean lateral position and velocity (the body states the
+    /// brain's steerer takes). None without a base.
+    fn base_torques(&mut self) -> Vec<f32> {
+        let Some(base) = self.config.residual else { return Vec::new() };
+        let modules = self.sim.modules();
+        let n = modules.len().max(1) as f32;
+        let mean = |f: fn(&snake_sim::ModuleState) -> f32| modules.iter().map(f).sum::<f32>() / n;
+        let (lateral, velocity) = (mean(|m| m.position.y), [mean(|m| m.velocity.x), mean(|m| m.velocity.y)]);
+        let t = self.episode.seconds as f32;
+        let offset = self.steerer.update(&Steering::default(), t, lateral, velocity);
+        let context = self.context();
+        self.sensed
+            .iter()
+            .enumerate()
+            .map(|(j, &(angle, speed))| base.torque(j, context, offset, angle, speed))
+            .collect()
     }
 
     fn summarise(&mut self, end: Option<End>) {

@@ -5,6 +5,7 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 use snake_policy::Layout;
+use snake_policy::residual::Base;
 use snake_protocol::Axis;
 use snake_sim::{FaultSpec, RobotSpec, Surface, SurfaceChoice};
 
@@ -46,6 +47,11 @@ pub struct Task {
     /// control period (20 ms) must be a whole number of them.
     #[cfg_attr(feature = "clap", arg(long))]
     pub physics_ms: Option<f32>,
+    /// A residual actor: its torques are added to those of a serpenoid steered onto the line
+    /// (`snake_policy::residual`, 30 deg at the clock's 0.5 Hz). `snake eval` and `snake run` take
+    /// it from the policy.
+    #[cfg_attr(feature = "clap", arg(long))]
+    pub residual: bool,
 }
 
 impl Default for Task {
@@ -58,6 +64,7 @@ impl Default for Task {
             course: "straight".into(),
             episode_seconds: 20.0,
             physics_ms: None,
+            residual: false,
         }
     }
 }
@@ -150,6 +157,7 @@ impl Task {
             randomise: self.randomise,
             course,
             max_seconds: self.episode_seconds,
+            residual: self.residual.then_some(Base::SERPENOID),
             ..EnvConfig::default()
         };
         SnakeEnv::new(config.clone())?;

@@ -1,6 +1,7 @@
 //! The RL environment against what physics and the thesis say it must do.
 
 use snake_env::{Course, End, EnvConfig, RandomFaults, RandomSurface, SnakeEnv};
+use snake_policy::residual::Base;
 use snake_sim::FaultSpec;
 use snake_sim::gait::Serpenoid;
 
@@ -51,6 +52,19 @@ fn without_torque_the_robot_stays_put_and_the_episode_ends_for_slowness() {
     assert!((e.seconds - 2.5).abs() < 0.03, "{}", e.seconds);
     assert!(e.distance.abs() < 1e-3, "{}", e.distance);
     assert_eq!(e.terms.torque, 0.0);
+}
+
+/// Where the plain environment stands still, a residual actor's base crawls by itself: the zero
+/// action is the steered serpenoid, its torques the ones the actor is charged for.
+#[test]
+fn with_a_residual_base_the_zero_action_crawls() {
+    let config = EnvConfig { residual: Some(Base::SERPENOID), max_seconds: 8.0, ..config(9) };
+    let mut env = SnakeEnv::new(config).unwrap();
+    run(&mut env, |env, _| vec![0.0; env.layout().action_len()]);
+    let e = env.episode();
+    assert_eq!(e.end, Some(End::TimeLimit));
+    assert!(e.forward_speed > 0.3, "{}", e.forward_speed);
+    assert!(e.terms.torque < 0.0, "the base's torque is charged");
 }
 
 #[test]

@@ -205,7 +205,7 @@ impl<E: Env> Trainer<E> {
             .map(|(n, b)| Ok((n.as_str(), TensorView::new(Dtype::F32, vec![b.len() / 4], b)?)))
             .collect::<Result<Vec<_>, safetensors::SafeTensorError>>()
             .map_err(format_error)?;
-        safetensors::serialize(views, Some(metadata)).map_err(format_error)
+        crate::canonical::serialize(views, Some(metadata)).map_err(format_error)
     }
 
     /// Writes the checkpoint to `path` (through a temporary file, so a crash leaves the old one).

@@ -50,6 +50,7 @@
 mod actor;
 mod adam;
 mod agent;
+mod canonical;
 mod checkpoint;
 mod config;
 mod critic;

@@ -6,9 +6,10 @@
 //!
 //! A shared actor ([`ActorShape::Shared`]) has the same tensors with `l1` over one joint's window
 //! and `l3` of one output, and says so in the file's metadata: `actor` = `shared`, and `row`,
-//! `reach`, `body` its window. A file without `actor` is dense.
+//! `reach`, `body` its window. A file without `actor` is dense. Other metadata entries are the
+//! caller's ([`Policy::tags`]), kept through a round trip.
 
-use std::collections::HashMap;
+use std::collections::{BTreeMap, HashMap};
 
 use safetensors::{Dtype, SafeTensors, tensor::TensorView};
 
@@ -21,6 +22,8 @@ use crate::mlp::{LAYERS, Layer, Mlp};
 pub struct Policy {
     pub mlp: Mlp,
     pub shape: ActorShape,
+    /// Metadata the caller attaches (the snake tools': a residual actor's base).
+    pub tags: BTreeMap<String, String>,
 }
 
 /// Why a policy file was refused.
@@ -57,11 +60,11 @@ fn le_bytes(v: &[f32]) -> Vec<u8> {
 impl Policy {
     /// A dense actor.
     pub fn new(mlp: Mlp) -> Self {
-        Self { mlp, shape: ActorShape::Dense }
+        Self::with_shape(mlp, ActorShape::Dense)
     }
 
     pub fn with_shape(mlp: Mlp, shape: ActorShape) -> Self {
-        Self { mlp, shape }
+        Self { mlp, shape, tags: BTreeMap::new() }
     }
 
     /// The first `action` outputs of a two-headed actor (SAC's mean head).
@@ -105,7 +108,7 @@ impl Policy {
             .iter()
             .map(|(n, shape, bytes)| Ok((n.as_str(), TensorView::new(Dtype::F32, shape.clone(), bytes)?)))
             .collect::<Result<Vec<_>, safetensors::SafeTensorError>>()?;
-        safetensors::serialize(views, metadata(self.shape))
+        crate::canonical::serialize(views, metadata(self.shape, &self.tags))
     }
 
     /// Reads the tensors of the module docs; the widths come from the file.
@@ -130,19 +133,32 @@ impl Policy {
         let (_, header) = SafeTensors::read_metadata(bytes).map_err(PolicyError::Format)?;
         let mlp = Mlp { layers };
         let shape = shape(header.metadata().as_ref(), &mlp)?;
-        Ok(Self { mlp, shape })
+        let tags = header
+            .metadata()
+            .iter()
+            .flatten()
+            .filter(|(k, _)| !SHAPE_KEYS.contains(&k.as_str()))
+            .map(|(k, v)| (k.clone(), v.clone()))
+            .collect();
+        Ok(Self { mlp, shape, tags })
     }
 }
 
-fn metadata(shape: ActorShape) -> Option<HashMap<String, String>> {
-    let ActorShape::Shared(w) = shape else { return None };
-    let entries = [
-        ("actor", String::from("shared")),
-        ("row", w.row.to_string()),
-        ("reach", w.reach.to_string()),
-        ("body", w.body.to_string()),
-    ];
-    Some(entries.into_iter().map(|(k, v)| (k.to_string(), v)).collect())
+/// The metadata keys of the actor's shape.
+const SHAPE_KEYS: [&str; 4] = ["actor", "row", "reach", "body"];
+
+fn metadata(shape: ActorShape, tags: &BTreeMap<String, String>) -> Option<HashMap<String, String>> {
+    let shape = match shape {
+        ActorShape::Dense => Vec::new(),
+        ActorShape::Shared(w) => {
+            let values = [String::from("shared"), w.row.to_string(), w.reach.to_string(), w.body.to_string()];
+            SHAPE_KEYS.iter().map(|k| k.to_string()).zip(values).collect()
+        }
+    };
+    let tags =
+        tags.iter().filter(|(k, _)| !SHAPE_KEYS.contains(&k.as_str())).map(|(k, v)| (k.clone(), v.clone()));
+    let all: HashMap<String, String> = shape.into_iter().chain(tags).collect();
+    (!all.is_empty()).then_some(all)
 }
 
 fn shape(metadata: Option<&HashMap<String, String>>, mlp: &Mlp) -> Result<ActorShape, PolicyError> {
@@ -207,7 +223,8 @@ mod tests {
     fn a_shared_actor_keeps_its_window_through_the_file() {
         let window = Window { row: 3, reach: 1, body: 2 };
         let mlp = Mlp::new([window.inputs(), 4, 4, 1], &mut Rng::new(2));
-        let policy = Policy::with_shape(mlp.clone(), ActorShape::Shared(window));
+        let mut policy = Policy::with_shape(mlp.clone(), ActorShape::Shared(window));
+        policy.tags.insert("residual".into(), "{}".into());
         let back = Policy::from_safetensors(&policy.to_safetensors().unwrap_or_default());
         assert_eq!(back.ok(), Some(policy));
         let wrong = Policy::with_shape(mlp, ActorShape::Shared(Window { reach: 2, ..window }));

@@ -98,8 +98,8 @@ fn mean(values: impl Iterator<Item = f64>) -> f64 {
 /// environment refuses is the user's input, not a failed run.
 pub fn evaluate(args: &Args) -> Result<Report, crate::error::Error> {
     std::fs::create_dir_all(&args.out).map_err(|e| format!("{}: {e}", args.out.display()))?;
-    let mut env = SnakeEnv::new(args.task.config()?).map_err(|e| e.to_string())?;
     let actor = Actor::load(&args.policy, &args.trust.key()?.0)?;
+    let mut env = SnakeEnv::new(actor.task(&args.task)?.config()?).map_err(|e| e.to_string())?;
     // In the commanded frame, which follows an arc: its course is the frame's x axis.
     let mut recorder = args.record.recorder(env.sim().spec(), snake_brain::Path::Line)?;
     let mut samples = Vec::new();

@@ -6,6 +6,7 @@
 //! or 48 with the joints' fault flags; 1 output) and runs once per joint on a robot of any length.
 
 use snake_policy::modular::{self, Context, Window};
+use snake_policy::residual::Base;
 use snake_policy::{LAYERS, Layout};
 use snake_rl::{ActorShape, Layer, Mlp, Policy};
 
@@ -25,6 +26,33 @@ pub enum Input {
 pub struct FloatActor {
     pub input: Input,
     pub layers: [Layer; LAYERS],
+    /// A residual actor's base, which its blob carries.
+    pub base: Option<Base>,
+}
+
+/// The metadata key of a residual actor's base, its value the base as JSON.
+pub const RESIDUAL_TAG: &str = "residual";
+
+/// A residual actor's base from a policy file's metadata, if it has one.
+pub fn residual_base(policy: &Policy) -> Result<Option<Base>, String> {
+    let Some(json) = policy.tags.get(RESIDUAL_TAG) else { return Ok(None) };
+    let base: Base = serde_json::from_str(json).map_err(|e| format!("the residual base {json}: {e}"))?;
+    base.validate().map_err(|_| format!("the residual base {base:?} is out of range"))?;
+    Ok(Some(base))
+}
+
+/// `policy` residual over `base`: the base in its metadata.
+pub fn with_residual_base(mut policy: Policy, base: Option<Base>) -> Result<Policy, String> {
+    match base {
+        Some(base) => {
+            let json = serde_json::to_string(&base).map_err(|e| e.to_string())?;
+            policy.tags.insert(RESIDUAL_TAG.into(), json);
+        }
+        None => {
+            policy.tags.remove(RESIDUAL_TAG);
+        }
+    }
+    Ok(policy)
 }
 
 /// A normalised observation, as `snake_env` gives it, with the context it was made in
@@ -54,7 +82,7 @@ impl FloatActor {
             let weight = draw(inputs * outputs);
             Layer { inputs, outputs, weight, bias: draw(outputs) }
         });
-        Self { input, layers }
+        Self { input, layers, base: None }
     }
 
     /// Reads a policy file (snake-rl's checks: dtypes, shapes that chain, the actor's shape) and
@@ -62,6 +90,7 @@ impl FloatActor {
     /// windows.
     pub fn from_safetensors(bytes: &[u8], layout: Layout) -> Result<Self, String> {
         let policy = Policy::from_safetensors(bytes).map_err(|e| e.to_string())?;
+        let base = residual_base(&policy)?;
         let (inputs, outputs) = (policy.observation_len(), policy.action_len());
         let input = match policy.shape {
             ActorShape::Shared(window) if Window::SHARED.contains(&window) => Input::Shared(window),
@@ -87,7 +116,7 @@ impl FloatActor {
             }
             ActorShape::Dense => Input::Dense(layout),
         };
-        Ok(Self { input, layers: policy.mlp.layers })
+        Ok(Self { input, layers: policy.mlp.layers, base })
     }
 
     /// The tensors of the module docs, with the actor's shape in the metadata.
@@ -96,7 +125,8 @@ impl FloatActor {
             Input::Dense(_) => ActorShape::Dense,
             Input::Shared(window) => ActorShape::Shared(window),
         };
-        Policy { mlp: Mlp { layers: self.layers.clone() }, shape }.to_safetensors().map_err(|e| e.to_string())
+        let policy = Policy::with_shape(Mlp { layers: self.layers.clone() }, shape);
+        with_residual_base(policy, self.base)?.to_safetensors().map_err(|e| e.to_string())
     }
 
     /// Why the actor does not run on `layout`'s robot, if it does not.
@@ -172,6 +202,16 @@ mod tests {
             let bytes = shared.to_safetensors().unwrap();
             assert_eq!(FloatActor::from_safetensors(&bytes, Layout::new(11).unwrap()).unwrap(), shared);
         }
+        let residual = FloatActor {
+            base: Some(Base::SERPENOID),
+            ..FloatActor::random(Input::Shared(Window::CLOCK), [8, 6], 4)
+        };
+        let bytes = residual.to_safetensors().unwrap();
+        assert_eq!(FloatActor::from_safetensors(&bytes, five).unwrap(), residual, "the base is kept");
+        let mut policy = Policy::from_safetensors(&bytes).unwrap();
+        policy.tags.insert(RESIDUAL_TAG.into(), r#"{"amplitude_deg":30.0,"kp":-1.0,"kd":1.0}"#.into());
+        let err = FloatActor::from_safetensors(&policy.to_safetensors().unwrap(), five).unwrap_err();
+        assert!(err.contains("out of range"), "{err}");
     }
 
     /// The quantizer's shared actor is the trainer's: the same actions on any length.

@@ -4,6 +4,7 @@
 use snake_policy::blob::{SHARED, encode};
 use snake_policy::modular::Window;
 use snake_policy::requant::{MANTISSA_MIN, SHIFT_MAX, SHIFT_MIN};
+use snake_policy::residual::Base;
 use snake_policy::{BIAS_LIMIT, LAYERS, Layer, MAX_WEIGHTS, Policy, Requant, Scratch, Shape};
 
 use super::actor::{FloatActor, Input, Observations};
@@ -40,6 +41,8 @@ pub struct Quantized {
     /// The blob's N: the robot's for a dense actor, [`SHARED`] for a shared one.
     pub modules: u8,
     pub layers: Vec<QuantLayer>,
+    /// A residual actor's base, carried by the blob.
+    pub base: Option<Base>,
 }
 
 /// The Q15 value nearest `x` in [-1, 1], as `Layout::observe` would give.
@@ -149,7 +152,7 @@ pub fn quantize(actor: &FloatActor, calibration: &[Observations]) -> Result<Quan
         Input::Dense(layout) => layout.modules(),
         Input::Shared(_) => SHARED,
     };
-    Ok(Quantized { modules, layers })
+    Ok(Quantized { modules, layers, base: actor.base })
 }
 
 impl Quantized {
@@ -192,12 +195,21 @@ impl Quantized {
         let layers = self.layers()?;
         let weight_bytes: usize = self.layers.iter().map(|l| l.weights.len()).sum();
         let mut buf = vec![0; weight_bytes + 16 * self.layers.iter().map(|l| l.outputs).sum::<usize>() + 64];
-        let len = encode(self.modules, &layers, &mut buf).map_err(|_| "blob buffer too small".to_string())?;
+        let len = encode(self.modules, &layers, self.base, &mut buf)
+            .map_err(|_| "blob buffer too small".to_string())?;
         buf.truncate(len);
         // A shared blob loads for any robot; 9 modules stand for them.
         let modules = if self.modules == SHARED { 9 } else { self.modules };
-        Policy::load(&buf, modules, &mut vec![0; MAX_WEIGHTS])
-            .map_err(|e| format!("the blob does not load: {e:?}"))?;
+        let mut store = vec![0; MAX_WEIGHTS];
+        let loaded =
+            Policy::load(&buf, modules, &mut store).map_err(|e| format!("the blob does not load: {e:?}"))?;
+        if loaded.base() != self.base {
+            return Err(format!(
+                "the blob's residual base {:?} is not the actor's {:?}",
+                loaded.base(),
+                self.base
+            ));
+        }
         Ok(buf)
     }
 }
@@ -361,6 +373,11 @@ mod tests {
         let mut store = vec![0; MAX_WEIGHTS];
         let policy = Policy::load(&checked.blob, 11, &mut store).unwrap();
         assert_eq!(policy.shape(), Shape::Shared(Window::FAULTS));
+        assert_eq!(policy.base(), None);
+        // A residual actor's blob carries its base.
+        let residual = FloatActor { base: Some(Base::SERPENOID), ..actor.clone() };
+        let blob = quantize_checked(&residual, &calibration, &evaluation, MAX_ACTION_ERROR).unwrap().blob;
+        assert_eq!(Policy::load(&blob, 11, &mut vec![0; MAX_WEIGHTS]).unwrap().base(), Some(Base::SERPENOID));
         let (obs, _) = &evaluation[0].values[3];
         let q: Vec<i16> = obs.iter().map(|&x| to_q15(x)).collect();
         let (none, some) = (Context::NONE, Context::flagged(Flagged(0b10)));

@@ -5,18 +5,36 @@
 use std::path::Path;
 
 use snake_policy::modular::{self, Context};
+use snake_policy::residual::Base;
 use snake_policy::{Layout, MAX_WEIGHTS, Policy, PolicyKey, Scratch};
 use snake_rl::ActorShape;
 
+use crate::quantize::actor::residual_base;
 use crate::quantize::quantizer::to_q15;
+use crate::train::Task;
 
 /// A policy file.
 #[derive(Debug)]
 pub enum Actor {
     /// `policy.safetensors`.
-    Float(snake_rl::Policy),
+    Float(Box<snake_rl::Policy>),
     /// `policy.blob`.
     Quantized(Vec<u8>),
+}
+
+/// The task `task` as an actor residual over `base` (or not) runs it: on its base. Refused for a
+/// task that asks for a residual base the actor does not have, or where the environment's base is
+/// another.
+pub fn task_for(base: Option<Base>, task: &Task) -> Result<Task, String> {
+    if task.residual && base.is_none() {
+        return Err("--residual: the policy is not a residual actor (its file has no base)".into());
+    }
+    let task = Task { residual: base.is_some(), ..task.clone() };
+    let env_base = task.config().map_err(|e| e.to_string())?.residual;
+    if env_base != base {
+        return Err(format!("the policy's residual base {base:?} is not the environment's {env_base:?}"));
+    }
+    Ok(task)
 }
 
 impl Actor {
@@ -30,9 +48,24 @@ impl Actor {
             Ok(Actor::Quantized(blob.to_vec()))
         } else {
             snake_rl::Policy::from_safetensors(&bytes)
-                .map(Actor::Float)
+                .map(|p| Actor::Float(Box::new(p)))
                 .map_err(|e| format!("{}: {e:?}", path.display()))
         }
+    }
+
+    /// A residual actor's base, if it is one.
+    pub fn base(&self) -> Result<Option<Base>, String> {
+        match self {
+            Actor::Float(p) => residual_base(p),
+            Actor::Quantized(blob) => {
+                snake_policy::blob::decode(blob).map(|(_, _, base)| base).map_err(|e| format!("{e:?}"))
+            }
+        }
+    }
+
+    /// The task `task` as this actor runs it ([`task_for`]).
+    pub fn task(&self, task: &Task) -> Result<Task, String> {
+        task_for(self.base()?, task)
     }
 
     /// Calls `f` with the actor as a function from a normalised observation and its context (the

@@ -7,7 +7,7 @@ pub mod preset;
 use snake_env::{Episode, SnakeEnv};
 use snake_policy::modular::Context;
 
-use crate::quantize::actor::{FloatActor, Observations, Seen};
+use crate::quantize::actor::{FloatActor, Observations, Seen, with_residual_base};
 use crate::quantize::quantizer::{MAX_ACTION_ERROR, quantize_checked};
 
 /// The task: robot, faults, surface, initial states and path; the environment crate's, which the
@@ -38,12 +38,14 @@ pub fn rollout(
 /// The observations `actor` sees on `task` in the episodes of `seeds`, each run twice: from rest and
 /// from a randomised state, whatever the task's `randomise`. That is what the quantizer calibrates
 /// on and is measured on: the actor's own states, the recovery from a disturbed start included
-/// (its hidden activations run several times higher there than in a crawl from rest).
+/// (its hidden activations run several times higher there than in a crawl from rest). A residual
+/// actor runs on its base.
 pub fn rollout_observations(
     actor: &FloatActor,
     task: &Task,
     seeds: std::ops::Range<u64>,
 ) -> Result<Observations, String> {
+    let task = actor::task_for(actor.base, task)?;
     let layout = task.layout()?;
     let mut values = Vec::new();
     for randomise in [0.0, 1.0] {
@@ -61,7 +63,8 @@ pub fn rollout_observations(
 /// measures the error on.
 pub const EXPORT_ROLLOUTS: u64 = 4;
 
-/// Writes the float actor (`policy.safetensors`) and its quantized blob (`policy.blob`) into `out`:
+/// Writes the float actor (`policy.safetensors`, a residual actor's base in its metadata) and its
+/// quantized blob (`policy.blob`, the base in it too) into `out`:
 /// calibrated on the actor's own episodes ([`rollout_observations`] of [`EXPORT_ROLLOUTS`] seeds) on
 /// each of `tasks` (a dense actor's one robot, or a modular actor's lengths) and measured on as many
 /// others.
@@ -73,9 +76,10 @@ pub fn export(
     out: &std::path::Path,
     signer: &crate::keys::Signer,
 ) -> Result<String, String> {
+    let first = tasks.first().ok_or("no task to export for")?;
+    let policy = with_residual_base(policy.clone(), first.config()?.residual)?;
     let float = policy.to_safetensors().map_err(|e| e.to_string())?;
     std::fs::write(out.join("policy.safetensors"), &float).map_err(|e| e.to_string())?;
-    let first = tasks.first().ok_or("no task to export for")?;
     let actor = FloatActor::from_safetensors(&float, first.layout()?)?;
     let (mut calibration, mut evaluation) = (Vec::new(), Vec::new());
     for task in tasks {

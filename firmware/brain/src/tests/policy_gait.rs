@@ -12,6 +12,7 @@ use snake_protocol::{
 };
 
 use snake_policy::modular::{Context, Flagged};
+use snake_policy::residual::Base;
 
 use super::drain;
 use crate::{Brain, Fallback, Lie, POLICY_BLOB_BYTES};
@@ -250,6 +251,38 @@ fn a_fault_aware_policy_is_told_the_joints_the_brain_no_longer_drives() {
     }
 }
 
+/// A residual actor's torques are added to its base's: the serpenoid at the clock's phase, tracked
+/// by the base's PD from the joints' readings (here without steering, so with no offset).
+#[test]
+fn a_residual_policy_adds_its_actions_to_the_bases_torques() {
+    let (modules, layers, _) = snake_policy::blob::decode(N5).unwrap();
+    let mut buf = vec![0; 4096];
+    let len = snake_policy::blob::encode(modules, &layers, Some(Base::SERPENOID), &mut buf).unwrap();
+    let mut b = Brain::new(crate::BrainConfig { steering: None, ..crate::tests::config(MODULES) });
+    let mut store = vec![0; MAX_WEIGHTS];
+    let policy = b.load_policy(&signed(&buf[..len]), &mut store).unwrap();
+    assert_eq!(policy.base(), Some(Base::SERPENOID));
+    for k in 0..3 {
+        let x = Inputs::nth(k);
+        feed(&mut b, &x, None, None);
+        let actions = policy.act(&b.observation().unwrap(), &mut Scratch::new()).unwrap();
+        let context = Context { tick: k, ..Context::NONE };
+        let expected: Vec<Torque> = (actions.iter().zip(&x.joints).enumerate())
+            .map(|(j, (&a, &[angle, speed]))| {
+                let own = action::torque(snake_policy::Q15::from_bits(a)).to_si();
+                let (angle, speed) = (Angle::from_raw(angle).to_si(), Speed::from_raw(speed).to_si());
+                Torque::saturating_from_si(own + Base::SERPENOID.torque(j, context, 0.0, angle, speed)).value
+            })
+            .collect();
+        b.on_period_with(k as f32 * 0.02, Some(&policy));
+        let sent = torques_sent(&drain(&mut b), Axis::Yaw);
+        assert_eq!(sent, expected, "period {k}");
+        let own: Vec<Torque> =
+            actions.iter().map(|&a| action::torque(snake_policy::Q15::from_bits(a))).collect();
+        assert_ne!(sent, own, "period {k}: the base adds to the actions");
+    }
+}
+
 fn send_blob(b: &mut Brain, blob: &[u8], corrupt_segment: bool) -> Vec<AckStatus> {
     for (i, m) in segments(Destination::All, 7, TransferKind::PolicyBlob, blob).enumerate() {
         let mut frame = m.encode();
@@ -415,7 +448,7 @@ fn the_inbox_holds_the_largest_blob() {
     let layers =
         [layer(inputs, MAX_HIDDEN, w1), layer(MAX_HIDDEN, MAX_HIDDEN, w2), layer(MAX_HIDDEN, actions, w3)];
     let mut buf = vec![0; 2 * POLICY_BLOB_BYTES];
-    let len = snake_policy::blob::encode(MAX_MODULES, &layers, &mut buf).unwrap();
+    let len = snake_policy::blob::encode(MAX_MODULES, &layers, Some(Base::SERPENOID), &mut buf).unwrap();
     let signed_len = len + snake_policy::signed::TRAILER_BYTES;
     assert!(signed_len <= POLICY_BLOB_BYTES, "{signed_len} bytes signed");
     println!("largest blob: {len} bytes, {signed_len} signed");

@@ -20,11 +20,11 @@ const C8: &[u8] = include_bytes!("../../golden/c8_h64.blob");
 
 #[test]
 fn encode_reproduces_the_blob() {
-    let (modules, layers) = decode(N9).unwrap();
+    let (modules, layers, _) = decode(N9).unwrap();
     let mut buf = [0u8; 8192];
-    let len = encode(modules, &layers, &mut buf).unwrap();
+    let len = encode(modules, &layers, None, &mut buf).unwrap();
     assert_eq!(&buf[..len], N9);
-    assert!(encode(modules, &layers, &mut buf[..len - 1]).is_err());
+    assert!(encode(modules, &layers, None, &mut buf[..len - 1]).is_err());
 }
 
 /// A kernel that skips alignment and pairs must give the same bits as the portable one.
@@ -147,7 +147,7 @@ fn a_short_observation_is_refused() {
 
 #[test]
 fn the_store_must_hold_the_weights() {
-    let (_, layers) = decode(N5).unwrap();
+    let (_, layers, _) = decode(N5).unwrap();
     let macs: usize = layers.iter().map(|l| l.weights.len() / 2).sum();
     // 16 rows of 27 observations are padded to 32; the hidden rows are whole blocks already.
     let needed = macs + 16 * 5;

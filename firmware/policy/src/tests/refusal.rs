@@ -70,10 +70,10 @@ fn wrong_n_version_and_magic_are_refused() {
 
 /// Re-encodes the golden policy with its middle layer changed by `f`, then loads it.
 fn with_layer(f: impl FnOnce(&mut Layer<'_>)) -> Result<(), BlobError> {
-    let (modules, mut layers) = decode(N5).unwrap();
+    let (modules, mut layers, _) = decode(N5).unwrap();
     f(&mut layers[1]);
     let mut buf = vec![0u8; 4096];
-    let len = crate::blob::encode(modules, &layers, &mut buf).unwrap();
+    let len = crate::blob::encode(modules, &layers, None, &mut buf).unwrap();
     load(&buf[..len], 5)
 }
 
@@ -111,4 +111,32 @@ proptest::proptest! {
         blob[at..end].copy_from_slice(&patch[..end - at]);
         proptest::prop_assert!(load(&blob, 5).is_err() || blob == N5);
     }
+}
+
+#[test]
+fn a_residual_blob_carries_its_base_and_an_out_of_range_one_is_refused() {
+    use crate::residual::Base;
+    let (modules, layers, none) = decode(N5).unwrap();
+    assert_eq!(none, None);
+    let encoded = |base| {
+        let mut buf = vec![0u8; 4096];
+        let len = crate::blob::encode(modules, &layers, Some(base), &mut buf).unwrap();
+        buf.truncate(len);
+        buf
+    };
+    let blob = encoded(Base::SERPENOID);
+    assert_eq!(blob.len(), N5.len() + 12, "three f32 after the layers");
+    let mut store = vec![0; MAX_WEIGHTS];
+    assert_eq!(Policy::load(&blob, 5, &mut store).unwrap().base(), Some(Base::SERPENOID));
+    assert_eq!(Policy::load(N5, 5, &mut store).unwrap().base(), None);
+    assert_eq!(load(&encoded(Base { kp: -1.0, ..Base::SERPENOID }), 5), Err(BlobError::BadBase));
+    assert_eq!(
+        load(&encoded(Base { amplitude_deg: f32::NAN, ..Base::SERPENOID }), 5),
+        Err(BlobError::BadBase)
+    );
+    // A base cut short, or bytes after it, under a valid CRC.
+    assert_eq!(load(&sealed(&body(&blob)[..body(&blob).len() - 1]), 5), Err(BlobError::Malformed));
+    let mut longer = body(&blob).to_vec();
+    longer.push(0);
+    assert_eq!(load(&sealed(&longer), 5), Err(BlobError::Malformed));
 }

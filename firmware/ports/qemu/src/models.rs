@@ -49,5 +49,5 @@ pub fn random_blob(modules: u8, shape: Shape, blob: &mut [u8]) -> usize {
                 .collect(),
         }
     });
-    encode(n, &layers, blob).expect("BLOB_CAPACITY holds a 64x64 blob")
+    encode(n, &layers, None, blob).expect("BLOB_CAPACITY holds a 64x64 blob")
 }
