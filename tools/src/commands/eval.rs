@@ -6,6 +6,7 @@ use std::path::PathBuf;
 
 use serde::Serialize;
 use snake_env::{Episode, SnakeEnv};
+use snake_policy::residual::Base;
 
 use crate::keys::TrustArgs;
 use snake_record::RecordArgs;
@@ -57,6 +58,8 @@ pub struct Report {
     pub surface: String,
     pub faults: String,
     pub randomise: f32,
+    /// A residual actor's base, if the policy is one.
+    pub residual: Option<Base>,
     pub episodes: Vec<Episode>,
     #[serde(flatten)]
     pub summary: Summary,
@@ -127,6 +130,7 @@ pub fn evaluate(args: &Args) -> Result<Report, crate::error::Error> {
         surface: args.task.surface.clone(),
         faults: args.task.faults.clone(),
         randomise: args.task.randomise,
+        residual: actor.base()?,
         summary: Summary::of(&episodes),
         episodes,
     };

@@ -128,6 +128,19 @@ fn widest_off(path: &Path, samples: &[snake_sim::run::Sample]) -> f32 {
         .fold(0.0, f32::max)
 }
 
+/// What drives the gait axis, in words: the serpenoid, a policy, or a residual policy (whose blob
+/// carries a base).
+fn gait_source(policy: Option<&[u8]>) -> &'static str {
+    let residual = |blob| {
+        snake_policy::blob::decode(crate::keys::unsigned(blob)).is_ok_and(|(_, _, base)| base.is_some())
+    };
+    match policy {
+        None => "the serpenoid (Position mode)",
+        Some(blob) if residual(blob) => "the residual policy over the steered serpenoid (Torque mode)",
+        Some(_) => "the policy (Torque mode)",
+    }
+}
+
 /// The 9-module policy the main command runs: TD3 with the fast preset, 600,000 transitions from
 /// randomised starts, seed 1 (docs/EXPERIMENTS.md, experiment 6).
 const SHIPPED_POLICY: &[u8] = include_bytes!("../../../experiments/fast-n9-s1/policy.blob");
@@ -276,6 +289,7 @@ pub fn exec(args: &Args) -> Result<(), crate::error::Error> {
     }
     cfg.record = true;
     cfg.record_plant = args.plant_log;
+    let gait = gait_source(cfg.policy.as_deref());
     let mut sil = Sil::new(cfg)?;
     let bar = ProgressBar::new(1000);
     if let Ok(style) =
@@ -298,10 +312,7 @@ pub fn exec(args: &Args) -> Result<(), crate::error::Error> {
     write_outputs(args, &sil, &report).map_err(|e| format!("writing {}: {e}", args.out.display()))?;
     let recorded = match recorder.as_mut() {
         Some(r) => {
-            r.fact(
-                "gait",
-                if sil.has_policy() { "policy (Torque mode)" } else { "serpenoid (Position mode)" },
-            );
+            r.fact("gait", gait);
             r.summary(&report.summary);
             r.fact("robot-bus load", format!("{:.1} %", report.robot_load * 100.0));
             args.record.write(r, &args.out)?
@@ -314,7 +325,7 @@ pub fn exec(args: &Args) -> Result<(), crate::error::Error> {
         sil.sim().spec().modules,
         1.0 / sil.sim().dt(),
         sil.config().control_hz,
-        if sil.has_policy() { "the policy (Torque mode)" } else { "the serpenoid (Position mode)" }
+        gait
     );
     println!("{}", report.summary);
     if let Some(s) = sil.config().steering.filter(|s| s.path != Path::Line) {
