@@ -168,3 +168,35 @@ fn joints_the_start_stalls_are_taken_back_and_the_robot_crawls_on() {
     );
     assert!(report.summary.distance > 0.15 * 8.0, "{}", report.summary);
 }
+
+/// The residual actor of experiment 14 (docs/EXPERIMENTS.md), trained with faults drawn at random,
+/// through the firmware on fault sets it never trained on: the thesis's defective robot and a
+/// 9-module robot with a joint stuck far from straight. The brain flags the faulty joints, leaves them
+/// alone and sends the others base + actor.
+#[test]
+fn the_residual_policy_crawls_robots_with_faults_it_never_saw() {
+    let blob = include_bytes!("../experiments/modular-residual-s2/policy.blob");
+    let defective = RobotSpec::load(Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../host-sim/scenarios/defective-11.toml"
+    )))
+    .unwrap();
+    let stuck_far = RobotSpec { modules: 9, faults: vec![stuck(8, 27.6)], ..RobotSpec::default() };
+    // Measured over 20 s (`snake run --policy ... --spec ...`): 0.309 and 0.254 m/s.
+    for (spec, faulty, bar) in [(defective, vec![3, 5, 7], 0.2), (stuck_far, vec![8], 0.15)] {
+        let mut cfg = SilConfig::with_policy(spec.modules, blob.to_vec());
+        cfg.spec = spec;
+        let mut sil = Sil::new(cfg).unwrap();
+        sil.run(2.0, |_| {}).unwrap();
+        let start = sil.sim().centre_of_mass().x;
+        sil.run(10.0, |_| {}).unwrap();
+        let speed = (sil.sim().centre_of_mass().x - start) / 10.0;
+        let flagged: Vec<u8> =
+            sil.nodes().filter(|n| !n.joint(Axis::Yaw).faults().is_empty()).map(|n| n.id().get()).collect();
+        let observed = sil.brain().observed();
+        println!("modules {flagged:?} flagged; {speed:.3} m/s; {} fallbacks", observed.fallbacks);
+        assert_eq!(flagged, faulty, "only the faulty joints latch a fault");
+        assert!(speed >= bar, "{speed:.3} m/s, below {bar}");
+        assert!(observed.fallbacks <= 2, "the policy ran from the first period with inputs: {observed:?}");
+    }
+}
