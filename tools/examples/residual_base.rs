@@ -25,7 +25,7 @@ fn main() -> Result<(), String> {
     let mut env = SnakeEnv::new(config).map_err(|e| e.to_string())?;
     let zero = vec![0.0; env.layout().action_len()];
     let (mut lasted, mut speed) = (0, 0.0);
-    println!("seed  end         speed m/s  faults");
+    println!("seed  end         speed m/s  energy J  faults");
     for seed in args.seed..args.seed + args.episodes {
         env.reset(seed).map_err(|e| e.to_string())?;
         while env.step(&zero).end.is_none() {}
@@ -33,9 +33,10 @@ fn main() -> Result<(), String> {
         lasted += u32::from(!e.end.is_some_and(|end| end.is_failure()));
         speed += e.forward_speed;
         println!(
-            "{seed:>4}  {:<10}  {:>9.3}  {}",
+            "{seed:>4}  {:<10}  {:>9.3}  {:>8.1}  {}",
             format!("{:?}", e.end.unwrap_or(snake_env::End::TimeLimit)),
             e.forward_speed,
+            e.energy,
             e.faults.len()
         );
     }

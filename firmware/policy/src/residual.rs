@@ -36,8 +36,8 @@ pub struct BadBase;
 
 impl Base {
     /// The serpenoid of the SIL's steered gait (30 deg), at the clock's 0.5 Hz and 43.2 deg, with
-    /// the gait PD of host-sim (`Pd::GAIT`). Tracked at 50 Hz it crawls as the 1 kHz PD does
-    /// (docs/reconfiguration.md, Residual actors).
+    /// the gait PD of host-sim (`Pd::GAIT`). Its peak speed (94 deg/s) is beyond the joints' 65
+    /// deg/s limit, which their speed governor holds (docs/reconfiguration.md, Residual actors).
     pub const SERPENOID: Self = Self { amplitude_deg: 30.0, kp: 40.0, kd: 1.0 };
     /// The largest amplitude a base may have, deg: the joint range.
     pub const MAX_AMPLITUDE_DEG: f32 = 90.0;
