@@ -73,15 +73,12 @@ impl PolicyGait {
     /// upright yaw joint (`Lie::sign`).
     fn counts(&self, r: &Readings<'_>, signal: Signal, i: usize) -> Option<i16> {
         let body = r.bodies.get(i);
-        let joint = r.joints.get(i).filter(|_| !r.passive(i));
-        let gait = r.lie.gait_axis().index();
-        let signed = |raw: i16| in_sense(r.lie, raw);
         match signal {
             Signal::VelocityX => body.map(|b| b.vx.raw()),
             Signal::VelocityY => body.map(|b| b.vy.raw()),
             Signal::LateralPosition => body.map(|b| b.lateral.raw()),
-            Signal::JointAngle => joint.and_then(|j| j.angle.get(gait)).map(|a| signed(a.raw())),
-            Signal::JointSpeed => joint.and_then(|j| j.speed.get(gait)).map(|s| signed(s.raw())),
+            Signal::JointAngle => gait_state(r, i).0,
+            Signal::JointSpeed => gait_state(r, i).1,
             Signal::PreviousTorque => self.sent.get(i).map(|t| t.raw()).filter(|_| !r.passive(i)),
         }
     }
@@ -172,14 +169,23 @@ impl PolicyGait {
     }
 }
 
+/// Joint `i`'s gait-axis angle and speed counts in the upright robot's sense (`Lie::sign`): none
+/// for a passive link, or an axis never heard.
+fn gait_state(r: &Readings<'_>, i: usize) -> (Option<i16>, Option<i16>) {
+    let gait = r.lie.gait_axis().index();
+    let joint = r.joints.get(i).filter(|_| !r.passive(i));
+    let signed = |raw: Option<i16>| raw.map(|raw| in_sense(r.lie, raw));
+    (
+        signed(joint.and_then(|j| j.angle.get(gait)).map(|a| a.raw())),
+        signed(joint.and_then(|j| j.speed.get(gait)).map(|s| s.raw())),
+    )
+}
+
 /// Joint `j`'s gait-axis angle and speed (rad, rad/s) in the upright robot's sense; a passive
 /// link's, or one never heard, read 0 as its observation does.
 fn reading(r: &Readings<'_>, j: usize) -> (f32, f32) {
-    let gait = r.lie.gait_axis().index();
-    let Some(v) = r.joints.get(j).filter(|_| !r.passive(j)) else { return (0.0, 0.0) };
-    let angle = v.angle.get(gait).map_or(0.0, |a| Angle::from_raw(in_sense(r.lie, a.raw())).to_si());
-    let speed = v.speed.get(gait).map_or(0.0, |s| Speed::from_raw(in_sense(r.lie, s.raw())).to_si());
-    (angle, speed)
+    let (angle, speed) = gait_state(r, j);
+    (angle.map_or(0.0, |a| Angle::from_raw(a).to_si()), speed.map_or(0.0, |s| Speed::from_raw(s).to_si()))
 }
 
 /// A gait-axis count between the upright robot's sense and the joint's (`Lie::sign`).
