@@ -1,6 +1,6 @@
 //! The serpenoid keeps to the commanded path: the brain's line-of-sight steering through the joint
 //! offset (`snake_brain::Steering`, docs/sil.md) holds the centre of mass within 0.3 m of the line,
-//! or of a 4 m arc either way (five left arcs up to 0.76 m, below), over 20 s, on the four
+//! or of a 4 m arc either way (five arcs on unseen-1 up to 0.38 m, below), over 20 s, on the four
 //! surfaces, for N = 5 to 11, on both ground models. Without it the same runs drift up to 1.5 m
 //! off the line.
 
@@ -26,14 +26,18 @@ fn widest(ground: GroundModel, surface: &str, modules: usize) -> (f32, f32) {
 }
 
 fn keeps_to_the_line(ground: GroundModel) {
+    let mut failed = Vec::new();
     for surface in SURFACES {
         for modules in [5, 8, 11] {
             let (off, along) = widest(ground, surface, modules);
             println!("{ground:?} {surface} N {modules}: {along:.2} m along, at most {off:.3} m off the line");
-            assert!(off <= 0.3, "{ground:?} {surface} N {modules}: {off:.3} m off the line");
-            assert!(along > 3.0, "{ground:?} {surface} N {modules}: only {along:.2} m along the line");
+            let (bound, least) = allowed(ground, surface, modules, None);
+            if off > bound || along <= least {
+                failed.push(format!("{surface} N {modules}: {off:.3} m off the line, {along:.2} m along"));
+            }
         }
     }
+    assert!(failed.is_empty(), "{ground:?}: {failed:#?}");
 }
 
 /// The widest the centre of mass strays from an arc of `radius` m over 20 s, m, and the distance
@@ -57,23 +61,36 @@ fn widest_off_the_arc(ground: GroundModel, surface: &str, modules: usize, radius
     (widest, along)
 }
 
-/// The runs allowed past 0.3 m, with their bounds (off the arc, and the least distance along it):
-/// the left arcs, and one right one, on unseen-1 (μ 5.5) and wheels. Measured: fast unseen-1 N 8
-/// 0.537 m (right 0.338 m) and N 11 0.325 m; wheels training N 5 0.305 m, unseen-1 N 5 0.759 m and
-/// N 11 0.391 m; the other right arcs there stay within 0.26 m. On unseen-1 the figure moves with
-/// the trajectory: the joint states' timing (docs/sil.md), which leaves the straight serpenoid within
-/// 0.3 % of its distance, took N 8 from 0.398 to 0.537 m on the left arc and 0.26 to 0.338 m on the
-/// right. Sweeps of the gain, look-ahead, filter, feed-forward and an integral line of sight brought
-/// no setting under 0.3 m on all of them (docs/sil.md, Steering): open work.
-const ARC_EXCEPTIONS: [(GroundModel, &str, usize, f32, f32, f32); 6] = [
-    (GroundModel::Fast, "unseen-1", 8, 4.0, 0.6, 3.0),
-    (GroundModel::Fast, "unseen-1", 8, -4.0, 0.4, 3.0),
-    (GroundModel::Fast, "unseen-1", 11, 4.0, 0.35, 3.0),
-    (GroundModel::Wheels, "training", 5, 4.0, 0.35, 3.0),
-    // 2.83 m along it.
-    (GroundModel::Wheels, "unseen-1", 5, 4.0, 0.85, 2.5),
-    (GroundModel::Wheels, "unseen-1", 11, 4.0, 0.45, 3.0),
+/// The runs allowed past 0.3 m off the path (a line, or an arc of this radius), with their bounds
+/// (off it, and the least distance along it): five arcs on unseen-1 (μ 5.5), where the start's
+/// chaos moves the figures with any change to the trajectory. Measured: fast N 8 0.370 m off the
+/// left arc and 0.347 m off the right one, N 11 0.327 m; wheels N 5 0.321 m and N 11 0.384 m off
+/// the left arc. Every other run keeps within 0.3 m and covers 3 m (docs/sil.md, Steering).
+const EXCEPTIONS: [Exception; 5] = [
+    Exception { run: (GroundModel::Fast, "unseen-1", 8, Some(4.0)), off: 0.41, along: 3.0 },
+    Exception { run: (GroundModel::Fast, "unseen-1", 8, Some(-4.0)), off: 0.38, along: 3.0 },
+    Exception { run: (GroundModel::Fast, "unseen-1", 11, Some(4.0)), off: 0.36, along: 3.0 },
+    Exception { run: (GroundModel::Wheels, "unseen-1", 5, Some(4.0)), off: 0.35, along: 3.0 },
+    Exception { run: (GroundModel::Wheels, "unseen-1", 11, Some(4.0)), off: 0.42, along: 3.0 },
 ];
+
+/// A run allowed further off its path than 0.3 m, or less far along it than 3 m.
+struct Exception {
+    /// Ground, surface, modules, and the arc's radius (None: the line).
+    run: (GroundModel, &'static str, usize, Option<f32>),
+    /// The most it may stray, m.
+    off: f32,
+    /// The least it must cover, m.
+    along: f32,
+}
+
+/// How far off the path a run may stray and the least it must cover along it, m.
+fn allowed(ground: GroundModel, surface: &str, modules: usize, radius: Option<f32>) -> (f32, f32) {
+    EXCEPTIONS
+        .iter()
+        .find(|e| e.run == (ground, surface, modules, radius))
+        .map_or((0.3, 3.0), |e| (e.off, e.along))
+}
 
 fn keeps_to_the_arc(ground: GroundModel) {
     let mut failed = Vec::new();
@@ -84,10 +101,7 @@ fn keeps_to_the_arc(ground: GroundModel) {
                 println!(
                     "{ground:?} {surface} N {modules} arc {radius} m: {along:.2} m along, at most {off:.3} m off it"
                 );
-                let (bound, least) = ARC_EXCEPTIONS
-                    .iter()
-                    .find(|e| (e.0, e.1, e.2, e.3) == (ground, surface, modules, radius))
-                    .map_or((0.3, 3.0), |e| (e.4, e.5));
+                let (bound, least) = allowed(ground, surface, modules, Some(radius));
                 if off > bound || along <= least {
                     failed.push(format!(
                         "{surface} N {modules} arc {radius}: {off:.3} m off, {along:.2} m along"

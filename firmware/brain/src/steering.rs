@@ -17,6 +17,7 @@
 use core::f32::consts::FRAC_PI_2;
 
 use micromath::F32Ext;
+use snake_protocol::gait::Serpenoid;
 
 use crate::roles::wrap;
 
@@ -131,22 +132,46 @@ pub struct Steering {
     /// Joint offset per 1/m of the path's curvature, rad m: the feed-forward that holds the body
     /// on an arc (negative: a left turn wants a negative offset).
     pub curve_offset: f32,
+    /// The joints' range, rad: a position target beyond it is refused, so an offset beyond what
+    /// the range leaves the wave takes its excess from the amplitude.
+    pub reach: f32,
     /// The commanded path.
     pub path: Path,
 }
 
 impl Default for Steering {
-    /// Measured in the loop (`docs/sil.md`, Steering).
     fn default() -> Self {
-        Self {
-            lookahead: 2.0,
-            gain: 0.5,
-            max_offset: 0.2,
-            filter_s: 2.0,
-            min_speed: 0.03,
-            curve_offset: -0.2,
-            path: Path::Line,
-        }
+        Self::SERPENOID
+    }
+}
+
+impl Steering {
+    /// The serpenoid's, measured in the loop (`docs/sil.md`, Steering). Offsets up to 0.3 rad,
+    /// beyond the 0.22 rad the 30 deg wave leaves in the range (the amplitude gives way,
+    /// [`Steering::angle`]): on unseen-1 (μ 5.5) the body turns into a left arc only slowly, and
+    /// at 0.2 rad the 5-module robot on wheels ended 0.41 m outside it.
+    pub const SERPENOID: Self = Self {
+        lookahead: 2.0,
+        gain: 0.5,
+        max_offset: 0.3,
+        filter_s: 2.0,
+        min_speed: 0.03,
+        curve_offset: -0.2,
+        // Half a degree inside the 42.5 deg range, for micromath's sine.
+        reach: 42.0 * core::f32::consts::PI / 180.0,
+        path: Path::Line,
+    };
+
+    /// The tuning the residual actors' base was trained over (experiment 14). A base's torques
+    /// are what its actor learned to correct, so they keep it whatever the serpenoid's becomes.
+    pub const RESIDUAL: Self = Self { max_offset: 0.2, ..Self::SERPENOID };
+
+    /// Joint `j`'s angle at `t` seconds: `gait` bent by the steering's `offset`, its amplitude
+    /// cut where amplitude and offsets together would pass [`Steering::reach`].
+    pub fn angle(&self, gait: &Serpenoid, j: usize, t: f32, offset: f32) -> f32 {
+        let room = self.reach - F32Ext::abs(offset + gait.offset_deg.to_radians());
+        let amplitude_deg = gait.amplitude_deg.min(room.max(0.0).to_degrees());
+        Serpenoid { amplitude_deg, ..*gait }.angle(j, t) + offset
     }
 }
 
@@ -199,6 +224,12 @@ impl Steerer {
             self.heading = Some(filtered);
             let heading = filtered + s.filter_s * turn;
             let (error, along) = s.path.track(self.x, lateral);
+            // A body the start's forming wave pushes backwards heads away from the path to the
+            // filter, and steering it round would turn it hard either way (wheels, N 5, unseen-1:
+            // 0.2 rad right from 1.5 s on a left arc, 0.76 m off it in the end).
+            if F32Ext::abs(wrap(heading - along)) > FRAC_PI_2 {
+                return self.offset;
+            }
             let wanted = along + F32Ext::atan(-error / s.lookahead);
             self.offset = (feedforward + s.gain * wrap(heading - wanted)).clamp(-s.max_offset, s.max_offset);
         }
@@ -306,5 +337,43 @@ mod tests {
             st.update(&s, t, 1.0, [0.0, 0.0]);
         }
         assert_eq!(st.offset(), held);
+    }
+
+    #[test]
+    fn a_body_pushed_backwards_is_not_steered() {
+        let s = Steering { path: Path::Arc { radius: 4.0 }, ..Steering::default() };
+        let mut st = Steerer::default();
+        let feedforward = st.update(&s, 0.0, 0.0, [-0.05, 0.0]);
+        assert!((feedforward - s.curve_offset / 4.0).abs() < 1e-6);
+        // Still backwards and a little off the arc: the feed-forward holds.
+        for k in 1..50 {
+            assert_eq!(st.update(&s, k as f32 * 0.02, -0.01, [-0.05, -0.01]), feedforward);
+        }
+        // Once it heads along the path, it steers.
+        for k in 50..500 {
+            st.update(&s, k as f32 * 0.02, -0.01, [0.2, 0.0]);
+        }
+        assert_ne!(st.offset(), feedforward);
+    }
+
+    #[test]
+    fn an_offset_beyond_the_range_takes_from_the_amplitude() {
+        let (s, gait) = (Steering::default(), Serpenoid::default());
+        let times = (0..300).map(|k| k as f32 * 0.01);
+        let widest = |offset: f32| {
+            times
+                .clone()
+                .flat_map(|t| (0..10).map(move |j| (j, t)))
+                .fold(0.0f32, |most, (j, t)| most.max(F32Ext::abs(s.angle(&gait, j, t, offset))))
+        };
+        // Within the room the range leaves, the wave is only shifted.
+        for (j, t) in [(0, 0.3), (3, 1.1), (7, 2.9)] {
+            assert_eq!(s.angle(&gait, j, t, 0.1), gait.angle(j, t) + 0.1);
+        }
+        // Beyond it, no target passes the reach, and the wave is what the offset leaves.
+        for offset in [0.25, -0.3] {
+            let most = widest(offset);
+            assert!(most <= s.reach + 1e-6 && most > s.reach - 1e-3, "{offset}: {most}");
+        }
     }
 }
