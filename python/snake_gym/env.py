@@ -30,6 +30,7 @@ class CrawlEnv(gymnasium.Env):
         course: str = "straight",
         episode_seconds: float = 20.0,
         physics_ms: float | None = None,
+        residual: bool = False,
     ):
         # One definition: the vector core with a single environment on the calling thread.
         kwargs = task_kwargs(
@@ -40,12 +41,18 @@ class CrawlEnv(gymnasium.Env):
             course=course,
             episode_seconds=episode_seconds,
             physics_ms=physics_ms,
+            residual=residual,
         )
         self._core = VecCore(1, threads=1, **kwargs)
         self.observation_space, self.action_space = single_spaces(
             self._core.observation_len, self._core.action_len
         )
         self._ended = False
+
+    @property
+    def residual_base(self) -> str | None:
+        """With ``residual``, the base the actions are added to (JSON, for ``export.save_actor``)."""
+        return self._core.residual_base
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         seed = check_seed(seed)

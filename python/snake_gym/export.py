@@ -5,19 +5,33 @@ The firmware runs ``tanh(l3(relu(l2(relu(l1(observation))))))``: three fully con
 PyTorch layout. ``save_actor`` writes any three such layers; ``from_sb3`` and ``from_torch`` take
 them out of a Stable-Baselines3 TD3/DDPG actor or any torch module whose ``Linear`` layers, in
 order, are that network (RLlib's SAC policy head among them: its last layer's first half, the mean,
-is the action).
+is the action). An actor trained with ``residual=True`` is saved with the environment's
+``residual_base``, which the quantizer puts in the blob and the firmware adds the actions to.
 """
 
 from __future__ import annotations
+
+import json
 
 import numpy as np
 
 Layer = tuple[np.ndarray, np.ndarray]
 
 
-def save_actor(layers: list[Layer], path: str) -> None:
-    """Writes three ``(weight, bias)`` layers to ``path`` (safetensors), checking that they chain."""
+def save_actor(layers: list[Layer], path: str, residual_base: str | None = None) -> None:
+    """Writes three ``(weight, bias)`` layers to ``path`` (safetensors), checking that they chain;
+    with ``residual_base`` (an environment's), the actor is residual over that base."""
     from safetensors.numpy import save_file
+
+    metadata = None
+    if residual_base is not None:
+        try:
+            base = json.loads(residual_base)
+        except (TypeError, ValueError) as e:
+            raise ValueError(f"residual_base: not the JSON an environment's residual_base gives ({e})") from None
+        if not isinstance(base, dict):
+            raise ValueError(f"residual_base: not the JSON an environment's residual_base gives: {residual_base}")
+        metadata = {"residual": residual_base}
 
     if len(layers) != 3:
         raise ValueError(f"the firmware's actor has 3 layers, got {len(layers)}")
@@ -34,7 +48,7 @@ def save_actor(layers: list[Layer], path: str) -> None:
             raise ValueError(f"l{k}: weights must be finite")
         tensors[f"l{k}.weight"], tensors[f"l{k}.bias"] = weight, bias
         inputs = weight.shape[0]
-    save_file(tensors, path)
+    save_file(tensors, path, metadata=metadata)
 
 
 def from_torch(module, action_len: int | None = None) -> list[Layer]:

@@ -41,6 +41,7 @@ _TYPES = {
     "episode_seconds": (_NUMBER, "a number"),
     "physics_ms": (_NUMBER + (type(None),), "a number or None"),
     "threads": ((int, np.integer, type(None)), "an int or None"),
+    "residual": ((bool, np.bool_), "a bool"),
 }
 
 
@@ -48,7 +49,7 @@ def task_kwargs(**kwargs) -> dict:
     """The task's keyword arguments, each checked for its type (the values are checked in Rust)."""
     for name, value in kwargs.items():
         types, what = _TYPES[name]
-        if isinstance(value, bool) or not isinstance(value, types):
+        if (isinstance(value, bool) and bool not in types) or not isinstance(value, types):
             raise TypeError(f"{name}: {what}, got {type(value).__name__}")
     return kwargs
 
@@ -60,7 +61,9 @@ class SnakeVecEnv(VectorEnv):
     ``"random"`` or ``"random:LO-HI"``: one drawn for each episode),
     ``faults`` (None, ``"thesis"``, ``"random"``, ``"random:K"`` or a robot spec TOML's path),
     ``randomise`` (probability of a randomised initial state), ``course`` (``"straight"`` or
-    ``"arc:R"``), ``episode_seconds``, ``physics_ms``. ``seed`` seeds the first reset when
+    ``"arc:R"``), ``episode_seconds``, ``physics_ms``, ``residual`` (the actions are torques added to
+    the steered serpenoid's, ``snake train --residual``; ``residual_base`` names that base for
+    ``export.save_actor``). ``seed`` seeds the first reset when
     ``reset`` is given none; environment ``i`` starts from ``seed + i``.
 
     The arrays ``step`` returns are the core's own, overwritten by the next step (no copy per
@@ -86,6 +89,7 @@ class SnakeVecEnv(VectorEnv):
         physics_ms: float | None = None,
         threads: int | None = None,
         copy: bool = False,
+        residual: bool = False,
     ):
         kwargs = task_kwargs(
             num_envs=num_envs,
@@ -97,6 +101,7 @@ class SnakeVecEnv(VectorEnv):
             episode_seconds=episode_seconds,
             physics_ms=physics_ms,
             threads=threads,
+            residual=residual,
         )
         self._core = VecCore(**kwargs)
         self._first_seed = check_seed(seed)
@@ -135,6 +140,11 @@ class SnakeVecEnv(VectorEnv):
     def seeds(self) -> list[int]:
         """Each environment's current episode's seed."""
         return self._core.seeds
+
+    @property
+    def residual_base(self) -> str | None:
+        """With ``residual``, the base the actions are added to (JSON, for ``export.save_actor``)."""
+        return self._core.residual_base
 
     def _out(self, array):
         return array.copy() if self._copy else array

@@ -44,6 +44,7 @@ fn task(
     course: String,
     episode_seconds: f64,
     physics_ms: Option<f64>,
+    residual: bool,
 ) -> PyResult<Task> {
     let modules = u8::try_from(modules)
         .map_err(|_| PyValueError::new_err(format!("modules={modules}: a robot has 4 to 16 modules")))?;
@@ -55,7 +56,7 @@ fn task(
         course,
         episode_seconds: episode_seconds as f32,
         physics_ms: physics_ms.map(|ms| ms as f32),
-        residual: false,
+        residual,
     })
 }
 
@@ -95,13 +96,17 @@ struct VecCore {
     /// `[num_envs]` uint32: action components clamped into [-1, 1] at this step.
     #[pyo3(get)]
     clipped: Py<PyArray1<u32>>,
+    /// The residual base the actions are added to, as the policy file's `residual` metadata holds
+    /// it (JSON), or None.
+    #[pyo3(get)]
+    residual_base: Option<String>,
 }
 
 #[pymethods]
 impl VecCore {
     #[new]
     #[pyo3(signature = (num_envs, modules=9, surface="training".to_string(), faults=None, randomise=0.5,
-        course="straight".to_string(), episode_seconds=20.0, physics_ms=None, threads=None))]
+        course="straight".to_string(), episode_seconds=20.0, physics_ms=None, threads=None, residual=false))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -114,11 +119,18 @@ impl VecCore {
         episode_seconds: f64,
         physics_ms: Option<f64>,
         threads: Option<i64>,
+        residual: bool,
     ) -> PyResult<Self> {
         let n = count("num_envs", num_envs, 1)?;
-        let config = task(modules, surface, faults, randomise, course, episode_seconds, physics_ms)?
-            .config()
-            .map_err(value_error)?;
+        let config =
+            task(modules, surface, faults, randomise, course, episode_seconds, physics_ms, residual)?
+                .config()
+                .map_err(value_error)?;
+        let residual_base = config
+            .residual
+            .map(|base| serde_json::to_string(&base))
+            .transpose()
+            .map_err(|e| PyValueError::new_err(e.to_string()))?;
         let mut env = py.detach(|| VecEnv::new(&config, n)).map_err(value_error)?;
         if let Some(t) = threads {
             env.set_threads(count("threads", t, 1)?);
@@ -134,6 +146,7 @@ impl VecCore {
             end: PyArray1::from_vec(py, vec![-1; n]).unbind(),
             autoreset: PyArray1::zeros(py, n, false).unbind(),
             clipped: PyArray1::zeros(py, n, false).unbind(),
+            residual_base,
             env,
         })
     }
@@ -262,7 +275,7 @@ type Reference<'py> = (Bound<'py, PyArray2<f32>>, Bound<'py, PyArray1<f64>>, Opt
 /// of the last step (or `None`). The reference the Python environments are checked against.
 #[pyfunction]
 #[pyo3(signature = (seed, actions, modules=9, surface="training".to_string(), faults=None, randomise=0.5,
-    course="straight".to_string(), episode_seconds=20.0, physics_ms=None))]
+    course="straight".to_string(), episode_seconds=20.0, physics_ms=None, residual=false))]
 #[allow(clippy::too_many_arguments)]
 fn reference_episode<'py>(
     py: Python<'py>,
@@ -275,8 +288,9 @@ fn reference_episode<'py>(
     course: String,
     episode_seconds: f64,
     physics_ms: Option<f64>,
+    residual: bool,
 ) -> PyResult<Reference<'py>> {
-    let config = task(modules, surface, faults, randomise, course, episode_seconds, physics_ms)?
+    let config = task(modules, surface, faults, randomise, course, episode_seconds, physics_ms, residual)?
         .config()
         .map_err(value_error)?;
     let mut env = SnakeEnv::new(config).map_err(value_error)?;
@@ -309,7 +323,7 @@ fn rust_throughput(
     threads: Option<i64>,
 ) -> PyResult<f64> {
     let (n, steps) = (count("num_envs", num_envs, 1)?, count("steps", steps, 1)?);
-    let config = task(modules, "training".into(), None, 0.5, "straight".into(), 20.0, None)?
+    let config = task(modules, "training".into(), None, 0.5, "straight".into(), 20.0, None, false)?
         .config()
         .map_err(value_error)?;
     let mut env = VecEnv::new(&config, n).map_err(value_error)?;

@@ -22,6 +22,7 @@ import snake_gym
         ({"randomise": 2.0}, ValueError, "probability"),
         ({"num_envs": 0}, ValueError, "num_envs=0"),
         ({"seed": -3}, ValueError, "seed=-3"),
+        ({"residual": 1}, TypeError, "residual: a bool"),
     ],
 )
 def test_bad_arguments_are_refused_with_the_reason(kwargs, error, message):

@@ -1,6 +1,7 @@
 """A policy from Python goes to the firmware: the actor's layers written by `snake_gym.export`, then
 `snake quantize` and `snake run --policy`, the way a user of SB3 or RLlib takes theirs."""
 
+import json
 import os
 import pathlib
 import re
@@ -9,6 +10,8 @@ import subprocess
 import numpy as np
 import pytest
 from safetensors.numpy import load_file
+
+import snake_gym
 
 from snake_gym.export import save_actor
 
@@ -57,3 +60,34 @@ def test_an_actor_written_from_python_crawls_through_the_firmware(tmp_path, snak
     assert run.returncode == 0, run.stderr
     speed = float(re.search(r"mean speed\s+([0-9.]+) m/s", run.stdout).group(1))
     assert speed >= 0.3, run.stdout
+
+
+def test_save_actor_refuses_a_residual_base_it_cannot_read(tmp_path):
+    w = lambda o, i: (np.zeros((o, i), np.float32), np.zeros(o, np.float32))  # noqa: E731
+    for bad in ["{amplitude", "[30, 40, 1]"]:
+        with pytest.raises(ValueError, match="residual_base"):
+            save_actor([w(64, 51), w(64, 64), w(8, 64)], str(tmp_path / "a"), residual_base=bad)
+
+
+def test_a_residual_actor_written_from_python_runs_over_its_base(tmp_path, snake):
+    # The zero actor over the environment's base: what the firmware runs is the base alone, from the
+    # blob the quantizer makes of the file (the base goes in with the layers).
+    env = snake_gym.SnakeVecEnv(num_envs=1, residual=True)
+    assert json.loads(env.residual_base) == {"amplitude_deg": 30.0, "kp": 40.0, "kd": 1.0}
+    obs, act = env.single_observation_space.shape[0], env.single_action_space.shape[0]
+    z = lambda o, i: (np.zeros((o, i), np.float32), np.zeros(o, np.float32))  # noqa: E731
+    weights, blob = tmp_path / "actor.safetensors", tmp_path / "policy.blob"
+    save_actor([z(64, obs), z(64, 64), z(act, 64)], str(weights), residual_base=env.residual_base)
+    quantized = subprocess.run(
+        [snake, "quantize", "--weights", str(weights), "--modules", "9", "--rollouts", "2", "--out", str(blob)],
+        capture_output=True, text=True,
+    )
+    assert quantized.returncode == 0, quantized.stderr
+    run = subprocess.run(
+        [snake, "run", "--policy", str(blob), "--seconds", "5", "--out", str(tmp_path / "run")],
+        capture_output=True, text=True,
+    )
+    assert run.returncode == 0, run.stderr
+    assert "residual policy" in run.stdout, run.stdout
+    speed = float(re.search(r"mean speed\s+([0-9.]+) m/s", run.stdout).group(1))
+    assert speed >= 0.2, run.stdout

@@ -13,6 +13,7 @@ import snake_gym
         {"randomise": 1.0},
         {"modules": 11, "faults": "thesis", "surface": "unseen-3"},
         {"modules": 7, "faults": "random", "surface": "random:0.5-2"},
+        {"modules": 9, "faults": "random", "residual": True},
     ],
 )
 def test_the_single_environment_is_the_rust_environment(sine_actions, kwargs):
