@@ -103,6 +103,11 @@ fn random_faults(arg: &str) -> Result<Option<RandomFaults>, String> {
 }
 
 impl Task {
+    /// The residual base the environment adds the actions to, with `residual`.
+    pub fn base(&self) -> Option<Base> {
+        self.residual.then_some(Base::SERPENOID)
+    }
+
     /// The environment configuration, validated by building one environment: a fault on a module
     /// the robot does not have, an unknown surface or course, or numbers out of range are refused
     /// here with what was wrong.
@@ -157,7 +162,7 @@ impl Task {
             randomise: self.randomise,
             course,
             max_seconds: self.episode_seconds,
-            residual: self.residual.then_some(Base::SERPENOID),
+            residual: self.base(),
             ..EnvConfig::default()
         };
         SnakeEnv::new(config.clone())?;

@@ -30,7 +30,7 @@ pub fn task_for(base: Option<Base>, task: &Task) -> Result<Task, String> {
         return Err("--residual: the policy is not a residual actor (its file has no base)".into());
     }
     let task = Task { residual: base.is_some(), ..task.clone() };
-    let env_base = task.config().map_err(|e| e.to_string())?.residual;
+    let env_base = task.base();
     if env_base != base {
         return Err(format!("the policy's residual base {base:?} is not the environment's {env_base:?}"));
     }
