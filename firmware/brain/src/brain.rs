@@ -377,8 +377,7 @@ impl<const BLOB: usize> Brain<BLOB> {
             self.heartbeat();
         }
         // A residual policy's base steers as it was trained to.
-        let offset =
-            if policy.and_then(Policy::base).is_some() { self.steer(t, Steering::RESIDUAL) } else { 0.0 };
+        let offset = if policy.and_then(Policy::base).is_some() { self.steer(t) } else { 0.0 };
         // Field by field, so the policy gait can be borrowed beside them.
         let readings = Readings {
             joints: &self.joints,
@@ -432,8 +431,8 @@ impl<const BLOB: usize> Brain<BLOB> {
                 self.stall_rearm = StallRearm::At(t + START_RAMP_S + STALL_SETTLE_S);
             }
         }
+        let steer = self.steer(t);
         let steering = self.config.steering.unwrap_or_default();
-        let steer = self.steer(t, steering);
         let ramp = self.ramp.as_ref().map(|(at, over, from)| ((t - at) / over, from));
         let targets: Vec<f32, MAX_JOINTS> = (0..self.joints.len())
             .map(|j| {
@@ -458,13 +457,10 @@ impl<const BLOB: usize> Brain<BLOB> {
     /// The steering's joint offset for this period, from the mean of the fresh body states (the
     /// centre of mass: the modules weigh the same); without fresh ones the offset holds. A gait
     /// that does not undulate does not steer: its offset would only bend the standing body.
-    /// `tuning` gives the gains; the path is the configured steering's, and without one nothing
-    /// steers.
-    fn steer(&mut self, t: f32, tuning: Steering) -> f32 {
-        let Some(path) = self.config.steering.filter(|_| self.config.gait.undulates()).map(|s| s.path) else {
+    fn steer(&mut self, t: f32) -> f32 {
+        let Some(steering) = self.config.steering.filter(|_| self.config.gait.undulates()) else {
             return 0.0;
         };
-        let steering = Steering { path, ..tuning };
         let period = self.period;
         let (mut n, mut sum) = (0u16, [0.0f32; 3]);
         for b in self.bodies.iter().filter(|b| b.heard.fresh(period)) {

@@ -123,8 +123,13 @@ pub struct Steering {
     pub lookahead: f32,
     /// Joint offset per rad of heading error.
     pub gain: f32,
-    /// Largest offset, rad.
+    /// Largest offset on a line, rad: what the range leaves the wave.
     pub max_offset: f32,
+    /// Largest offset on an arc, rad: beyond what the range leaves the wave, whose amplitude then
+    /// gives way ([`Steering::angle`]). On unseen-1 (μ 5.5) the body turns into a left arc only
+    /// slowly: at 0.2 rad the 5-module robot on wheels ended 0.41 m outside it. On a line the
+    /// cut wave only slowed the robot (9 modules, fast ground, 250 s: 30.6 m against 45.3 m).
+    pub max_arc_offset: f32,
     /// Time constant of the velocity's low-pass, s.
     pub filter_s: f32,
     /// Below this filtered speed, m/s, the heading is unknown and the offset holds.
@@ -146,14 +151,12 @@ impl Default for Steering {
 }
 
 impl Steering {
-    /// The serpenoid's, measured in the loop (`docs/sil.md`, Steering). Offsets up to 0.3 rad,
-    /// beyond the 0.22 rad the 30 deg wave leaves in the range (the amplitude gives way,
-    /// [`Steering::angle`]): on unseen-1 (μ 5.5) the body turns into a left arc only slowly, and
-    /// at 0.2 rad the 5-module robot on wheels ended 0.41 m outside it.
+    /// The serpenoid's, measured in the loop (`docs/sil.md`, Steering).
     pub const SERPENOID: Self = Self {
         lookahead: 2.0,
         gain: 0.5,
-        max_offset: 0.3,
+        max_offset: 0.2,
+        max_arc_offset: 0.3,
         filter_s: 2.0,
         min_speed: 0.03,
         curve_offset: -0.2,
@@ -162,9 +165,13 @@ impl Steering {
         path: Path::Line,
     };
 
-    /// The tuning the residual actors' base was trained over (experiment 14). A base's torques
-    /// are what its actor learned to correct, so they keep it whatever the serpenoid's becomes.
-    pub const RESIDUAL: Self = Self { max_offset: 0.2, ..Self::SERPENOID };
+    /// The largest offset on the path.
+    fn limit(&self) -> f32 {
+        match self.path {
+            Path::Line => self.max_offset,
+            Path::Arc { .. } => self.max_arc_offset,
+        }
+    }
 
     /// Joint `j`'s angle at `t` seconds: `gait` bent by the steering's `offset`, its amplitude
     /// cut where amplitude and offsets together would pass [`Steering::reach`].
@@ -196,7 +203,7 @@ impl Steerer {
             Some(at) => t - at,
             // Before the heading is known, the arc's feed-forward alone bends the body into it.
             None => {
-                self.offset = feedforward.clamp(-s.max_offset, s.max_offset);
+                self.offset = feedforward.clamp(-s.limit(), s.limit());
                 0.0
             }
         };
@@ -231,7 +238,7 @@ impl Steerer {
                 return self.offset;
             }
             let wanted = along + F32Ext::atan(-error / s.lookahead);
-            self.offset = (feedforward + s.gain * wrap(heading - wanted)).clamp(-s.max_offset, s.max_offset);
+            self.offset = (feedforward + s.gain * wrap(heading - wanted)).clamp(-s.limit(), s.limit());
         }
         self.offset
     }
@@ -306,7 +313,7 @@ mod tests {
             st.update(&s, k as f32 * 0.01, 0.0, [0.2, 0.0]);
         }
         assert!((st.x - 2.0).abs() < 1e-3, "{}", st.x);
-        assert_eq!(st.offset(), -s.max_offset);
+        assert_eq!(st.offset(), -s.max_arc_offset);
     }
 
     #[test]

@@ -460,7 +460,7 @@ impl SnakeEnv {
         let mean = |f: fn(&snake_sim::ModuleState) -> f32| modules.iter().map(f).sum::<f32>() / n;
         let (lateral, velocity) = (mean(|m| m.position.y), [mean(|m| m.velocity.x), mean(|m| m.velocity.y)]);
         let t = self.episode.seconds as f32;
-        let offset = self.steerer.update(&Steering::RESIDUAL, t, lateral, velocity);
+        let offset = self.steerer.update(&Steering::default(), t, lateral, velocity);
         let context = self.context();
         self.sensed
             .iter()

@@ -13,7 +13,7 @@
 //!   by default), or cut its motor;
 //! - `blob=FILE`: another policy;
 //! - `course=straight|arc:R`: the path the steered serpenoid follows;
-//! - `steer=off`, `steer_gain`, `steer_lookahead`, `steer_max`, `steer_filter`, `steer_curve`:
+//! - `steer=off`, `steer_gain`, `steer_lookahead`, `steer_max`, `steer_arc_max`, `steer_filter`, `steer_curve`:
 //!   the serpenoid's steering.
 //!
 //! It prints the distance, the lateral drift (and the widest off the path, and when), the energy, the yaw joints' RMS
@@ -65,12 +65,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             "unpowered" => cfg.spec.faults.push(FaultSpec::Unpowered { module: v.parse()?, axis: Axis::Yaw }),
             "steer" if v == "off" => cfg.steering = None,
             "course" => cfg.steering.get_or_insert_with(Default::default).path = v.parse()?,
-            "steer_gain" | "steer_lookahead" | "steer_max" | "steer_filter" | "steer_curve" => {
+            "steer_gain" | "steer_lookahead" | "steer_max" | "steer_arc_max" | "steer_filter"
+            | "steer_curve" => {
                 let s = cfg.steering.get_or_insert_with(Default::default);
                 let field = match k {
                     "steer_gain" => &mut s.gain,
                     "steer_lookahead" => &mut s.lookahead,
                     "steer_max" => &mut s.max_offset,
+                    "steer_arc_max" => &mut s.max_arc_offset,
                     "steer_curve" => &mut s.curve_offset,
                     _ => &mut s.filter_s,
                 };
