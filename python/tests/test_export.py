@@ -30,24 +30,15 @@ def snake():
     return str(path)
 
 
-def test_save_actor_refuses_layers_that_do_not_chain(tmp_path):
-    w = lambda o, i: (np.zeros((o, i), np.float32), np.zeros(o, np.float32))  # noqa: E731
-    with pytest.raises(ValueError, match="3 layers"):
-        save_actor([w(64, 51), w(8, 64)], str(tmp_path / "a"))
-    with pytest.raises(ValueError, match="l2: takes 32 inputs, l1 gives 64"):
-        save_actor([w(64, 51), w(64, 32), w(8, 64)], str(tmp_path / "a"))
-    bad = w(8, 64)
-    bad[0][0, 0] = np.nan
-    with pytest.raises(ValueError, match="finite"):
-        save_actor([w(64, 51), w(64, 64), bad], str(tmp_path / "a"))
+def zeros(outputs, inputs):
+    return np.zeros((outputs, inputs), np.float32), np.zeros(outputs, np.float32)
 
 
-def test_an_actor_written_from_python_crawls_through_the_firmware(tmp_path, snake):
-    # The shipped 9-module actor's layers, as a Python trainer would hold them (numpy arrays).
-    shipped = load_file(str(REPO / "experiments/fast-n9-s1/policy.safetensors"))
-    layers = [(shipped[f"l{k}.weight"], shipped[f"l{k}.bias"]) for k in (1, 2, 3)]
+def through_the_firmware(snake, layers, tmp_path, residual_base=None):
+    """Saves `layers`, quantizes them and runs the blob for 5 s with `snake run`: its output and the
+    mean speed it prints."""
     weights, blob = tmp_path / "actor.safetensors", tmp_path / "policy.blob"
-    save_actor(layers, str(weights))
+    save_actor(layers, str(weights), residual_base=residual_base)
     quantized = subprocess.run(
         [snake, "quantize", "--weights", str(weights), "--modules", "9", "--rollouts", "2", "--out", str(blob)],
         capture_output=True, text=True,
@@ -58,15 +49,32 @@ def test_an_actor_written_from_python_crawls_through_the_firmware(tmp_path, snak
         capture_output=True, text=True,
     )
     assert run.returncode == 0, run.stderr
-    speed = float(re.search(r"mean speed\s+([0-9.]+) m/s", run.stdout).group(1))
-    assert speed >= 0.3, run.stdout
+    return run.stdout, float(re.search(r"mean speed\s+([0-9.]+) m/s", run.stdout).group(1))
+
+
+def test_save_actor_refuses_layers_that_do_not_chain(tmp_path):
+    with pytest.raises(ValueError, match="3 layers"):
+        save_actor([zeros(64, 51), zeros(8, 64)], str(tmp_path / "a"))
+    with pytest.raises(ValueError, match="l2: takes 32 inputs, l1 gives 64"):
+        save_actor([zeros(64, 51), zeros(64, 32), zeros(8, 64)], str(tmp_path / "a"))
+    bad = zeros(8, 64)
+    bad[0][0, 0] = np.nan
+    with pytest.raises(ValueError, match="finite"):
+        save_actor([zeros(64, 51), zeros(64, 64), bad], str(tmp_path / "a"))
+
+
+def test_an_actor_written_from_python_crawls_through_the_firmware(tmp_path, snake):
+    # The shipped 9-module actor's layers, as a Python trainer would hold them (numpy arrays).
+    shipped = load_file(str(REPO / "experiments/fast-n9-s1/policy.safetensors"))
+    layers = [(shipped[f"l{k}.weight"], shipped[f"l{k}.bias"]) for k in (1, 2, 3)]
+    out, speed = through_the_firmware(snake, layers, tmp_path)
+    assert speed >= 0.3, out
 
 
 def test_save_actor_refuses_a_residual_base_it_cannot_read(tmp_path):
-    w = lambda o, i: (np.zeros((o, i), np.float32), np.zeros(o, np.float32))  # noqa: E731
     for bad in ["{amplitude", "[30, 40, 1]"]:
         with pytest.raises(ValueError, match="residual_base"):
-            save_actor([w(64, 51), w(64, 64), w(8, 64)], str(tmp_path / "a"), residual_base=bad)
+            save_actor([zeros(64, 51), zeros(64, 64), zeros(8, 64)], str(tmp_path / "a"), residual_base=bad)
 
 
 def test_a_residual_actor_written_from_python_runs_over_its_base(tmp_path, snake):
@@ -75,19 +83,7 @@ def test_a_residual_actor_written_from_python_runs_over_its_base(tmp_path, snake
     env = snake_gym.SnakeVecEnv(num_envs=1, residual=True)
     assert json.loads(env.residual_base) == {"amplitude_deg": 30.0, "kp": 40.0, "kd": 1.0}
     obs, act = env.single_observation_space.shape[0], env.single_action_space.shape[0]
-    z = lambda o, i: (np.zeros((o, i), np.float32), np.zeros(o, np.float32))  # noqa: E731
-    weights, blob = tmp_path / "actor.safetensors", tmp_path / "policy.blob"
-    save_actor([z(64, obs), z(64, 64), z(act, 64)], str(weights), residual_base=env.residual_base)
-    quantized = subprocess.run(
-        [snake, "quantize", "--weights", str(weights), "--modules", "9", "--rollouts", "2", "--out", str(blob)],
-        capture_output=True, text=True,
-    )
-    assert quantized.returncode == 0, quantized.stderr
-    run = subprocess.run(
-        [snake, "run", "--policy", str(blob), "--seconds", "5", "--out", str(tmp_path / "run")],
-        capture_output=True, text=True,
-    )
-    assert run.returncode == 0, run.stderr
-    assert "residual policy" in run.stdout, run.stdout
-    speed = float(re.search(r"mean speed\s+([0-9.]+) m/s", run.stdout).group(1))
-    assert speed >= 0.2, run.stdout
+    layers = [zeros(64, obs), zeros(64, 64), zeros(act, 64)]
+    out, speed = through_the_firmware(snake, layers, tmp_path, residual_base=env.residual_base)
+    assert "residual policy" in out, out
+    assert speed >= 0.2, out
