@@ -376,7 +376,7 @@ impl<const BLOB: usize> Brain<BLOB> {
         if self.period.is_multiple_of(HEARTBEAT_PERIODS) {
             self.heartbeat();
         }
-        // A residual policy's base steers as it was trained to.
+        // A residual policy's base steers as the serpenoid does.
         let offset = if policy.and_then(Policy::base).is_some() { self.steer(t) } else { 0.0 };
         // Field by field, so the policy gait can be borrowed beside them.
         let readings = Readings {

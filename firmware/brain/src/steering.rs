@@ -12,7 +12,8 @@
 //! states give the lateral position `y` but not `x`, so the steerer dead-reckons `x` from the
 //! velocities. On an arc the wanted heading is the path's own plus the look-ahead's correction,
 //! and a feed-forward offset for the arc's curvature bends the body into the turn, so the
-//! line-of-sight term only corrects.
+//! line-of-sight term only corrects. A turn may take more offset than the joints' range leaves the
+//! wave; the wave's amplitude then gives way ([`Steering::angle`]).
 
 use core::f32::consts::FRAC_PI_2;
 
@@ -137,8 +138,9 @@ pub struct Steering {
     /// Joint offset per 1/m of the path's curvature, rad m: the feed-forward that holds the body
     /// on an arc (negative: a left turn wants a negative offset).
     pub curve_offset: f32,
-    /// The joints' range, rad: a position target beyond it is refused, so an offset beyond what
-    /// the range leaves the wave takes its excess from the amplitude.
+    /// The largest angle the steered wave may ask of a joint, rad: inside the joints' range,
+    /// beyond which a position target is refused. An offset past what it leaves the wave takes
+    /// its excess from the amplitude.
     pub reach: f32,
     /// The commanded path.
     pub path: Path,
