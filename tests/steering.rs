@@ -31,8 +31,7 @@ fn keeps_to_the_line(ground: GroundModel) {
         for modules in [5, 8, 11] {
             let (off, along) = widest(ground, surface, modules);
             println!("{ground:?} {surface} N {modules}: {along:.2} m along, at most {off:.3} m off the line");
-            let (bound, least) = allowed(ground, surface, modules, None);
-            if off > bound || along <= least {
+            if off > OFF || along <= ALONG {
                 failed.push(format!("{surface} N {modules}: {off:.3} m off the line, {along:.2} m along"));
             }
         }
@@ -61,35 +60,39 @@ fn widest_off_the_arc(ground: GroundModel, surface: &str, modules: usize, radius
     (widest, along)
 }
 
-/// The runs allowed past 0.3 m off the path (a line, or an arc of this radius), with their bounds
-/// (off it, and the least distance along it): five arcs on unseen-1 (μ 5.5), where the start's
-/// chaos moves the figures with any change to the trajectory. Measured: fast N 8 0.370 m off the
+/// The most a run may stray from its path, and the least it must cover along it, m.
+const OFF: f32 = 0.3;
+const ALONG: f32 = 3.0;
+
+/// The arcs allowed past [`OFF`], with their bounds (off it, and the least distance along it):
+/// five on unseen-1 (μ 5.5), where the start's chaos moves the figures with any change to the
+/// trajectory. Measured: fast N 8 0.370 m off the
 /// left arc and 0.347 m off the right one, N 11 0.327 m; wheels N 5 0.321 m and N 11 0.384 m off
 /// the left arc. Every other run keeps within 0.3 m and covers 3 m (docs/sil.md, Steering).
 const EXCEPTIONS: [Exception; 5] = [
-    Exception { run: (GroundModel::Fast, "unseen-1", 8, Some(4.0)), off: 0.41, along: 3.0 },
-    Exception { run: (GroundModel::Fast, "unseen-1", 8, Some(-4.0)), off: 0.38, along: 3.0 },
-    Exception { run: (GroundModel::Fast, "unseen-1", 11, Some(4.0)), off: 0.36, along: 3.0 },
-    Exception { run: (GroundModel::Wheels, "unseen-1", 5, Some(4.0)), off: 0.35, along: 3.0 },
-    Exception { run: (GroundModel::Wheels, "unseen-1", 11, Some(4.0)), off: 0.42, along: 3.0 },
+    Exception { run: (GroundModel::Fast, "unseen-1", 8, 4.0), off: 0.41, along: 3.0 },
+    Exception { run: (GroundModel::Fast, "unseen-1", 8, -4.0), off: 0.38, along: 3.0 },
+    Exception { run: (GroundModel::Fast, "unseen-1", 11, 4.0), off: 0.36, along: 3.0 },
+    Exception { run: (GroundModel::Wheels, "unseen-1", 5, 4.0), off: 0.35, along: 3.0 },
+    Exception { run: (GroundModel::Wheels, "unseen-1", 11, 4.0), off: 0.42, along: 3.0 },
 ];
 
-/// A run allowed further off its path than 0.3 m, or less far along it than 3 m.
+/// An arc allowed further off than [`OFF`], or less far along than [`ALONG`].
 struct Exception {
-    /// Ground, surface, modules, and the arc's radius (None: the line).
-    run: (GroundModel, &'static str, usize, Option<f32>),
+    /// Ground, surface, modules, and the arc's radius.
+    run: (GroundModel, &'static str, usize, f32),
     /// The most it may stray, m.
     off: f32,
     /// The least it must cover, m.
     along: f32,
 }
 
-/// How far off the path a run may stray and the least it must cover along it, m.
-fn allowed(ground: GroundModel, surface: &str, modules: usize, radius: Option<f32>) -> (f32, f32) {
+/// How far off an arc a run may stray and the least it must cover along it, m.
+fn allowed(ground: GroundModel, surface: &str, modules: usize, radius: f32) -> (f32, f32) {
     EXCEPTIONS
         .iter()
         .find(|e| e.run == (ground, surface, modules, radius))
-        .map_or((0.3, 3.0), |e| (e.off, e.along))
+        .map_or((OFF, ALONG), |e| (e.off, e.along))
 }
 
 fn keeps_to_the_arc(ground: GroundModel) {
@@ -101,7 +104,7 @@ fn keeps_to_the_arc(ground: GroundModel) {
                 println!(
                     "{ground:?} {surface} N {modules} arc {radius} m: {along:.2} m along, at most {off:.3} m off it"
                 );
-                let (bound, least) = allowed(ground, surface, modules, Some(radius));
+                let (bound, least) = allowed(ground, surface, modules, radius);
                 if off > bound || along <= least {
                     failed.push(format!(
                         "{surface} N {modules} arc {radius}: {off:.3} m off, {along:.2} m along"
